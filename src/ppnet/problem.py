@@ -1,0 +1,213 @@
+"""The problem model shared by every planner, dataset and benchmark.
+
+World: the square [0, S]^2 with S = ``world_size``. ``x`` runs along image columns,
+``y`` along image rows (downwards); the origin is the top-left corner of the map image.
+An N x N map image covers the whole world, so pixel (row r, col c) is the square
+[c*S/N, (c+1)*S/N) x [r*S/N, (r+1)*S/N).
+
+Obstacles are either circles ``(x, y, r)`` in world units, or an occupancy grid loaded
+from a PNG / MovingAI ``.map`` file (``grid[r, c] == True`` means blocked).
+
+A path (polyline of ``xy`` vertices) is *valid* iff it starts at ``start``, ends at
+``goal``, stays inside the world and every point of it is at distance >= ``clearance``
+from every obstacle (see :mod:`ppnet.validity`).
+
+``problems.jsonl`` holds one JSON object per line::
+
+    {"id": "...", "world_size": 50.0, "start": [x, y], "goal": [x, y],
+     "clearance": 1.0, "circles": [[x, y, r], ...]}
+
+or ``"map": "maps/foo.png"`` (relative to the .jsonl file) instead of ``"circles"``.
+Any other keys (``path``, ``cost``, ``files``, ``optimal_cost`` ...) are kept in
+``Problem.extra`` and written back unchanged.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Iterable
+
+import numpy as np
+
+from ppnet.io import atomic_write_text
+
+REQUIRED = ("id", "world_size", "start", "goal", "clearance")
+OBSTACLE_KEYS = ("circles", "map")
+
+
+class ProblemError(ValueError):
+    """Bad problem input. The message names the problem id and the offending field."""
+
+    def __init__(self, problem_id: Any, field_name: str, message: str):
+        self.problem_id = problem_id
+        self.field_name = field_name
+        super().__init__(f"problem {problem_id!r}: field {field_name!r}: {message}")
+
+
+@dataclass
+class Problem:
+    """One planning problem. Coordinates are ``xy`` in world units."""
+
+    id: Any  # str or int, written back as given
+    world_size: float  # side S of the square world [0, S]^2
+    start: tuple[float, float]  # xy
+    goal: tuple[float, float]  # xy
+    clearance: float  # required distance c > 0 between path and obstacles
+    circles: np.ndarray | None = None  # (n, 3) float64: x, y, r; None for map problems
+    map_path: str | None = None  # as written in the jsonl (relative to its folder)
+    grid: np.ndarray | None = None  # (N, N) bool, True = obstacle; set for map problems
+    extra: dict = field(default_factory=dict)  # every other key of the record
+
+    @property
+    def kind(self) -> str:
+        return "circles" if self.circles is not None else "map"
+
+    def to_dict(self) -> dict:
+        d: dict[str, Any] = {
+            "id": self.id,
+            "world_size": float(self.world_size),
+            "start": [float(v) for v in self.start],
+            "goal": [float(v) for v in self.goal],
+            "clearance": float(self.clearance),
+        }
+        if self.circles is not None:
+            d["circles"] = [[float(v) for v in row] for row in self.circles]
+        else:
+            d["map"] = self.map_path
+        for k, v in self.extra.items():
+            d[k] = v
+        return d
+
+    def occupancy(self, n: int) -> np.ndarray:
+        """The obstacle grid at n x n pixels (True = blocked)."""
+        from ppnet.render import circles_grid, resample_grid
+
+        if self.circles is not None:
+            return circles_grid(self.circles, self.world_size, n)
+        return resample_grid(self.grid, n)
+
+
+def _finite_number(pid, name, value) -> float:
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ProblemError(pid, name, f"expected a number, got {value!r}")
+    v = float(value)
+    if not math.isfinite(v):
+        raise ProblemError(pid, name, f"expected a finite number, got {value!r}")
+    return v
+
+
+def _point(pid, name, value) -> tuple[float, float]:
+    if not isinstance(value, (list, tuple)) or len(value) != 2:
+        raise ProblemError(pid, name, f"expected [x, y], got {value!r}")
+    return (_finite_number(pid, name, value[0]), _finite_number(pid, name, value[1]))
+
+
+def problem_from_dict(d: Any, base_dir: str | os.PathLike | None = None,
+                      check: bool = True) -> Problem:
+    """Build and (by default) validate a Problem from a parsed JSON record."""
+    if not isinstance(d, dict):
+        raise ProblemError(None, "<record>", f"expected a JSON object, got {type(d).__name__}")
+    pid = d.get("id")
+    for k in REQUIRED:
+        if k not in d:
+            raise ProblemError(pid, k, "missing")
+    if not isinstance(pid, (str, int)) or isinstance(pid, bool):
+        raise ProblemError(pid, "id", f"expected a string or integer, got {pid!r}")
+    S = _finite_number(pid, "world_size", d["world_size"])
+    if S <= 0:
+        raise ProblemError(pid, "world_size", f"must be > 0, got {S}")
+    c = _finite_number(pid, "clearance", d["clearance"])
+    if c <= 0:
+        raise ProblemError(pid, "clearance", f"must be > 0, got {c}")
+    start = _point(pid, "start", d["start"])
+    goal = _point(pid, "goal", d["goal"])
+    has = [k for k in OBSTACLE_KEYS if k in d]
+    if len(has) != 1:
+        raise ProblemError(pid, "circles/map", f"exactly one of 'circles' or 'map' required, got {has}")
+    circles = map_path = grid = None
+    if has[0] == "circles":
+        raw = d["circles"]
+        if not isinstance(raw, list):
+            raise ProblemError(pid, "circles", f"expected a list of [x, y, r], got {raw!r}")
+        rows = []
+        for i, item in enumerate(raw):
+            if not isinstance(item, (list, tuple)) or len(item) != 3:
+                raise ProblemError(pid, f"circles[{i}]", f"expected [x, y, r], got {item!r}")
+            x, y, r = (_finite_number(pid, f"circles[{i}]", v) for v in item)
+            if r < 0:
+                raise ProblemError(pid, f"circles[{i}]", f"radius must be >= 0, got {r}")
+            rows.append((x, y, r))
+        circles = np.array(rows, dtype=np.float64).reshape(-1, 3)
+    else:
+        map_path = d["map"]
+        if not isinstance(map_path, str) or not map_path:
+            raise ProblemError(pid, "map", f"expected a file path, got {map_path!r}")
+        from ppnet.maps import MapError, load_map
+
+        full = Path(base_dir or ".") / map_path
+        try:
+            grid = load_map(full)
+        except MapError as e:
+            raise ProblemError(pid, "map", str(e)) from None
+    extra = {k: v for k, v in d.items() if k not in REQUIRED and k not in OBSTACLE_KEYS}
+    p = Problem(pid, S, start, goal, c, circles, map_path, grid, extra)
+    if check:
+        validate_problem(p)
+    return p
+
+
+def validate_problem(p: Problem) -> None:
+    """Raise ProblemError unless start and goal are inside the world and clear by c."""
+    from ppnet.validity import make_checker
+
+    checker = make_checker(p)
+    for name, pt in (("start", p.start), ("goal", p.goal)):
+        x, y = pt
+        if not (0.0 <= x <= p.world_size and 0.0 <= y <= p.world_size):
+            raise ProblemError(p.id, name, f"{list(pt)} is outside the world [0, {p.world_size}]^2")
+        d = float(checker.point_clearance(np.array([pt]))[0])
+        if d < p.clearance:
+            raise ProblemError(p.id, name, f"{list(pt)} is {d:.3f} from an obstacle, "
+                               f"closer than the clearance {p.clearance}")
+
+
+def read_problems(path: str | os.PathLike, check: bool = True) -> list[Problem]:
+    """Read a problems.jsonl file. Errors name the line, problem id and field."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise ProblemError(None, "<file>", f"cannot read {path}: {e.strerror}") from None
+    out = []
+    for lineno, line in enumerate(text.splitlines(), 1):
+        if not line.strip():
+            continue
+        try:
+            d = json.loads(line)
+        except json.JSONDecodeError as e:
+            raise ProblemError(None, "<json>", f"{path}:{lineno}: malformed JSON ({e.msg})") from None
+        out.append(problem_from_dict(d, base_dir=path.parent, check=check))
+    return out
+
+
+def iter_records(path: str | os.PathLike) -> Iterable[dict]:
+    """Raw JSON records of a jsonl file (no validation)."""
+    with open(path) as f:
+        for line in f:
+            if line.strip():
+                yield json.loads(line)
+
+
+def dumps_record(d: dict) -> str:
+    """One canonical jsonl line (deterministic bytes)."""
+    return json.dumps(d, separators=(", ", ": "))
+
+
+def write_problems(path: str | os.PathLike, problems: Iterable[Problem | dict]) -> None:
+    """Write problems (or raw records) to a jsonl file atomically."""
+    lines = [dumps_record(p.to_dict() if isinstance(p, Problem) else p) for p in problems]
+    atomic_write_text(path, "".join(line + "\n" for line in lines))

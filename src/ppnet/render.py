@@ -1,0 +1,139 @@
+"""Rasterisation of circles, path tubes and waypoint lines onto N x N pixel grids.
+
+Pixel (r, c) is the square [c*px, (c+1)*px) x [r*px, (r+1)*px), px = S / N, and is
+judged by its centre ((c + 0.5) px, (r + 0.5) px). All work is windowed per primitive, so
+the cost scales with the drawn area, not with N^2 times the number of primitives.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+RED = np.array([255, 0, 0], dtype=np.uint8)
+
+
+def _windows(cx, cy, half, px, n):
+    """Per-primitive pixel windows: (m, K) column and row indices around centres."""
+    K = int(np.ceil(2 * half.max() / px)) + 2 if len(half) else 1
+    c0 = np.floor(cx / px - half / px).astype(np.int64) - 1
+    r0 = np.floor(cy / px - half / px).astype(np.int64) - 1
+    off = np.arange(K + 1)
+    cols = c0[:, None] + off[None, :]
+    rows = r0[:, None] + off[None, :]
+    return cols, rows
+
+
+def circles_grid(circles: np.ndarray, world_size: float, n: int) -> np.ndarray:
+    """(n, n) bool: pixel centre inside (or on) a circle."""
+    grid = np.zeros((n, n), dtype=bool)
+    circles = np.asarray(circles, dtype=np.float64).reshape(-1, 3)
+    if len(circles) == 0:
+        return grid
+    px = world_size / n
+    cols, rows = _windows(circles[:, 0], circles[:, 1], circles[:, 2], px, n)  # (m, K)
+    X = (cols + 0.5) * px  # (m, K)
+    Y = (rows + 0.5) * px
+    inside = ((X[:, None, :] - circles[:, 0, None, None]) ** 2
+              + (Y[:, :, None] - circles[:, 1, None, None]) ** 2) <= circles[:, 2, None, None] ** 2
+    ok = inside & (cols[:, None, :] >= 0) & (cols[:, None, :] < n) & (rows[:, :, None] >= 0) & (rows[:, :, None] < n)
+    m, i, j = np.nonzero(ok)
+    grid[rows[m, i], cols[m, j]] = True
+    return grid
+
+
+def tube_mask(path: np.ndarray, clearance: float, world_size: float, n: int) -> np.ndarray:
+    """(n, n) bool: pixel centre within ``clearance`` of the polyline (round caps included)."""
+    P = np.asarray(path, dtype=np.float64).reshape(-1, 2)
+    px = world_size / n
+    # split long segments so each window stays small
+    P = densify(P, step=2.0 * px)
+    a, b = P[:-1], P[1:]
+    if len(a) == 0:
+        a = b = P[:1]
+    mid = (a + b) / 2
+    half = np.hypot(*(b - a).T) / 2 + clearance
+    cols, rows = _windows(mid[:, 0], mid[:, 1], half, px, n)  # (m, K)
+    K = cols.shape[1]
+    X = np.broadcast_to((cols + 0.5)[:, None, :] * px, (len(a), K, K))
+    Y = np.broadcast_to((rows + 0.5)[:, :, None] * px, (len(a), K, K))
+    # distance of each window pixel to its own segment
+    ab = b - a
+    L2 = np.maximum(np.einsum("ij,ij->i", ab, ab), 1e-300)
+    apx = X - a[:, 0, None, None]
+    apy = Y - a[:, 1, None, None]
+    t = np.clip((apx * ab[:, 0, None, None] + apy * ab[:, 1, None, None]) / L2[:, None, None], 0, 1)
+    dx = apx - t * ab[:, 0, None, None]
+    dy = apy - t * ab[:, 1, None, None]
+    ok = (dx * dx + dy * dy) <= clearance * clearance
+    ok &= (cols[:, None, :] >= 0) & (cols[:, None, :] < n) & (rows[:, :, None] >= 0) & (rows[:, :, None] < n)
+    mask = np.zeros((n, n), dtype=bool)
+    m, i, j = np.nonzero(ok)
+    mask[rows[m, i], cols[m, j]] = True
+    return mask
+
+
+def densify(P: np.ndarray, step: float) -> np.ndarray:
+    """Insert vertices so that no segment is longer than ``step`` (keeps the originals)."""
+    P = np.asarray(P, dtype=np.float64).reshape(-1, 2)
+    if len(P) < 2:
+        return P
+    d = np.hypot(*np.diff(P, axis=0).T)
+    k = np.maximum(np.ceil(d / step).astype(np.int64), 1)
+    seg = np.repeat(np.arange(len(d)), k)
+    t = (np.arange(k.sum()) - np.repeat(np.cumsum(k) - k, k)) / np.repeat(k, k)
+    out = P[:-1][seg] + t[:, None] * (P[1:] - P[:-1])[seg]
+    return np.vstack([out, P[-1:]])
+
+
+def xy_to_rc(xy: np.ndarray, world_size: float, n: int) -> np.ndarray:
+    """World xy -> integer (row, col) of the containing pixel, clipped to the grid."""
+    xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
+    px = world_size / n
+    rc = np.floor(xy[:, ::-1] / px).astype(np.int64)
+    return np.clip(rc, 0, n - 1)
+
+
+def rc_to_xy(rc: np.ndarray, world_size: float, n: int) -> np.ndarray:
+    """Integer (row, col) -> world xy of the pixel centre."""
+    rc = np.asarray(rc, dtype=np.float64).reshape(-1, 2)
+    return (rc[:, ::-1] + 0.5) * (world_size / n)
+
+
+def waypoint_mask(path: np.ndarray, world_size: float, n: int) -> np.ndarray:
+    """(n, n) bool: the polyline as an 8-connected line of pixels, without gaps."""
+    P = densify(np.asarray(path, dtype=np.float64), step=0.45 * world_size / n)
+    rc = xy_to_rc(P, world_size, n)
+    mask = np.zeros((n, n), dtype=bool)
+    mask[rc[:, 0], rc[:, 1]] = True
+    return mask
+
+
+def problem_image(grid: np.ndarray, start, goal, world_size: float, marker: int = 7) -> np.ndarray:
+    """(n, n, 3) uint8 RGB: white free, black blocked, red marker squares at start and goal."""
+    n = grid.shape[0]
+    img = np.where(grid[..., None], np.uint8(0), np.uint8(255)).repeat(3, axis=2)
+    for pt in (start, goal):
+        r, c = xy_to_rc(np.asarray(pt), world_size, n)[0]
+        h = marker // 2
+        img[max(r - h, 0):r + h + 1, max(c - h, 0):c + h + 1] = RED
+    return img
+
+
+def marker_mask(img: np.ndarray) -> np.ndarray:
+    """(n, n) bool: pure-red marker pixels of a problem image."""
+    return (img[..., 0] == 255) & (img[..., 1] == 0) & (img[..., 2] == 0)
+
+
+def resample_grid(grid: np.ndarray, n: int) -> np.ndarray:
+    """Occupancy grid resampled to n x n; an output pixel is blocked if any input pixel it covers is."""
+    grid = np.asarray(grid, dtype=bool)
+    N = grid.shape[0]
+    if N == n:
+        return grid.copy()
+    if N > n:
+        edges = (np.arange(n) * N) // n
+        g = np.maximum.reduceat(grid.astype(np.uint8), edges, axis=0)
+        g = np.maximum.reduceat(g, edges, axis=1)
+        return g.astype(bool)
+    idx = (np.arange(n) * N) // n  # upsampling: nearest
+    return grid[idx][:, idx]

@@ -1,0 +1,195 @@
+"""Validity checking: is a path inside the world and at least ``clearance`` from obstacles?
+
+Two checkers behind one interface:
+
+* :class:`CircleChecker` is exact: point-circle and segment-circle distances in closed form.
+* :class:`GridChecker` works on an occupancy grid (obstacle = union of the blocked pixel
+  squares). Segments are sampled every quarter pixel; for each sample the exact distance to
+  the nearest blocked squares is taken among the nearest-obstacle features (Euclidean
+  feature transform) of the sample's 3 x 3 pixel neighbourhood. Documented tolerance: the
+  distance it reports is within half a pixel of the true distance to the blocked squares
+  (``tests/test_validity.py`` checks this against brute force), and sampling adds at most
+  an eighth of a pixel.
+
+Both are vectorised over points and segments (numpy).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+EPS = 1e-9  # numerical slack on distances (world units)
+ENDPOINT_TOL = 1e-6  # a path must start/end within this of start/goal
+
+
+def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+    """Distances between points p (k, 2) and segments a->b (m, 2): returns (m, k)."""
+    ab = b - a  # (m, 2)
+    L2 = np.einsum("ij,ij->i", ab, ab)  # (m,)
+    ap = p[None, :, :] - a[:, None, :]  # (m, k, 2)
+    t = np.einsum("mkj,mj->mk", ap, ab) / np.where(L2 > 0, L2, 1.0)[:, None]
+    t = np.clip(t, 0.0, 1.0)
+    d = ap - t[..., None] * ab[:, None, :]
+    return np.sqrt(np.einsum("mkj,mkj->mk", d, d))
+
+
+@dataclass
+class PathCheck:
+    valid: bool
+    reason: str  # "" when valid
+    cost: float  # polyline length (inf for an empty path)
+    min_clearance: float  # smallest obstacle distance along the path
+
+
+def path_length(path: np.ndarray) -> float:
+    path = np.asarray(path, dtype=np.float64)
+    if len(path) < 2:
+        return 0.0 if len(path) == 1 else float("inf")
+    return float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+
+
+class _Checker:
+    world_size: float
+    clearance: float
+
+    def point_clearance(self, pts: np.ndarray) -> np.ndarray:  # (k,) obstacle distance
+        raise NotImplementedError
+
+    def segment_clearance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:  # (m,)
+        raise NotImplementedError
+
+    def points_valid(self, pts: np.ndarray) -> np.ndarray:
+        pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
+        inside = np.all((pts >= 0.0) & (pts <= self.world_size), axis=1)
+        return inside & (self.point_clearance(pts) >= self.clearance - EPS)
+
+    def segments_valid(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        a = np.asarray(a, dtype=np.float64).reshape(-1, 2)
+        b = np.asarray(b, dtype=np.float64).reshape(-1, 2)
+        inside = np.all((a >= 0) & (a <= self.world_size) & (b >= 0) & (b <= self.world_size), axis=1)
+        return inside & (self.segment_clearance(a, b) >= self.clearance - EPS)
+
+    def check_path(self, path, start=None, goal=None) -> PathCheck:
+        """Full validity of a polyline (world is convex, so vertices inside => path inside)."""
+        try:
+            P = np.asarray(path, dtype=np.float64).reshape(-1, 2)
+        except (ValueError, TypeError):
+            return PathCheck(False, "path is not a list of [x, y]", float("inf"), float("nan"))
+        if len(P) < 2:
+            return PathCheck(False, "path has fewer than 2 vertices", float("inf"), float("nan"))
+        if not np.all(np.isfinite(P)):
+            return PathCheck(False, "path has non-finite coordinates", float("inf"), float("nan"))
+        cost = path_length(P)
+        if start is not None and np.hypot(*(P[0] - start)) > ENDPOINT_TOL:
+            return PathCheck(False, "path does not start at start", cost, float("nan"))
+        if goal is not None and np.hypot(*(P[-1] - goal)) > ENDPOINT_TOL:
+            return PathCheck(False, "path does not end at goal", cost, float("nan"))
+        if not np.all((P >= 0.0) & (P <= self.world_size)):
+            return PathCheck(False, "path leaves the world", cost, float("nan"))
+        d = self.segment_clearance(P[:-1], P[1:])
+        dmin = float(d.min()) if len(d) else float("inf")
+        if dmin < self.clearance - EPS:
+            i = int(np.argmin(d))
+            return PathCheck(False, f"segment {i} is {dmin:.4f} from an obstacle "
+                             f"(clearance {self.clearance})", cost, dmin)
+        return PathCheck(True, "", cost, dmin)
+
+
+class CircleChecker(_Checker):
+    """Exact checker for circle worlds."""
+
+    def __init__(self, circles: np.ndarray, world_size: float, clearance: float):
+        self.circles = np.asarray(circles, dtype=np.float64).reshape(-1, 3)
+        self.world_size = float(world_size)
+        self.clearance = float(clearance)
+
+    def point_clearance(self, pts: np.ndarray) -> np.ndarray:
+        pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
+        if len(self.circles) == 0:
+            return np.full(len(pts), np.inf)
+        c = self.circles
+        d = np.hypot(pts[:, None, 0] - c[None, :, 0], pts[:, None, 1] - c[None, :, 1]) - c[None, :, 2]
+        return np.maximum(d.min(axis=1), 0.0)
+
+    def segment_clearance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        a = np.asarray(a, dtype=np.float64).reshape(-1, 2)
+        b = np.asarray(b, dtype=np.float64).reshape(-1, 2)
+        if len(self.circles) == 0:
+            return np.full(len(a), np.inf)
+        d = point_segment_distance(self.circles[:, :2], a, b) - self.circles[None, :, 2]
+        return np.maximum(d.min(axis=1), 0.0)
+
+
+class GridChecker(_Checker):
+    """Checker on an occupancy grid (True = blocked) covering [0, S]^2."""
+
+    SAMPLE = 0.25  # segment sampling step, in pixels
+
+    def __init__(self, grid: np.ndarray, world_size: float, clearance: float):
+        from scipy.ndimage import distance_transform_edt
+
+        g = np.asarray(grid, dtype=bool)
+        if g.ndim != 2 or g.shape[0] != g.shape[1]:
+            raise ValueError(f"grid must be square, got shape {g.shape}")
+        self.grid = g
+        self.n = g.shape[0]
+        self.world_size = float(world_size)
+        self.clearance = float(clearance)
+        self.px = self.world_size / self.n
+        self.empty = not g.any()
+        if not self.empty:
+            _, idx = distance_transform_edt(~g, return_indices=True)
+            self._feat = idx.astype(np.int32)  # (2, N, N): nearest blocked (row, col)
+
+    def point_clearance(self, pts: np.ndarray) -> np.ndarray:
+        pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
+        if self.empty:
+            return np.full(len(pts), np.inf)
+        n, px = self.n, self.px
+        col = np.clip(np.floor(pts[:, 0] / px).astype(np.int64), 0, n - 1)
+        row = np.clip(np.floor(pts[:, 1] / px).astype(np.int64), 0, n - 1)
+        best = np.full(len(pts), np.inf)
+        for dr in (-1, 0, 1):
+            for dc in (-1, 0, 1):
+                r = np.clip(row + dr, 0, n - 1)
+                c = np.clip(col + dc, 0, n - 1)
+                fr = self._feat[0, r, c]
+                fc = self._feat[1, r, c]
+                # exact distance from the point to the blocked square (fr, fc)
+                cx = (fc + 0.5) * px
+                cy = (fr + 0.5) * px
+                dx = np.maximum(np.abs(pts[:, 0] - cx) - px / 2, 0.0)
+                dy = np.maximum(np.abs(pts[:, 1] - cy) - px / 2, 0.0)
+                best = np.minimum(best, np.hypot(dx, dy))
+        return best
+
+    def segment_clearance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        a = np.asarray(a, dtype=np.float64).reshape(-1, 2)
+        b = np.asarray(b, dtype=np.float64).reshape(-1, 2)
+        if self.empty or len(a) == 0:
+            return np.full(len(a), np.inf)
+        L = np.hypot(*(b - a).T)
+        k = np.maximum(np.ceil(L / (self.SAMPLE * self.px)).astype(np.int64), 1) + 1  # samples
+        seg = np.repeat(np.arange(len(a)), k)
+        start = np.cumsum(k) - k
+        t = (np.arange(k.sum()) - np.repeat(start, k)) / np.repeat(k - 1, k)
+        pts = a[seg] + t[:, None] * (b - a)[seg]
+        d = self.point_clearance(pts)
+        out = np.full(len(a), np.inf)
+        np.minimum.at(out, seg, d)
+        return out
+
+
+def make_checker(problem, clearance: float | None = None) -> _Checker:
+    """The checker for a Problem (exact for circles, grid for maps)."""
+    c = problem.clearance if clearance is None else clearance
+    if problem.circles is not None:
+        return CircleChecker(problem.circles, problem.world_size, c)
+    return GridChecker(problem.grid, problem.world_size, c)
+
+
+def check_path(problem, path) -> PathCheck:
+    """Validity of ``path`` for ``problem``: endpoints, world bounds and clearance."""
+    return make_checker(problem).check_path(path, np.asarray(problem.start), np.asarray(problem.goal))
