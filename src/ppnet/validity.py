@@ -26,13 +26,16 @@ ENDPOINT_TOL = 1e-6  # a path must start/end within this of start/goal
 
 def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.ndarray:
     """Distances between points p (k, 2) and segments a->b (m, 2): returns (m, k)."""
-    ab = b - a  # (m, 2)
-    L2 = np.einsum("ij,ij->i", ab, ab)  # (m,)
-    ap = p[None, :, :] - a[:, None, :]  # (m, k, 2)
-    t = np.einsum("mkj,mj->mk", ap, ab) / np.where(L2 > 0, L2, 1.0)[:, None]
-    t = np.clip(t, 0.0, 1.0)
-    d = ap - t[..., None] * ab[:, None, :]
-    return np.sqrt(np.einsum("mkj,mkj->mk", d, d))
+    ax, ay = a[:, 0:1], a[:, 1:2]  # (m, 1)
+    abx, aby = b[:, 0:1] - ax, b[:, 1:2] - ay
+    L2 = abx * abx + aby * aby
+    L2 = np.where(L2 > 0, L2, 1.0)
+    apx = p[None, :, 0] - ax  # (m, k)
+    apy = p[None, :, 1] - ay
+    t = np.clip((apx * abx + apy * aby) / L2, 0.0, 1.0)
+    dx = apx - t * abx
+    dy = apy - t * aby
+    return np.sqrt(dx * dx + dy * dy)
 
 
 @dataclass

@@ -1,0 +1,129 @@
+"""Data commands: ``generate``, ``merge``, ``verify``, ``show``."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+
+PLANNER_METHODS = ("rrtstar", "informed_rrtstar", "bitstar", "abitstar")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("generate", help="generate a dataset with EDaGe-PP (or a classical planner)",
+                       description="Generate a training dataset. Multiprocess, resumable (re-run the same "
+                                   "command after an interruption), shardable with --shard K/N.")
+    p.add_argument("--out", required=True, type=Path, help="dataset folder")
+    p.add_argument("--count", required=True, type=int, help="number of samples (of the whole dataset, all shards)")
+    p.add_argument("--clearance", type=float, default=1.0, help="required clearance c (world units)")
+    p.add_argument("--seed", type=int, default=0, help="dataset seed")
+    p.add_argument("--workers", type=int, default=1, help="worker processes")
+    p.add_argument("--image-size", type=int, default=224, help="N: images are N x N pixels")
+    p.add_argument("--world-size", type=float, default=50.0, help="S: the world is [0, S]^2")
+    p.add_argument("--shard", default=None, help="K/N: generate only the K-th (0-based) of N index ranges")
+    p.add_argument("--method", default="edage", choices=("edage",) + PLANNER_METHODS,
+                   help="edage (EDaGe-PP, default) or a classical planner (the paper's Table III)")
+    p.add_argument("--no-tighten", action="store_true", help="keep the paper's untightened label paths")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_generate)
+
+    p = sub.add_parser("merge", help="join shard folders into one dataset")
+    p.add_argument("--out", required=True, type=Path, help="merged dataset folder (new or empty)")
+    p.add_argument("shards", nargs="+", type=Path, help="shard folders made by generate --shard")
+    p.add_argument("--copy", action="store_true", help="copy files instead of hard-linking")
+    p.set_defaults(func=cmd_merge)
+
+    p = sub.add_parser("verify", help="re-check every sample of a dataset")
+    p.add_argument("dir", type=Path, help="dataset folder")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+    p.set_defaults(func=cmd_verify)
+
+    p = sub.add_parser("show", help="draw samples of a dataset (or freshly generated ones) to a PNG")
+    p.add_argument("--out", required=True, type=Path, help="figure file (.png)")
+    p.add_argument("--dir", type=Path, default=None, help="dataset folder (default: generate fresh samples)")
+    p.add_argument("--count", type=int, default=8, help="samples to draw")
+    p.add_argument("--clearance", type=float, default=1.0, help="clearance for fresh samples")
+    p.add_argument("--seed", type=int, default=0, help="seed for fresh samples")
+    p.set_defaults(func=cmd_show)
+
+
+def cmd_generate(args) -> int:
+    from ppnet.dataset import GenerateJob, generate_dataset, parse_shard
+    from ppnet.edage import EdageConfig
+
+    if args.count < 1:
+        raise ValueError(f"--count must be >= 1, got {args.count}")
+    if args.workers < 1:
+        raise ValueError(f"--workers must be >= 1, got {args.workers}")
+    if args.method != "edage":
+        from ppnet.planners.datagen import generate_planner_dataset
+
+        summary = generate_planner_dataset(
+            out_dir=args.out, count=args.count, clearance=args.clearance, seed=args.seed,
+            method=args.method, workers=args.workers, image_size=args.image_size,
+            world_size=args.world_size)
+        print(summary)
+        return 0
+    cfg = EdageConfig(clearance=args.clearance, world_size=args.world_size,
+                      image_size=args.image_size, tighten=not args.no_tighten)
+    job = GenerateJob(out=args.out, cfg=cfg, seed=args.seed, count=args.count, shard=parse_shard(args.shard))
+    import time
+
+    t0 = time.perf_counter()
+    summary = generate_dataset(job, workers=args.workers, progress=not args.quiet)
+    dt = time.perf_counter() - t0
+    print(f"{summary['out']}: {summary['generated']} generated, {summary['skipped']} already there, {dt:.1f} s")
+    return 0
+
+
+def cmd_merge(args) -> int:
+    from ppnet.dataset import merge_datasets
+
+    s = merge_datasets(args.out, args.shards, link=not args.copy)
+    print(f"{s['out']}: merged {s['shards']} shards, {s['count']} samples")
+    return 0
+
+
+def cmd_verify(args) -> int:
+    from ppnet.dataset import verify_dataset
+
+    n, errs = verify_dataset(args.dir, progress=not args.quiet)
+    for e in errs:
+        print(e, file=sys.stderr)
+    if errs:
+        print(f"{args.dir}: {len(errs)} defects in {n} samples", file=sys.stderr)
+        return 1
+    print(f"{args.dir}: {n} samples, all valid")
+    return 0
+
+
+def cmd_show(args) -> int:
+    from ppnet.figures import samples_figure
+
+    if args.dir is None:
+        from ppnet.edage import EdageConfig, generate_sample
+
+        cfg = EdageConfig(clearance=args.clearance)
+        samples = [generate_sample(args.seed, i, cfg) for i in range(args.count)]
+        title = f"EDaGe-PP samples, seed {args.seed}, clearance {args.clearance:g}"
+    else:
+        samples = _load_samples(args.dir, args.count)
+        title = f"{args.dir} (first {len(samples)})"
+    samples_figure(samples, args.out, title)
+    print(f"wrote {args.out}")
+    return 0
+
+
+def _load_samples(root: Path, count: int):
+    import numpy as np
+
+    from ppnet.dataset import load_sample_arrays, read_records
+    from ppnet.edage import Sample
+    from ppnet.problem import problem_from_dict
+
+    out = []
+    for rec in read_records(root)[:count]:
+        img, space, wp = load_sample_arrays(root, rec)
+        p = problem_from_dict(rec, base_dir=root)
+        out.append(Sample(rec["id"], p, img, space, wp, np.asarray(rec["path"])))
+    return out

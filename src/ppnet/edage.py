@@ -1,0 +1,344 @@
+"""EDaGe-PP: the paper's data generator (Alg. 1-4), pure and seeded.
+
+``generate_sample(seed, index, cfg)`` returns one training sample: a circle world in which
+a generated path is a near-optimal solution, rendered as
+
+* ``image``     I_Prob, (N, N, 3) uint8 RGB: white free, black obstacles, red start/goal squares;
+* ``space``     I_S, (N, N) bool: pixels whose centre is within ``clearance`` of the path
+                (the exact tube of half-width c with round caps, Alg. 2);
+* ``waypoints`` I_P, (N, N) bool: the path as an 8-connected 1-px line without gaps;
+
+and a :class:`~ppnet.problem.Problem` whose ``extra`` holds ``path`` and ``cost``.
+
+Steps (paper Section III):
+
+1. GeneratePath: ``n_segments`` polynomials of order ``order`` in their own frames, each
+   fitted (least squares) to random points under the constraints y(0) = 0, y'(0) = 0 and
+   y''(0) = curvature at the end of the previous segment, then rotated onto the previous
+   end tangent: the path has continuous tangent *and* curvature. Waypoints at equal arc
+   length ``waypoint_step``. Paths whose heading range exceeds ``max_heading_range`` are
+   redrawn (no loops, no self-approach of the tube).
+2. CalcuSpace: the tube of half-width c around the waypoint polyline.
+3. SetObstacles: convex hull of the waypoints; each hull edge that skips waypoints bounds a
+   pocket (the path leaves the hull there). Along the pocket normal, starting at its deepest
+   path point, circles are chained until their diameters add up to twice the pocket's
+   width; a circle that would touch the tube is shrunk to fit or dropped.
+4. RandomStateSpace: random rotation; the translation is drawn inside the range for which
+   the tube's bounding box fits the world (retry other rotations, then redraw the path);
+   up to ``max_random_circles`` random circles, kept only when they leave the tube free.
+   I_Prob is the obstacle map with the tube forced free (the paper's I_Prob ⊙ I_S).
+
+Beyond the paper (``tighten=True``, default): the label is pulled taut against the final
+obstacles (greedy shortcutting of the waypoint polyline with exact clearance checks), and
+the space/waypoint masks are drawn around the tightened path. This removes the slack that
+the pocket obstacles leave (see docs/generator.md for the measured effect on label cost
+over the exact optimum). Every stored path is valid under the exact checker.
+
+All randomness comes from ``numpy.random.default_rng([seed, index])`` and the arithmetic
+avoids LAPACK (closed-form 2 x 2 solves), so sample i of seed s is the same bytes on any
+machine and for any worker count.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, field
+
+import numpy as np
+
+from ppnet.problem import Problem
+from ppnet.render import circles_grid, problem_image, tube_mask, waypoint_mask
+from ppnet.validity import point_segment_distance
+
+GENERATOR_VERSION = "edage-pp/1"
+
+
+@dataclass
+class EdageConfig:
+    clearance: float = 1.0  # required clearance c (tube half-width), world units
+    world_size: float = 50.0  # side S of the world [0, S]^2
+    image_size: int = 224  # N: images are N x N pixels covering the world
+    n_segments: int = 10  # l: polynomial segments per path
+    order: int = 4  # r: polynomial order of each segment (>= 3)
+    segment_length: tuple[float, float] = (1.0, 5.0)  # x-extent of a segment in its frame
+    amplitude: float = 0.2  # random fit points: |y| <= amplitude * segment x-extent
+    fit_points: int = 6  # random points each segment is fitted to
+    waypoint_step: float = 0.25  # arc length between stored waypoints (world units)
+    max_heading_range: float = 0.9 * np.pi  # redraw paths that turn more than this
+    max_curvature: float = 0.4  # segments ending with |curvature| above this are redrawn
+    max_segment_turn: float = np.pi / 4  # segments turning more than this are redrawn
+    pocket_min_gap: float = 1.0  # hull edges longer than this that skip waypoints are pockets
+    max_obstacle_radius: float = 6.0  # cap on pocket circle radii
+    min_obstacle_radius: float = 0.3  # pocket circles shrunk below this are dropped
+    pocket_attempts: int = 30  # tries per pocket before giving up on its fill
+    max_random_circles: int = 50  # random circles drawn per problem (0..this)
+    random_radius: tuple[float, float] = (0.2, 5.0)  # radius range of random circles
+    placement_retries: int = 50  # rotations tried before the path is redrawn
+    marker: int = 7  # side of the red start/goal squares, pixels
+    tighten: bool = True  # pull the label taut against the final obstacles
+    max_restarts: int = 100  # path redraws before giving up (a bug if ever reached)
+
+    def __post_init__(self):
+        if not (self.clearance > 0 and np.isfinite(self.clearance)):
+            raise ValueError(f"clearance must be a positive number, got {self.clearance}")
+        if not (self.world_size > 0 and np.isfinite(self.world_size)):
+            raise ValueError(f"world_size must be a positive number, got {self.world_size}")
+        if int(self.image_size) < 16:
+            raise ValueError(f"image_size must be >= 16, got {self.image_size}")
+        if self.order < 3:
+            raise ValueError(f"order must be >= 3, got {self.order}")
+        if self.n_segments < 1:
+            raise ValueError(f"n_segments must be >= 1, got {self.n_segments}")
+        self.segment_length = tuple(float(v) for v in self.segment_length)
+        self.random_radius = tuple(float(v) for v in self.random_radius)
+        self.image_size = int(self.image_size)
+
+    def to_dict(self) -> dict:
+        return {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "EdageConfig":
+        known = set(cls.__dataclass_fields__)
+        unknown = set(d) - known
+        if unknown:
+            raise ValueError(f"unknown generator settings {sorted(unknown)}; valid: {sorted(known)}")
+        return cls(**d)
+
+
+@dataclass
+class Sample:
+    index: int
+    problem: Problem  # circle world; extra = {"path": ..., "cost": ...}
+    image: np.ndarray  # (N, N, 3) uint8 RGB, I_Prob
+    space: np.ndarray  # (N, N) bool, I_S
+    waypoints: np.ndarray  # (N, N) bool, I_P
+    path: np.ndarray  # (k, 2) float64 xy, the label path
+    stats: dict = field(default_factory=dict)  # generation diagnostics
+
+
+# ---------------------------------------------------------------- 1. GeneratePath
+
+def _segment_coeffs(rng, cfg: EdageConfig, kappa0: float):
+    """Coefficients of one polynomial y(x) = kappa0/2 x^2 + w3 x^3 + w4 x^4 on [0, L] with
+    y(0) = 0, y'(0) = 0, y''(0) = kappa0, least-squares fitted to random points (a 2 x 2
+    normal-equation solve in closed form: no LAPACK, so bytes are machine-independent).
+    Returns (L, w3, w4, end slope, end curvature)."""
+    L = float(rng.uniform(*cfg.segment_length))
+    xs = rng.uniform(0.15 * L, L, cfg.fit_points)
+    ys = rng.uniform(-cfg.amplitude * L, cfg.amplitude * L, cfg.fit_points)
+    t = ys - 0.5 * kappa0 * xs**2
+    a3 = xs**3
+    a4 = a3 * xs
+    s33, s34, s44 = float(a3 @ a3), float(a3 @ a4), float(a4 @ a4)
+    b3, b4 = float(a3 @ t), float(a4 @ t)
+    det = s33 * s44 - s34 * s34
+    if cfg.order == 3 or abs(det) < 1e-12 * s33 * s44:
+        w3, w4 = b3 / s33, 0.0
+    else:
+        w3 = (b3 * s44 - b4 * s34) / det
+        w4 = (s33 * b4 - s34 * b3) / det
+    d1 = kappa0 * L + 3 * w3 * L**2 + 4 * w4 * L**3
+    d2 = kappa0 + 6 * w3 * L + 12 * w4 * L**2
+    return L, w3, w4, d1, d2 / (1.0 + d1 * d1) ** 1.5
+
+
+def _segment(rng, cfg: EdageConfig, kappa0: float) -> tuple[np.ndarray, float, float]:
+    """One accepted segment: dense points (64, 2) in its frame, end heading, end curvature.
+    Segments that curl (end curvature or turn above the limits) are redrawn."""
+    for _ in range(50):
+        L, w3, w4, d1, kappa_end = _segment_coeffs(rng, cfg, kappa0)
+        turn = np.arctan(d1)
+        if abs(kappa_end) <= cfg.max_curvature and abs(turn) <= cfg.max_segment_turn:
+            break
+    x = np.linspace(0.0, L, 64)
+    y = (0.5 * kappa0 + (w3 + w4 * x) * x) * x * x
+    return np.stack([x, y], axis=1), float(turn), float(kappa_end)
+
+
+def _rotate(P: np.ndarray, a: float) -> np.ndarray:
+    c, s = np.cos(a), np.sin(a)
+    return P @ np.array([[c, s], [-s, c]])  # rows rotated by +a
+
+
+def _resample(P: np.ndarray, step: float) -> np.ndarray:
+    """Points at equal arc length ``step`` along a polyline (ends kept)."""
+    seg = np.hypot(*np.diff(P, axis=0).T)
+    s = np.concatenate([[0.0], np.cumsum(seg)])
+    n = max(int(np.ceil(s[-1] / step)), 1)
+    q = np.linspace(0.0, s[-1], n + 1)
+    return np.stack([np.interp(q, s, P[:, 0]), np.interp(q, s, P[:, 1])], axis=1)
+
+
+def generate_path(rng, cfg: EdageConfig) -> np.ndarray:
+    """Waypoints (k, 2) of a C2 chain of polynomial segments, in a local frame."""
+    kappa = rng.uniform(-0.1, 0.1)
+    pts = [np.zeros((1, 2))]
+    end = np.zeros(2)
+    heading = 0.0
+    for _ in range(cfg.n_segments):
+        seg, turn, kappa_end = _segment(rng, cfg, kappa)
+        world = _rotate(seg, heading) + end
+        pts.append(world[1:])
+        heading += turn
+        end = world[-1]
+        kappa = kappa_end
+    return _resample(np.vstack(pts), cfg.waypoint_step)
+
+
+def heading_range(P: np.ndarray) -> float:
+    d = np.diff(P, axis=0)
+    th = np.unwrap(np.arctan2(d[:, 1], d[:, 0]))
+    return float(th.max() - th.min())
+
+
+# ---------------------------------------------------------------- 3. SetObstacles
+
+def _polyline_distance(P: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Distance from each point (k, 2) to the polyline P."""
+    return point_segment_distance(pts, P[:-1], P[1:]).min(axis=0)
+
+
+def _hull_indices(P: np.ndarray) -> np.ndarray:
+    """Indices of the convex hull vertices of P, counter-clockwise (Qhull, deterministic)."""
+    from scipy.spatial import ConvexHull
+
+    return ConvexHull(P).vertices
+
+
+def pockets(P: np.ndarray, cfg: EdageConfig) -> list[tuple[int, int]]:
+    """Waypoint index pairs (u, v), u < v, of hull edges that skip waypoints (the pockets)."""
+    H = _hull_indices(P)
+    out = []
+    for f in range(len(H)):
+        u, v = int(H[f]), int(H[(f + 1) % len(H)])
+        u, v = min(u, v), max(u, v)
+        if v - u > 1 and np.hypot(*(P[u] - P[v])) > cfg.pocket_min_gap:
+            out.append((u, v))
+    return out
+
+
+def set_obstacles(rng, P: np.ndarray, cfg: EdageConfig) -> np.ndarray:
+    """Pocket circles (n, 3) that make P locally shortest (Alg. 3)."""
+    c = cfg.clearance
+    circles: list[tuple[float, float, float]] = []
+    for u, v in pockets(P, cfg):
+        a, b = P[u], P[v]
+        z = (b - a) / np.hypot(*(b - a))  # chord direction
+        n = np.array([z[1], -z[0]])
+        sub = P[u:v + 1]
+        depth = (sub - a) @ n
+        if np.abs(depth).max() < 1e-9:
+            continue
+        k = int(np.argmax(np.abs(depth)))
+        if depth[k] < 0:
+            n = -n  # n points from the chord into the pocket, towards the path
+        w = float(np.abs(depth[k]))
+        deep = sub[k]
+        total = 0.0
+        prev = None
+        for _ in range(cfg.pocket_attempts):
+            if total >= 2 * w:
+                break
+            r = rng.uniform(0.0, 1.0) * min(2 * w, cfg.max_obstacle_radius)
+            r = max(r, cfg.min_obstacle_radius)
+            ez = rng.uniform(-1.0, 1.0)
+            if prev is None:
+                centre = deep - (c + r) * n + ez * r * z * 0.5
+            else:
+                en = rng.uniform(0.5, 1.0)
+                centre = prev[:2] - en * (r + prev[2]) * n + ez * r * z * 0.5
+            dist = float(_polyline_distance(P, centre[None])[0])
+            if dist - c < r:  # would touch the tube: shrink to fit
+                r = dist - c - 1e-6
+                if r < cfg.min_obstacle_radius:
+                    continue
+            prev = np.array([centre[0], centre[1], r])
+            circles.append((centre[0], centre[1], r))
+            total += 2 * r
+    return np.array(circles, dtype=np.float64).reshape(-1, 3)
+
+
+# ---------------------------------------------------------------- 4. RandomStateSpace
+
+def place(rng, P: np.ndarray, O: np.ndarray, cfg: EdageConfig):
+    """Random rotation + translation putting the tube inside the world, or None."""
+    S, c = cfg.world_size, cfg.clearance
+    for _ in range(cfg.placement_retries):
+        ang = rng.uniform(0.0, 2 * np.pi)
+        Q = _rotate(P, ang)
+        lo, hi = Q.min(axis=0) - c, Q.max(axis=0) + c
+        span = hi - lo
+        if np.any(span >= S):
+            continue
+        t = rng.uniform(-lo, S - hi)  # tube bounding box inside [0, S]^2
+        OQ = O.copy()
+        if len(O):
+            OQ[:, :2] = _rotate(O[:, :2], ang) + t
+        return Q + t, OQ
+    return None
+
+
+def random_circles(rng, P: np.ndarray, cfg: EdageConfig) -> np.ndarray:
+    k = int(rng.integers(0, cfg.max_random_circles + 1))
+    xy = rng.uniform(0.0, cfg.world_size, (k, 2))
+    r = rng.uniform(*cfg.random_radius, k)
+    if k == 0:
+        return np.zeros((0, 3))
+    keep = _polyline_distance(P, xy) - r >= cfg.clearance + 1e-6
+    return np.column_stack([xy, r])[keep]
+
+
+def tighten_path(P: np.ndarray, circles: np.ndarray, clearance: float) -> np.ndarray:
+    """Greedy shortcut of a valid polyline: from each kept vertex jump to the farthest vertex
+    reachable by a straight segment keeping ``clearance`` (exact, with a small margin)."""
+    if len(circles) == 0:
+        return P[[0, -1]].copy()
+    keep = [0]
+    i = 0
+    n = len(P)
+    while i < n - 1:
+        js = np.arange(i + 1, n)
+        a = np.repeat(P[i:i + 1], len(js), axis=0)
+        d = point_segment_distance(circles[:, :2], a, P[js]) - circles[None, :, 2]
+        ok = d.min(axis=1) >= clearance + 1e-6
+        ok[0] = True  # the original edge is valid by construction
+        j = int(js[np.nonzero(ok)[0].max()])
+        keep.append(j)
+        i = j
+    return P[keep].copy()
+
+
+# ---------------------------------------------------------------- Alg. 1
+
+def generate_sample(seed: int, index: int, cfg: EdageConfig | None = None) -> Sample:
+    """Sample ``index`` of dataset ``seed``: pure function of (seed, index, cfg)."""
+    cfg = cfg or EdageConfig()
+    rng = np.random.default_rng([int(seed), int(index)])
+    S, c, N = cfg.world_size, cfg.clearance, cfg.image_size
+    for restart in range(cfg.max_restarts):
+        P = generate_path(rng, cfg)
+        if heading_range(P) > cfg.max_heading_range:
+            continue
+        O = set_obstacles(rng, P, cfg)
+        placed = place(rng, P, O, cfg)
+        if placed is None:
+            continue
+        P, O = placed
+        R = random_circles(rng, P, cfg)
+        circles = np.vstack([O, R])
+        n_pocket = len(O)
+        path = tighten_path(P, circles, c) if cfg.tighten else P
+        break
+    else:  # pragma: no cover - would mean impossible settings
+        raise RuntimeError(f"EDaGe-PP: no sample after {cfg.max_restarts} restarts ({cfg})")
+    grid = circles_grid(circles, S, N)
+    space = tube_mask(path, c, S, N)
+    image = problem_image(grid & ~space, path[0], path[-1], S, cfg.marker)
+    wp = waypoint_mask(path, S, N)
+    cost = float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
+    problem = Problem(
+        id=int(index), world_size=S, start=(float(path[0, 0]), float(path[0, 1])),
+        goal=(float(path[-1, 0]), float(path[-1, 1])), clearance=c, circles=circles,
+        extra={"path": path.tolist(), "cost": cost})
+    stats = {"restarts": restart, "pocket_circles": n_pocket, "random_circles": len(R),
+             "smooth_cost": float(np.sum(np.hypot(*np.diff(P, axis=0).T)))}
+    return Sample(int(index), problem, image, space, wp, path, stats)
