@@ -1,0 +1,161 @@
+"""Attention over a 2D token grid: one module, four patterns, one place for fast kernels.
+
+The four encoders of the paper's Table I differ only in *which* tokens a query may attend to:
+
+- ``global``: every token (ViT).
+- ``window``: non-overlapping w x w windows, optionally shifted by s with Swin's region mask
+  (tokens that wrapped around the border do not attend to each other).
+- ``neighborhood``: the k x k neighbourhood of NAT with NATTEN's clamped borders: near an edge
+  the window slides inwards so that every query sees exactly k x k keys.
+- ``dilated``: the same with dilation d (DiNAT): keys on the query's residue lattice
+  (i mod d), the window clamped within that lattice.
+
+All four are a boolean mask for ``F.scaled_dot_product_attention``; every pattern is separable
+(mask2d[(i, j), (i', j')] = row[i, i'] & col[j, j']), so only the two 1D masks are computed.
+The mask backend trains on CPU; where NATTEN is installed and the tensors are on CUDA, the
+neighbourhood patterns use ``natten.functional.na2d`` instead (``backend="auto"``). That is the
+only import of a third-party attention kernel in ppnet.
+"""
+
+from __future__ import annotations
+
+import functools
+
+import torch
+import torch.nn as nn
+import torch.nn.functional as F
+
+PATTERNS = ("global", "window", "neighborhood", "dilated")
+
+
+# ----------------------------------------------------------------------------- 1D masks
+
+
+def neighborhood_1d(n: int, kernel: int, dilation: int = 1) -> torch.Tensor:
+    """(n, n) bool: key j is in query i's clamped (dilated) neighbourhood, NATTEN semantics."""
+    if kernel * dilation > n:
+        raise ValueError(f"neighbourhood too large: {kernel=} x {dilation=} for a length of {n}")
+    i = torch.arange(n)
+    r = i % dilation  # residue lattice of each index
+    g = i // dilation  # position within the lattice
+    size = (n - r + dilation - 1) // dilation  # lattice length for each residue
+    start = torch.clamp(g - kernel // 2, min=0)
+    start = torch.minimum(start, size - kernel)  # slide inwards at the far border
+    gj, rj = g[None, :], r[None, :]
+    return (rj == r[:, None]) & (gj >= start[:, None]) & (gj < start[:, None] + kernel)
+
+
+def window_1d(n: int, window: int, shift: int = 0) -> torch.Tensor:
+    """(n, n) bool: same (shifted) window and same Swin region; shift 0 = plain windows."""
+    i = torch.arange(n)
+    p = (i - shift) % n  # position after Swin's cyclic roll by -shift
+    win = p // window
+    if shift:
+        region = (p >= n - window).long() + (p >= n - shift).long()  # Swin's three slices
+    else:
+        region = torch.zeros_like(p)
+    return (win[:, None] == win[None, :]) & (region[:, None] == region[None, :])
+
+
+@functools.lru_cache(maxsize=64)
+def _mask_cpu(pattern: str, H: int, W: int, kernel: int, dilation: int, window: int, shift: int):
+    if pattern == "global":
+        return None
+    if pattern == "window":
+        wh, ww = min(window, H), min(window, W)
+        sh = shift if H > window else 0  # Swin: no shift when the map fits one window
+        sw = shift if W > window else 0
+        mh, mw = window_1d(H, wh, sh), window_1d(W, ww, sw)
+    elif pattern in ("neighborhood", "dilated"):
+        d = dilation if pattern == "dilated" else 1
+        dh, dw = fit_dilation(H, kernel, d), fit_dilation(W, kernel, d)
+        mh = neighborhood_1d(H, min(kernel, H), dh)
+        mw = neighborhood_1d(W, min(kernel, W), dw)
+    else:
+        raise ValueError(f"unknown attention pattern {pattern!r}; valid: {', '.join(PATTERNS)}")
+    return (mh[:, None, :, None] & mw[None, :, None, :]).reshape(H * W, H * W)  # (HW, HW)
+
+
+def fit_dilation(n: int, kernel: int, dilation: int) -> int:
+    """Largest dilation <= ``dilation`` with kernel * dilation <= n (DiNAT's rule on small maps)."""
+    return max(1, min(dilation, n // max(kernel, 1)))
+
+
+def attention_mask(pattern: str, H: int, W: int, kernel: int = 7, dilation: int = 1,
+                   window: int = 7, shift: int = 0, device=None) -> torch.Tensor | None:
+    """(H*W, H*W) bool mask (True = may attend) for ``pattern`` on an H x W grid; None = global."""
+    m = _mask_cpu(pattern, H, W, kernel, dilation, window, shift)
+    return None if m is None else m.to(device)
+
+
+# ----------------------------------------------------------------------------- fast kernel
+
+
+def _natten_na2d():
+    try:
+        from natten.functional import na2d  # optional, CUDA only
+    except Exception:  # not installed, or built without a usable backend
+        return None
+    return na2d
+
+
+# ----------------------------------------------------------------------------- the module
+
+
+class Attention2d(nn.Module):
+    """Multi-head self-attention over (B, H, W, C) with one of :data:`PATTERNS`.
+
+    ``backend``: "auto" (NATTEN for neighbourhood patterns on CUDA when installed, else masked
+    SDPA), "sdpa" (always the mask), "natten" (require it).
+    """
+
+    def __init__(self, dim: int, num_heads: int, pattern: str = "neighborhood", kernel: int = 7,
+                 dilation: int = 1, window: int = 7, shift: int = 0, qkv_bias: bool = True,
+                 attn_drop: float = 0.0, proj_drop: float = 0.0, backend: str = "auto"):
+        super().__init__()
+        if dim % num_heads:
+            raise ValueError(f"dim must be divisible by num_heads, got {dim=}, {num_heads=}")
+        if pattern not in PATTERNS:
+            raise ValueError(f"unknown attention pattern {pattern!r}; valid: {', '.join(PATTERNS)}")
+        if backend not in ("auto", "sdpa", "natten"):
+            raise ValueError(f"unknown attention backend {backend!r}; valid: auto, sdpa, natten")
+        self.dim, self.num_heads, self.pattern = dim, num_heads, pattern
+        self.kernel, self.dilation, self.window, self.shift = kernel, dilation, window, shift
+        self.backend = backend
+        self.attn_drop = attn_drop
+        self.qkv = nn.Linear(dim, 3 * dim, bias=qkv_bias)
+        self.proj = nn.Linear(dim, dim)
+        self.proj_drop = nn.Dropout(proj_drop)
+
+    def _use_natten(self, x) -> bool:
+        if self.pattern not in ("neighborhood", "dilated") or self.backend == "sdpa":
+            return False
+        if self.backend == "natten":
+            if _natten_na2d() is None:
+                raise RuntimeError("backend='natten' but natten.functional.na2d is not importable")
+            return True
+        return x.is_cuda and _natten_na2d() is not None and not torch.onnx.is_in_onnx_export()
+
+    def forward(self, x):
+        B, H, W, C = x.shape
+        nh, hs = self.num_heads, C // self.num_heads
+        qkv = self.qkv(x).reshape(B, H, W, 3, nh, hs)  # (B, H, W, 3, nh, hs)
+        drop = self.attn_drop if self.training else 0.0
+        if self._use_natten(x):
+            d = self.dilation if self.pattern == "dilated" else 1
+            k = (min(self.kernel, H), min(self.kernel, W))
+            dil = (fit_dilation(H, k[0], d), fit_dilation(W, k[1], d))
+            q, kk, v = qkv.unbind(3)  # each (B, H, W, nh, hs)
+            y = _natten_na2d()(q, kk, v, kernel_size=k, dilation=dil)  # (B, H, W, nh, hs)
+            y = y.reshape(B, H, W, C)
+        else:
+            q, kk, v = qkv.reshape(B, H * W, 3, nh, hs).permute(2, 0, 3, 1, 4)  # each (B, nh, HW, hs)
+            mask = attention_mask(self.pattern, H, W, self.kernel, self.dilation, self.window,
+                                  self.shift, device=x.device)
+            y = F.scaled_dot_product_attention(q, kk, v, attn_mask=mask, dropout_p=drop)  # (B, nh, HW, hs)
+            y = y.transpose(1, 2).reshape(B, H, W, C)
+        return self.proj_drop(self.proj(y))
+
+    def extra_repr(self) -> str:
+        return (f"dim={self.dim}, heads={self.num_heads}, pattern={self.pattern}, kernel={self.kernel}, "
+                f"dilation={self.dilation}, window={self.window}, shift={self.shift}")

@@ -1,0 +1,93 @@
+"""SpaceSegNet: every encoder x decoder forwards, backpropagates and learns a tiny batch."""
+
+from dataclasses import replace
+
+import pytest
+import torch
+
+from ppnet.nn.encoders import EncoderConfig, build_encoder
+from ppnet.nn.segnet import PRESETS, SegConfig, SpaceSegNet, get_preset
+
+KINDS = ["nat", "dinat", "swin", "global", "conv", "vit"]
+
+
+def tiny(kind: str, decoder: str) -> SegConfig:
+    if kind == "vit":
+        enc = EncoderConfig("vit", 32, (4,), (2,), 2.0, drop_path=0.0, patch=8)
+    else:
+        enc = EncoderConfig(kind, 16, (1, 2, 1, 1), (1, 2, 2, 4), 2.0, kernel=3, dilations=(2, 1, 1, 1),
+                            window=4, drop_path=0.0)
+    return SegConfig(enc, decoder, 16, aux_channels=16, image_size=64)
+
+
+@pytest.mark.parametrize("decoder", ["uper", "pup"])
+@pytest.mark.parametrize("kind", KINDS)
+def test_forward_backward_learns(kind, decoder):
+    torch.manual_seed(0)
+    m = SpaceSegNet(tiny(kind, decoder))
+    x = torch.rand(2, 3, 64, 64)
+    y = (torch.rand(2, 64, 64) > 0.7).long()
+    logits, loss = m(x, y)
+    assert logits.shape == (2, 2, 64, 64)
+    assert torch.isfinite(logits).all() and torch.isfinite(loss)
+    opt = torch.optim.AdamW(m.parameters(), lr=3e-3)
+    first = None
+    for _ in range(8):
+        _, loss = m(x, y)
+        opt.zero_grad()
+        loss.backward()
+        assert all(torch.isfinite(p.grad).all() for p in m.parameters() if p.grad is not None)
+        opt.step()
+        first = first if first is not None else loss.item()
+    m.eval()
+    _, final = m(x, y)
+    assert final.item() < first, (kind, decoder, first, final.item())
+
+
+@pytest.mark.parametrize("kind", ["nat", "swin", "conv", "vit"])
+def test_feature_info_matches_features(kind):
+    cfg = tiny(kind, "uper").encoder
+    enc = build_encoder(cfg, 64)
+    feats = enc(torch.rand(1, 3, 64, 64))
+    assert len(feats) == len(enc.feature_info) == 4
+    for f, info in zip(feats, enc.feature_info):
+        assert f.shape[1] == info["channels"]
+        assert f.shape[-1] == 64 // info["reduction"]
+
+
+def test_other_input_sizes():
+    m = SpaceSegNet(PRESETS["nat-micro"]).eval()
+    for n in (64, 96):
+        assert m(torch.rand(1, 3, n, n))[0].shape == (1, 2, n, n)
+
+
+def test_preset_sizes_match_paper_tables():
+    # constructing is cheap enough (~1 s); counts are the paper's Table I/II within 2 %
+    expect = {"paper": 91.2, "nat-b-uper512": 123.2, "nat-b-pup512": 104.1, "vit-b-pup512": 98.2}
+    for name, m_params in expect.items():
+        n = sum(p.numel() for p in SpaceSegNet(PRESETS[name]).parameters()) / 1e6
+        assert abs(n - m_params) / m_params < 0.02, (name, n)
+    for name in ("nat-mini", "conv-mini"):
+        n = sum(p.numel() for p in SpaceSegNet(PRESETS[name]).parameters()) / 1e6
+        assert 1.0 < n < 3.5, (name, n)
+
+
+def test_unknown_preset_lists_valid_names():
+    with pytest.raises(ValueError, match="nat-mini"):
+        get_preset("nat-huge")
+
+
+def test_config_roundtrip_and_unknown_keys():
+    c = PRESETS["nat-mini"]
+    assert SegConfig.from_dict(c.to_dict()) == c
+    with pytest.raises(ValueError, match="bogus"):
+        SegConfig.from_dict({**c.to_dict(), "bogus": 1})
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("name", ["paper", "swin-b-pup512", "dinat-b-pup512", "vit-b-pup512"])
+def test_base_presets_forward_224(name):
+    m = SpaceSegNet(PRESETS[name]).eval()
+    with torch.no_grad():
+        out, _ = m(torch.rand(1, 3, 224, 224))
+    assert out.shape == (1, 2, 224, 224) and torch.isfinite(out).all()
