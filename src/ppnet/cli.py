@@ -15,7 +15,8 @@ import sys
 COMMAND_MODULES = (
     "ppnet.commands.data",  # generate, merge, verify, show
     "ppnet.commands.referee",  # plan, bench
-    "ppnet.commands.nets",  # train, export, info, demo
+    "ppnet.commands.nets",  # train, export, model-info
+    "ppnet.commands.demo",  # demo
 )
 
 

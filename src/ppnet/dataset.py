@@ -66,13 +66,19 @@ def sample_record(s: Sample) -> dict:
     return d
 
 
-def write_sample(root: str | os.PathLike, s: Sample) -> dict:
-    """Write the three PNGs of a sample (atomically) and return its record."""
+def write_sample(root: str | os.PathLike, s: Sample, atomic: bool = True) -> dict:
+    """Write the three PNGs of a sample and return its record. ``atomic=False`` writes in
+    place: for chunked generation, where the chunk record written last (atomically) is
+    what marks the images complete."""
     root = Path(root)
     files = sample_files(s.index)
-    atomic_write_bytes(root / files["problem"], problem_png(s.image))
-    atomic_write_bytes(root / files["space"], png_bytes(s.space))
-    atomic_write_bytes(root / files["waypoints"], png_bytes(s.waypoints))
+    data = {"problem": problem_png(s.image), "space": png_bytes(s.space), "waypoints": png_bytes(s.waypoints)}
+    for k, b in data.items():
+        if atomic:
+            atomic_write_bytes(root / files[k], b)
+        else:
+            with open(root / files[k], "wb") as f:
+                f.write(b)
     return sample_record(s)
 
 
@@ -110,9 +116,11 @@ def _run_chunk(args) -> int:
     out, cfg_dict, seed, a, b = args
     cfg = EdageConfig.from_dict(cfg_dict)
     lines = []
+    for d in {sample_files(i)["problem"].rsplit("/", 1)[0] for i in range(a, b)}:
+        (Path(out) / d).mkdir(parents=True, exist_ok=True)
     for i in range(a, b):
         s = generate_sample(seed, i, cfg)
-        lines.append(dumps_record(write_sample(out, s)) + "\n")
+        lines.append(dumps_record(write_sample(out, s, atomic=False)) + "\n")
     atomic_write_text(_chunk_path(Path(out), a), "".join(lines))
     return b - a
 

@@ -69,6 +69,7 @@ class EdageConfig:
     pocket_min_gap: float = 1.0  # hull edges longer than this that skip waypoints are pockets
     max_obstacle_radius: float = 6.0  # cap on pocket circle radii
     min_obstacle_radius: float = 0.3  # pocket circles shrunk below this are dropped
+    pocket_margin: float = 0.05  # gap between pocket circles and the tube (slack for tightening)
     pocket_attempts: int = 30  # tries per pocket before giving up on its fill
     max_random_circles: int = 50  # random circles drawn per problem (0..this)
     random_radius: tuple[float, float] = (0.2, 5.0)  # radius range of random circles
@@ -117,25 +118,27 @@ class Sample:
 
 # ---------------------------------------------------------------- 1. GeneratePath
 
-def _segment_coeffs(rng, cfg: EdageConfig, kappa0: float):
-    """Coefficients of one polynomial y(x) = kappa0/2 x^2 + w3 x^3 + w4 x^4 on [0, L] with
-    y(0) = 0, y'(0) = 0, y''(0) = kappa0, least-squares fitted to random points (a 2 x 2
-    normal-equation solve in closed form: no LAPACK, so bytes are machine-independent).
-    Returns (L, w3, w4, end slope, end curvature)."""
-    L = float(rng.uniform(*cfg.segment_length))
-    xs = rng.uniform(0.15 * L, L, cfg.fit_points)
-    ys = rng.uniform(-cfg.amplitude * L, cfg.amplitude * L, cfg.fit_points)
+def _segment_coeffs(rng, cfg: EdageConfig, kappa0: float, k: int):
+    """k candidate polynomials y(x) = kappa0/2 x^2 + w3 x^3 + w4 x^4 on [0, L] with
+    y(0) = 0, y'(0) = 0, y''(0) = kappa0, each least-squares fitted to random points (2 x 2
+    normal equations solved in closed form: no LAPACK, so bytes are machine-independent).
+    Returns arrays L, w3, w4, end slope, end curvature, each (k,)."""
+    L = rng.uniform(*cfg.segment_length, k)[:, None]  # (k, 1)
+    xs = L * rng.uniform(0.15, 1.0, (k, cfg.fit_points))  # (k, m)
+    ys = L * rng.uniform(-cfg.amplitude, cfg.amplitude, (k, cfg.fit_points))
     t = ys - 0.5 * kappa0 * xs**2
     a3 = xs**3
     a4 = a3 * xs
-    s33, s34, s44 = float(a3 @ a3), float(a3 @ a4), float(a4 @ a4)
-    b3, b4 = float(a3 @ t), float(a4 @ t)
+    s33, s34, s44 = (a3 * a3).sum(1), (a3 * a4).sum(1), (a4 * a4).sum(1)
+    b3, b4 = (a3 * t).sum(1), (a4 * t).sum(1)
     det = s33 * s44 - s34 * s34
-    if cfg.order == 3 or abs(det) < 1e-12 * s33 * s44:
-        w3, w4 = b3 / s33, 0.0
+    if cfg.order == 3:
+        w3, w4 = b3 / s33, np.zeros(k)
     else:
+        det = np.where(np.abs(det) > 1e-12 * s33 * s44, det, np.inf)
         w3 = (b3 * s44 - b4 * s34) / det
         w4 = (s33 * b4 - s34 * b3) / det
+    L = L[:, 0]
     d1 = kappa0 * L + 3 * w3 * L**2 + 4 * w4 * L**3
     d2 = kappa0 + 6 * w3 * L + 12 * w4 * L**2
     return L, w3, w4, d1, d2 / (1.0 + d1 * d1) ** 1.5
@@ -143,15 +146,17 @@ def _segment_coeffs(rng, cfg: EdageConfig, kappa0: float):
 
 def _segment(rng, cfg: EdageConfig, kappa0: float) -> tuple[np.ndarray, float, float]:
     """One accepted segment: dense points (64, 2) in its frame, end heading, end curvature.
-    Segments that curl (end curvature or turn above the limits) are redrawn."""
-    for _ in range(50):
-        L, w3, w4, d1, kappa_end = _segment_coeffs(rng, cfg, kappa0)
+    Candidates that curl (end curvature or turn above the limits) are skipped."""
+    for _ in range(10):
+        L, w3, w4, d1, kap = _segment_coeffs(rng, cfg, kappa0, 16)
         turn = np.arctan(d1)
-        if abs(kappa_end) <= cfg.max_curvature and abs(turn) <= cfg.max_segment_turn:
+        ok = np.nonzero((np.abs(kap) <= cfg.max_curvature) & (np.abs(turn) <= cfg.max_segment_turn))[0]
+        if len(ok):
             break
-    x = np.linspace(0.0, L, 64)
-    y = (0.5 * kappa0 + (w3 + w4 * x) * x) * x * x
-    return np.stack([x, y], axis=1), float(turn), float(kappa_end)
+    i = int(ok[0]) if len(ok) else int(np.argmin(np.abs(kap)))
+    x = np.linspace(0.0, L[i], 64)
+    y = (0.5 * kappa0 + (w3[i] + w4[i] * x) * x) * x * x
+    return np.stack([x, y], axis=1), float(turn[i]), float(kap[i])
 
 
 def _rotate(P: np.ndarray, a: float) -> np.ndarray:
@@ -218,7 +223,7 @@ def pockets(P: np.ndarray, cfg: EdageConfig) -> list[tuple[int, int]]:
 
 def set_obstacles(rng, P: np.ndarray, cfg: EdageConfig) -> np.ndarray:
     """Pocket circles (n, 3) that make P locally shortest (Alg. 3)."""
-    c = cfg.clearance
+    c, m = cfg.clearance, cfg.pocket_margin
     circles: list[tuple[float, float, float]] = []
     for u, v in pockets(P, cfg):
         a, b = P[u], P[v]
@@ -242,13 +247,14 @@ def set_obstacles(rng, P: np.ndarray, cfg: EdageConfig) -> np.ndarray:
             r = max(r, cfg.min_obstacle_radius)
             ez = rng.uniform(-1.0, 1.0)
             if prev is None:
-                centre = deep - (c + r) * n + ez * r * z * 0.5
+                centre = deep - (c + m + r) * n + ez * r * z * 0.5
             else:
                 en = rng.uniform(0.5, 1.0)
                 centre = prev[:2] - en * (r + prev[2]) * n + ez * r * z * 0.5
-            dist = float(_polyline_distance(P, centre[None])[0])
-            if dist - c < r:  # would touch the tube: shrink to fit
-                r = dist - c - 1e-6
+            # lower bound of the distance to the polyline (waypoints are waypoint_step apart)
+            dist = float(np.sqrt(((P - centre) ** 2).sum(1).min())) - 0.5 * cfg.waypoint_step
+            if dist - c - m < r:  # would touch the tube: shrink to fit
+                r = dist - c - m
                 if r < cfg.min_obstacle_radius:
                     continue
             prev = np.array([centre[0], centre[1], r])
@@ -287,24 +293,50 @@ def random_circles(rng, P: np.ndarray, cfg: EdageConfig) -> np.ndarray:
     return np.column_stack([xy, r])[keep]
 
 
-def tighten_path(P: np.ndarray, circles: np.ndarray, clearance: float) -> np.ndarray:
-    """Greedy shortcut of a valid polyline: from each kept vertex jump to the farthest vertex
-    reachable by a straight segment keeping ``clearance`` (exact, with a small margin)."""
+def tighten_path(P: np.ndarray, circles: np.ndarray, clearance: float, stride: int = 3) -> np.ndarray:
+    """Shortest polyline through a subset of the waypoints of a valid path P (every
+    ``stride``-th waypoint and both ends are candidates; an edge i -> j, i < j, exists when
+    the straight segment keeps ``clearance`` from every circle, exactly, with a 1e-6 margin).
+    Dynamic programming over the DAG; the original edges are always valid, so the result
+    is never longer than P and stays in P's homotopy class."""
+    idx = np.unique(np.r_[np.arange(0, len(P), stride), len(P) - 1])
+    V = P[idx]
+    n = len(V)
+    # only circles reaching the path's bounding box (grown by c) can block a chord
+    lo, hi = P.min(axis=0), P.max(axis=0)
+    gap = np.maximum(np.maximum(lo - circles[:, :2], circles[:, :2] - hi), 0.0)
+    circles = circles[np.hypot(gap[:, 0], gap[:, 1]) < circles[:, 2] + clearance + 1e-6]
     if len(circles) == 0:
-        return P[[0, -1]].copy()
-    keep = [0]
-    i = 0
-    n = len(P)
-    while i < n - 1:
-        js = np.arange(i + 1, n)
-        a = np.repeat(P[i:i + 1], len(js), axis=0)
-        d = point_segment_distance(circles[:, :2], a, P[js]) - circles[None, :, 2]
-        ok = d.min(axis=1) >= clearance + 1e-6
-        ok[0] = True  # the original edge is valid by construction
-        j = int(js[np.nonzero(ok)[0].max()])
-        keep.append(j)
-        i = j
-    return P[keep].copy()
+        return V[[0, -1]].copy()
+    I, J = np.triu_indices(n, k=1)
+    ok = np.empty(len(I), dtype=bool)
+    for a in range(0, len(I), 4096):  # bounded memory
+        sl = slice(a, a + 4096)
+        d = point_segment_distance(circles[:, :2], V[I[sl]], V[J[sl]]) - circles[None, :, 2]
+        ok[sl] = d.min(axis=1) >= clearance + 1e-6
+    if stride == 1:
+        ok[J == I + 1] = True  # the edges of P itself (valid by construction)
+    length = np.hypot(*(V[J] - V[I]).T)
+    best = np.full(n, np.inf)
+    best[0] = 0.0
+    prev = np.zeros(n, dtype=np.int64)
+    # edges are sorted by i then j; relax in order of j so best[i] is final when used
+    order = np.lexsort((I, J))
+    I, J, ok, length = I[order], J[order], ok[order], length[order]
+    starts = np.searchsorted(J, np.arange(n))
+    ends = np.searchsorted(J, np.arange(n), side="right")
+    for j in range(1, n):
+        sl = slice(starts[j], ends[j])
+        cand = np.where(ok[sl], best[I[sl]] + length[sl], np.inf)
+        k = int(np.argmin(cand))
+        best[j] = cand[k]
+        prev[j] = I[sl][k]
+    if not np.isfinite(best[-1]):  # a chord of the sparse candidates cut a corner: use all waypoints
+        return tighten_path(P, circles, clearance, stride=1)
+    chain = [n - 1]
+    while chain[-1] != 0:
+        chain.append(int(prev[chain[-1]]))
+    return V[chain[::-1]].copy()
 
 
 # ---------------------------------------------------------------- Alg. 1

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import io
 import os
-import tempfile
 from pathlib import Path
 
 import numpy as np
@@ -13,9 +12,9 @@ import numpy as np
 def atomic_write_bytes(path: str | os.PathLike, data: bytes) -> None:
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    tmp = path.parent / f".{path.name}.{os.getpid()}.tmp"  # one writer per process and path
     try:
-        with os.fdopen(fd, "wb") as f:
+        with open(tmp, "wb") as f:
             f.write(data)
         os.replace(tmp, path)
     except BaseException:
@@ -35,7 +34,7 @@ def png_bytes(img: np.ndarray, compress_level: int = 1) -> bytes:
     from PIL import Image
 
     if img.dtype == bool:
-        im = Image.fromarray(img.astype(np.uint8) * 255).convert("1")
+        im = Image.frombytes("1", img.shape[::-1], np.packbits(img, axis=1).tobytes())
     else:
         im = Image.fromarray(img)
     buf = io.BytesIO()
