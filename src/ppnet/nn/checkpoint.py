@@ -1,0 +1,84 @@
+"""Self-describing model files: weights + the JSON needed to rebuild the model.
+
+A model file ``NAME.pt`` holds ``{"format", "kind", "config" (JSON string), "meta" (JSON string),
+"state_dict"}``; ``NAME.json`` beside it holds the same minus the weights, for people and
+tools. ``kind`` is "seg" (SpaceSegNet) or "gen" (WaypointGenNet). Both are written atomically.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import os
+import subprocess
+from pathlib import Path
+
+import torch
+
+from ppnet.io import atomic_write_bytes, atomic_write_text
+
+FORMAT = "ppnet-model-1"
+KINDS = ("seg", "gen")
+
+
+def git_commit() -> str:
+    try:
+        root = Path(__file__).resolve().parents[3]
+        out = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5)
+        return out.stdout.strip() if out.returncode == 0 else ""
+    except Exception:
+        return ""
+
+
+def model_kind(model) -> str:
+    from ppnet.nn.gennet import WaypointGenNet
+    from ppnet.nn.segnet import SpaceSegNet
+
+    if isinstance(model, SpaceSegNet):
+        return "seg"
+    if isinstance(model, WaypointGenNet):
+        return "gen"
+    raise ValueError(f"not a ppnet network: {type(model).__name__}")
+
+
+def build_model(kind: str, config: dict):
+    if kind == "seg":
+        from ppnet.nn.segnet import SegConfig, SpaceSegNet
+
+        return SpaceSegNet(SegConfig.from_dict(config))
+    if kind == "gen":
+        from ppnet.nn.gennet import GenConfig, WaypointGenNet
+
+        return WaypointGenNet(GenConfig.from_dict(config))
+    raise ValueError(f"unknown model kind {kind!r}; valid: {', '.join(KINDS)}")
+
+
+def torch_bytes(obj) -> bytes:
+    buf = io.BytesIO()
+    torch.save(obj, buf)
+    return buf.getvalue()
+
+
+def save_model(path: str | os.PathLike, model, meta: dict | None = None) -> None:
+    path = Path(path)
+    model = getattr(model, "module", model)  # unwrap DDP
+    head = {"format": FORMAT, "kind": model_kind(model), "config": json.dumps(model.cfg.to_dict()),
+            "meta": json.dumps(meta or {})}
+    sd = {k: v.detach().cpu() for k, v in model.state_dict().items()}
+    atomic_write_bytes(path, torch_bytes({**head, "state_dict": sd}))
+    atomic_write_text(path.with_suffix(".json"), json.dumps(
+        {"format": FORMAT, "kind": head["kind"], "config": json.loads(head["config"]), "meta": meta or {},
+         "params": sum(v.numel() for v in model.parameters())}, indent=2) + "\n")
+
+
+def load_model(path: str | os.PathLike, map_location="cpu"):
+    """(model in eval mode, meta dict) from a model file."""
+    path = Path(path)
+    if not path.is_file():
+        raise FileNotFoundError(f"no model file at {path}")
+    d = torch.load(path, map_location=map_location, weights_only=True)
+    if not isinstance(d, dict) or d.get("format") != FORMAT:
+        raise ValueError(f"{path}: not a {FORMAT} model file")
+    model = build_model(d["kind"], json.loads(d["config"]))
+    model.load_state_dict(d["state_dict"])
+    return model.eval(), json.loads(d["meta"])

@@ -1,0 +1,375 @@
+"""Training of SpaceSegNet (``task="seg"``) and WaypointGenNet (``task="gen"``).
+
+One loop for both: SGD (momentum 0.9, weight decay 0) or AdamW, poly LR decay after a linear
+warm-up, batches from :mod:`ppnet.nn.data`. Every ``ckpt_every`` iterations the run folder gets,
+atomically: ``ckpt.pt`` (model, optimiser, iteration, RNG state, configs: everything a resume
+needs) and ``model.pt`` + ``model.json`` (weights + config + meta, the file a planner loads),
+after a validation pass on held-out problems (path-space IoU and planner success). A run
+killed at any moment and started again with the same arguments continues from the last
+checkpoint and ends with the same weights as an uninterrupted run. ``log.csv`` has one row
+per logged iteration. CUDA runs use bf16 autocast; ``torchrun --nproc_per_node K`` runs DDP.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import os
+import random
+import time
+from dataclasses import asdict, dataclass, field, fields
+from pathlib import Path
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+
+from ppnet.io import atomic_write_bytes, atomic_write_text
+from ppnet.nn.checkpoint import git_commit, load_model, save_model, torch_bytes
+from ppnet.nn.data import ONLINE, VAL_SEED, DataConfig, ResumableSampler, make_dataset, validation_samples
+
+TASKS = ("seg", "gen")
+
+
+@dataclass
+class TrainConfig:
+    task: str = "seg"  # seg (SpaceSegNet) | gen (WaypointGenNet)
+    preset: str = "nat-mini"  # model preset (ppnet.nn.segnet / gennet PRESETS)
+    data: str = ONLINE  # "online" (generated in loader workers) or a dataset folder
+    out: str = "runs/seg"  # run folder: ckpt.pt, model.pt, model.json, log.csv, config.json
+    iters: int = 80_000  # total iterations (paper: 80k for SpaceSegNet)
+    batch: int = 8  # samples per iteration and rank (paper: 8)
+    optimizer: str = ""  # sgd | adamw; "" = sgd for seg (paper), adamw for gen (reference)
+    lr: float = 0.0  # peak LR; 0 = 0.08 for sgd (paper), 1e-3 for adamw
+    momentum: float = 0.9  # SGD momentum (paper)
+    weight_decay: float = -1.0  # -1 = 0 for sgd (paper), 0.01 for adamw
+    warmup: int = -1  # linear warm-up iterations; -1 = min(1500, iters // 10)
+    power: float = 1.0  # poly decay exponent: lr * (1 - t / iters) ** power
+    min_lr: float = 1e-4  # floor of the poly decay (times lr / 0.08 for other peaks)
+    grad_clip: float = 0.0  # clip gradient norm to this (0 = off)
+    seed: int = 0  # model initialisation and dropout / drop-path RNG
+    data_seed: int = 0  # generator seed of the training problems (online data)
+    clearance: float = 1.0  # clearance of the generated problems
+    world_size: float = 50.0  # world side of the generated problems
+    sigma_px: float = 0.0  # gen target sigma in pixels (0 = max(1, clearance_px / 2))
+    ckpt_every: int = 500  # iterations between checkpoints (+ validation)
+    log_every: int = 20  # iterations between log rows
+    val_count: int = 64  # held-out problems per validation
+    val_seed: int = VAL_SEED  # seed of the held-out problems (disjoint from data_seed)
+    seg_model: str = ""  # gen only: SpaceSegNet model.pt whose predictions feed part of each batch
+    pred_frac: float = 0.5  # gen only: fraction of each batch whose input is the predicted space
+    workers: int = 1  # DataLoader worker processes (0 = generate in the main process)
+    threads: int = 0  # torch intra-op threads (0 = torch's default)
+    device: str = "auto"  # auto | cpu | cuda | cuda:K
+    amp: bool = True  # bf16 autocast on CUDA
+    max_minutes: float = 0.0  # stop with a checkpoint after this wall time (0 = no limit); resumable
+    progress: bool = True  # tqdm progress bar
+
+    def __post_init__(self):
+        if self.task not in TASKS:
+            raise ValueError(f"unknown task {self.task!r}; valid: {', '.join(TASKS)}")
+        if not self.optimizer:
+            self.optimizer = "sgd" if self.task == "seg" else "adamw"
+        if self.optimizer not in ("sgd", "adamw"):
+            raise ValueError(f"unknown optimizer {self.optimizer!r}; valid: sgd, adamw")
+        if self.lr <= 0:
+            self.lr = 0.08 if self.optimizer == "sgd" else 1e-3
+        if self.weight_decay < 0:
+            self.weight_decay = 0.0 if self.optimizer == "sgd" else 0.01
+        if self.warmup < 0:
+            self.warmup = min(1500, self.iters // 10)
+        if self.iters <= 0 or self.batch <= 0 or self.ckpt_every <= 0:
+            raise ValueError(f"iters, batch and ckpt_every must be positive, got {self.iters=}, {self.batch=}, "
+                             f"{self.ckpt_every=}")
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "TrainConfig":
+        unknown = set(d) - {f.name for f in fields(cls)}
+        if unknown:
+            raise ValueError(f"unknown TrainConfig keys: {sorted(unknown)}")
+        return cls(**d)
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def lr_at(cfg: TrainConfig, it: int) -> float:
+    """Poly decay with linear warm-up (mmseg's schedule), as a pure function of the iteration."""
+    floor = cfg.min_lr * cfg.lr / 0.08
+    lr = (cfg.lr - floor) * (1 - it / cfg.iters) ** cfg.power + floor
+    if it < cfg.warmup:
+        lr *= 1e-6 + (1 - 1e-6) * it / cfg.warmup
+    return lr
+
+
+def build(cfg: TrainConfig):
+    if cfg.task == "seg":
+        from ppnet.nn.segnet import SpaceSegNet, get_preset
+
+        mcfg = get_preset(cfg.preset)
+        return SpaceSegNet(mcfg), mcfg.image_size
+    from ppnet.nn.gennet import WaypointGenNet, get_preset
+
+    mcfg = get_preset(cfg.preset)
+    return WaypointGenNet(mcfg), mcfg.image_size
+
+
+def pick_device(name: str) -> torch.device:
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+# ----------------------------------------------------------------------------- validation
+
+
+@torch.no_grad()
+def validate(task: str, model, seg_model, samples, device, batch: int = 16) -> dict:
+    """Held-out figures. seg: IoU (pooled and mean) + corridor-A* success on the predicted space;
+    gen: greedy-walk success on ground-truth spaces (and on predicted ones when a seg model is given)."""
+    from ppnet.nn.extract import corridor_astar, greedy_walk, rc_path_to_xy, shortcut, start_goal_rc
+    from ppnet.nn.data import to_item
+    from ppnet.validity import make_checker
+
+    was_training = model.training
+    model.eval()
+    inter = union = 0
+    ious, ok_astar, ok_gt, ok_pred = [], 0, 0, 0
+
+    def solve(problem, rc):
+        if rc is None:
+            return False
+        n = samples[0].space.shape[0]
+        chk = make_checker(problem)
+        xy = shortcut(rc_path_to_xy(rc, problem.start, problem.goal, problem.world_size, n), chk)
+        return chk.check_path(xy, problem.start, problem.goal).valid
+
+    for a in range(0, len(samples), batch):
+        chunk = samples[a:a + batch]
+        items = [to_item(s.image, s.space, s.waypoints, 1.0, i) for i, s in enumerate(chunk)]
+        img = torch.stack([it["image"] for it in items]).to(device)
+        gt = np.stack([s.space for s in chunk])
+        if task == "seg":
+            pred = (model(img)[0].argmax(1).cpu().numpy() == 1)
+        elif seg_model is not None:
+            pred = (seg_model(img)[0].argmax(1).cpu().numpy() == 1)
+        else:
+            pred = None
+        if pred is not None:
+            for p, g in zip(pred, gt):
+                i_, u_ = np.logical_and(p, g).sum(), np.logical_or(p, g).sum()
+                inter, union = inter + i_, union + u_
+                ious.append(i_ / u_ if u_ else 1.0)
+        for k, s in enumerate(chunk):
+            sr, gr = start_goal_rc(s.problem, s.space.shape[0])
+            if task == "seg":
+                ok_astar += solve(s.problem, corridor_astar(pred[k], sr, gr))
+        if task == "gen":
+            m_gt = model(torch.from_numpy(gt[:, None].astype(np.float32)).to(device))[0].sigmoid().cpu().numpy()
+            m_pr = None
+            if pred is not None:
+                m_pr = model(torch.from_numpy(pred[:, None].astype(np.float32)).to(device))[0].sigmoid().cpu().numpy()
+            for k, s in enumerate(chunk):
+                sr, gr = start_goal_rc(s.problem, s.space.shape[0])
+                ok_gt += solve(s.problem, greedy_walk(m_gt[k], sr, gr))
+                if m_pr is not None:
+                    ok_pred += solve(s.problem, greedy_walk(m_pr[k], sr, gr))
+    model.train(was_training)
+    n = len(samples)
+    out = {}
+    if ious:
+        out["val_iou"] = float(inter / max(union, 1))
+        out["val_miou"] = float(np.mean(ious))
+    if task == "seg":
+        out["val_astar_success"] = ok_astar / n
+    else:
+        out["val_walk_success_gt"] = ok_gt / n
+        if seg_model is not None:
+            out["val_walk_success_pred"] = ok_pred / n
+    return out
+
+
+# ----------------------------------------------------------------------------- the loop
+
+
+def _atomic_torch_save(path: Path, obj) -> None:
+    atomic_write_bytes(path, torch_bytes(obj))
+
+
+def _truncate_log(path: Path, upto: int) -> None:
+    if not path.exists():
+        return
+    rows = list(csv.reader(path.read_text().splitlines()))
+    if not rows:
+        return
+    keep = [rows[0]] + [r for r in rows[1:] if r and int(r[0]) <= upto]
+    atomic_write_text(path, "".join(",".join(r) + "\n" for r in keep))
+
+
+def train(cfg: TrainConfig, stop_after: int | None = None) -> dict:
+    """Train (or resume) the run in ``cfg.out``; returns the last validation figures.
+
+    ``stop_after``: leave after this many iterations of *this* call (tests simulate a kill).
+    """
+    world = int(os.environ.get("WORLD_SIZE", "1"))
+    rank = int(os.environ.get("RANK", "0"))
+    device = pick_device(cfg.device)
+    if world > 1:
+        import torch.distributed as dist
+
+        local = int(os.environ.get("LOCAL_RANK", "0"))
+        if device.type == "cuda":
+            device = torch.device("cuda", local)
+            torch.cuda.set_device(device)
+        dist.init_process_group("nccl" if device.type == "cuda" else "gloo")
+    if cfg.threads:
+        torch.set_num_threads(cfg.threads)
+    out = Path(cfg.out)
+    out.mkdir(parents=True, exist_ok=True)
+    main = rank == 0
+
+    torch.manual_seed(cfg.seed)
+    random.seed(cfg.seed)
+    np.random.seed(cfg.seed)
+    model, size = build(cfg)
+    model.to(device)
+    dcfg = DataConfig(cfg.data, cfg.data_seed, cfg.clearance, cfg.world_size, size, cfg.sigma_px)
+    if cfg.optimizer == "sgd":
+        opt = torch.optim.SGD(model.parameters(), lr=cfg.lr, momentum=cfg.momentum, weight_decay=cfg.weight_decay)
+    else:
+        opt = torch.optim.AdamW(model.parameters(), lr=cfg.lr, weight_decay=cfg.weight_decay)
+
+    seg_model = None
+    if cfg.task == "gen" and cfg.seg_model:
+        seg_model, _ = load_model(cfg.seg_model, map_location=device)
+        seg_model.requires_grad_(False)
+
+    start, best = 0, {}
+    ck = out / "ckpt.pt"
+    if ck.exists():
+        state = torch.load(ck, map_location="cpu", weights_only=False)
+        old = json.loads(state["train_config"])
+        for k in ("task", "preset", "data", "batch", "seed", "data_seed", "iters", "optimizer", "lr"):
+            if old[k] != getattr(cfg, k):
+                raise ValueError(f"{out} holds a run with {k}={old[k]!r}, not {getattr(cfg, k)!r}; "
+                                 f"use another --out or the same settings to resume")
+        model.load_state_dict(state["model"])
+        opt.load_state_dict(state["optimizer"])
+        start = state["iter"]
+        torch.set_rng_state(state["rng_torch"])
+        if device.type == "cuda" and state.get("rng_cuda") is not None:
+            torch.cuda.set_rng_state(state["rng_cuda"], device)
+        best = state.get("val", {})
+        if main:
+            _truncate_log(out / "log.csv", start)
+    if main:
+        atomic_write_text(out / "config.json", json.dumps({"train": cfg.to_dict(), "model": model.cfg.to_dict(),
+                                                           "data": dcfg.to_dict()}, indent=2) + "\n")
+    if world > 1:
+        from torch.nn.parallel import DistributedDataParallel as DDP
+
+        model = DDP(model, device_ids=[device.index] if device.type == "cuda" else None)
+    raw = getattr(model, "module", model)
+    if start >= cfg.iters:
+        return best
+
+    ds = make_dataset(dcfg)
+    finite = cfg.data != ONLINE
+    stop = cfg.iters if stop_after is None else min(cfg.iters, start + stop_after)
+    sampler = ResumableSampler(len(ds), cfg.batch, start, stop, cfg.data_seed, rank, world, finite)
+    loader = torch.utils.data.DataLoader(
+        ds, batch_size=cfg.batch, sampler=sampler, num_workers=cfg.workers,
+        generator=torch.Generator().manual_seed(0),  # keep the global RNG untouched by the loader
+        persistent_workers=False, prefetch_factor=4 if cfg.workers else None)
+    val = validation_samples(dcfg, cfg.val_count, cfg.val_seed) if main else []
+    log_path = out / "log.csv"
+    new_log = main and not log_path.exists()
+    logf = open(log_path, "a", newline="") if main else None
+    cols = ["iter", "loss", "lr", "it_per_s", "elapsed_s", "val_iou", "val_miou", "val_astar_success",
+            "val_walk_success_gt", "val_walk_success_pred"]
+    writer = csv.DictWriter(logf, fieldnames=cols, extrasaction="ignore") if main else None
+    if new_log:
+        writer.writeheader()
+    bar = None
+    if main and cfg.progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=cfg.iters, initial=start, desc=f"train {cfg.task} {cfg.preset}", dynamic_ncols=True)
+    amp = device.type == "cuda" and cfg.amp
+    t0 = time.time()
+    it = start
+    loss_ema = None
+    model.train()
+
+    def checkpoint(it: int) -> dict:
+        nonlocal best
+        figs = validate(cfg.task, raw, seg_model, val, device) if val else {}
+        best = figs
+        meta = {"train_config": cfg.to_dict(), "data": dcfg.to_dict(), "iter": it, "val": figs,
+                "val_seed": cfg.val_seed, "val_count": cfg.val_count, "commit": git_commit(),
+                "device": str(device), "world": world, "elapsed_s": time.time() - t0}
+        _atomic_torch_save(ck, {"model": raw.state_dict(), "optimizer": opt.state_dict(), "iter": it,
+                                "rng_torch": torch.get_rng_state(),
+                                "rng_cuda": torch.cuda.get_rng_state(device) if device.type == "cuda" else None,
+                                "train_config": json.dumps(cfg.to_dict()), "val": figs})
+        save_model(out / "model.pt", raw, meta)
+        return figs
+
+    for batch in loader:
+        for g in opt.param_groups:
+            g["lr"] = lr_at(cfg, it)
+        img = batch["image"].to(device, non_blocking=True)
+        with torch.autocast(device.type, dtype=torch.bfloat16, enabled=amp):
+            if cfg.task == "seg":
+                _, loss = model(img, batch["space"].to(device))
+            else:
+                space = batch["space"].to(device).float()[:, None]  # (B, 1, N, N)
+                if seg_model is not None:
+                    k = int(round(cfg.pred_frac * space.shape[0]))
+                    if k:
+                        with torch.no_grad():
+                            pred = (seg_model(img[:k])[0].argmax(1) == 1).float()[:, None]
+                        space = torch.cat([pred, space[k:]])
+                _, loss = model(space, batch["target"].to(device))
+        opt.zero_grad(set_to_none=True)
+        loss.backward()
+        if cfg.grad_clip:
+            torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip)
+        opt.step()
+        it += 1
+        lv = float(loss.detach())
+        if not math.isfinite(lv):
+            raise FloatingPointError(f"loss is {lv} at iteration {it}; lower --lr or use --optimizer adamw")
+        loss_ema = lv if loss_ema is None else 0.95 * loss_ema + 0.05 * lv
+        row = None
+        if main and (it % cfg.log_every == 0 or it % cfg.ckpt_every == 0 or it == stop):
+            el = time.time() - t0
+            row = {"iter": it, "loss": f"{lv:.5f}", "lr": f"{lr_at(cfg, it - 1):.6g}",
+                   "it_per_s": f"{(it - start) / max(el, 1e-9):.3f}", "elapsed_s": f"{el:.1f}"}
+        timeout = cfg.max_minutes and (time.time() - t0) > 60 * cfg.max_minutes
+        if main and (it % cfg.ckpt_every == 0 or it == stop or timeout):
+            figs = checkpoint(it)
+            row = row or {"iter": it, "loss": f"{lv:.5f}", "lr": f"{lr_at(cfg, it - 1):.6g}"}
+            row.update({k: f"{v:.4f}" for k, v in figs.items()})
+        if row is not None:
+            writer.writerow(row)
+            logf.flush()
+        if bar is not None:
+            post = {"loss": f"{loss_ema:.4f}"}
+            for k, short in (("val_iou", "iou"), ("val_astar_success", "astar"), ("val_walk_success_gt", "walk")):
+                if k in best:
+                    post[short] = f"{best[k]:.3f}"
+            bar.set_postfix(post, refresh=False)
+            bar.update(1)
+        if timeout:
+            break
+    if bar is not None:
+        bar.close()
+    if logf is not None:
+        logf.close()
+    if world > 1:
+        import torch.distributed as dist
+
+        dist.destroy_process_group()
+    return best

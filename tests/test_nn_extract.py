@@ -1,0 +1,106 @@
+"""Extraction on synthetic probability maps with known answers."""
+
+import numpy as np
+import pytest
+
+from ppnet.nn.extract import corridor_astar, greedy_walk, rc_path_to_xy, shortcut
+from ppnet.problem import Problem
+from ppnet.validity import make_checker
+
+
+def ridge(n, cells, sigma=1.0):
+    """Graded map: Gaussian of the distance to a set of cells (like the training target)."""
+    rr, cc = np.mgrid[:n, :n]
+    d = np.min([np.hypot(rr - r, cc - c) for r, c in cells], axis=0)
+    return np.exp(-d ** 2 / (2 * sigma ** 2))
+
+
+def test_walk_follows_straight_ridge_exactly():
+    cells = [(10, c) for c in range(3, 28)]
+    path = greedy_walk(ridge(32, cells), (10, 3), (10, 27), goal_radius=0)
+    assert path.tolist() == [list(c) for c in cells]
+
+
+def test_walk_follows_l_shaped_ridge():
+    cells = [(5, c) for c in range(5, 20)] + [(r, 19) for r in range(6, 25)]
+    path = greedy_walk(ridge(32, cells), (5, 5), (24, 19), goal_radius=0)
+    corner_cut = [c for c in cells if c != (5, 19)]  # ties go to the goal side: diagonal at the corner
+    assert [tuple(p) for p in path] == corner_cut
+
+
+def test_walk_goal_radius_appends_goal():
+    cells = [(10, c) for c in range(3, 28)]
+    path = greedy_walk(ridge(32, cells), (10, 3), (10, 27), goal_radius=3)
+    assert tuple(path[-1]) == (10, 27) and tuple(path[-2]) == (10, 24)
+
+
+def test_walk_on_flat_corridor_is_not_centred():
+    # the failure mode of a binary map: ties everywhere, the walk cuts to the corridor edge
+    m = np.zeros((32, 32))
+    m[8:13, 2:30] = 1.0
+    path = greedy_walk(m, (10, 3), (10, 28), goal_radius=0)
+    assert path is not None
+    rows = path[:, 0]
+    assert np.all((rows >= 8) & (rows <= 12))  # stays inside the corridor ...
+    centred = greedy_walk(ridge(32, [(10, c) for c in range(2, 30)]), (10, 3), (10, 28), goal_radius=0)
+    assert np.all(centred[:, 0] == 10)  # ... while the graded map keeps it on the centre line
+
+
+def test_walk_dead_end_fails():
+    m = np.zeros((16, 16))
+    m[5, 2:9] = 1.0  # ridge ends at (5, 8); goal far away; then the walk wanders over zeros
+    assert greedy_walk(m, (5, 2), (15, 15), goal_radius=0, max_steps=8) is None
+
+
+def test_walk_boxed_in_fails():
+    # flat strip: the tie goes towards the goal
+    assert greedy_walk(np.ones((1, 5)), (0, 2), (0, 4), goal_radius=0).tolist() == [[0, 2], [0, 3], [0, 4]]
+    # the higher neighbour is away from the goal: the walk goes there and is boxed in
+    assert greedy_walk(np.array([[1.0, 0.0, 0.5]]), (0, 1), (0, 2), goal_radius=0) is None
+
+
+def test_astar_in_l_corridor_is_shortest():
+    mask = np.zeros((20, 20), bool)
+    mask[2, 2:15] = True
+    mask[2:18, 14] = True
+    path = corridor_astar(mask, (2, 2), (17, 14))
+    assert path is not None and mask[tuple(path.T)].all()
+    steps = np.hypot(*np.diff(path, axis=0).T)
+    assert np.all(steps <= np.sqrt(2) + 1e-9)
+    assert np.isclose(steps.sum(), 11 + np.sqrt(2) + 14)  # cuts the corner diagonally
+
+
+def test_astar_no_corridor_returns_none():
+    mask = np.zeros((10, 10), bool)
+    mask[0, :4] = True
+    mask[9, 6:] = True
+    assert corridor_astar(mask, (0, 0), (9, 9)) is None
+
+
+def test_astar_centre_weight_prefers_high_probability():
+    mask = np.ones((9, 20), bool)
+    prob = np.zeros((9, 20))
+    prob[6, :] = 1.0  # a longer route along row 6 is cheaper with the weight
+    plain = corridor_astar(mask, (2, 0), (2, 19))
+    centred = corridor_astar(mask, (2, 0), (2, 19), prob=prob, centre_weight=5.0)
+    assert np.all(plain[:, 0] == 2)
+    assert (centred[:, 0] == 6).sum() > 10
+
+
+def test_shortcut_straightens_in_free_space_and_respects_obstacles():
+    free = Problem(id=0, world_size=10.0, start=(1.0, 1.0), goal=(9.0, 1.0), clearance=0.5, circles=np.zeros((0, 3)))
+    zig = np.array([[1, 1], [3, 4], [5, 1], [7, 4], [9, 1]], float)
+    out = shortcut(zig, make_checker(free))
+    assert out.tolist() == [[1, 1], [9, 1]]
+    blocked = Problem(id=1, world_size=10.0, start=(1.0, 1.0), goal=(9.0, 1.0), clearance=0.5,
+                      circles=np.array([[5.0, 1.0, 1.0]]))
+    around = np.array([[1, 1], [3, 1], [5, 3], [7, 1], [9, 1]], float)
+    out = shortcut(around, make_checker(blocked))
+    assert len(out) >= 3 and out[0].tolist() == [1, 1] and out[-1].tolist() == [9, 1]
+    assert make_checker(blocked).check_path(out).valid
+
+
+def test_rc_to_world_uses_exact_endpoints():
+    xy = rc_path_to_xy(np.array([[0, 0], [0, 1], [1, 2]]), (0.1, 0.2), (2.4, 1.3), 10.0, 4)
+    assert xy[0].tolist() == [0.1, 0.2] and xy[-1].tolist() == [2.4, 1.3]
+    assert xy[1].tolist() == [3.75, 1.25]  # pixel (r0, c1) centre: x = 1.5 * 2.5

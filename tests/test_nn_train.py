@@ -1,0 +1,70 @@
+"""Training loop: the schedule, self-describing checkpoints, and resume == uninterrupted."""
+
+import json
+
+import pytest
+import torch
+
+from ppnet.nn.checkpoint import load_model
+from ppnet.nn.train import TrainConfig, lr_at, train
+
+
+def tiny(out, task="seg", **kw):
+    preset = "nat-micro" if task == "seg" else "gen-micro"
+    return TrainConfig(task=task, preset=preset, out=str(out), iters=6, batch=2, ckpt_every=3, log_every=1,
+                       val_count=2, workers=0, progress=False, **kw)
+
+
+def test_schedule_warmup_then_poly():
+    cfg = TrainConfig(iters=1000, warmup=100, lr=0.08, min_lr=0.0)
+    assert lr_at(cfg, 0) < 1e-6
+    assert lr_at(cfg, 50) == pytest.approx(0.08 * 0.95 * 0.5, rel=1e-3)
+    assert lr_at(cfg, 500) == pytest.approx(0.04)
+    assert lr_at(cfg, 1000) == 0.0
+    assert TrainConfig(task="gen").optimizer == "adamw" and TrainConfig(task="gen").lr == 1e-3
+    assert TrainConfig().optimizer == "sgd" and TrainConfig().lr == 0.08 and TrainConfig().batch == 8
+
+
+def test_bad_settings_raise():
+    with pytest.raises(ValueError, match="task"):
+        TrainConfig(task="detect")
+    with pytest.raises(ValueError, match="bogus"):
+        TrainConfig.from_dict({"bogus": 1})
+
+
+def _weights(path):
+    m, meta = load_model(path)
+    return m.state_dict(), meta
+
+
+@pytest.mark.parametrize("task", ["seg", "gen"])
+def test_resume_equals_uninterrupted(tmp_path, task):
+    torch.set_num_threads(1)
+    train(tiny(tmp_path / "a", task))
+    train(tiny(tmp_path / "b", task), stop_after=3)  # "killed" right after the checkpoint at 3
+    assert json.loads((tmp_path / "b" / "model.json").read_text())["meta"]["iter"] == 3
+    train(tiny(tmp_path / "b", task))  # same command again: resumes at 3
+    a, meta_a = _weights(tmp_path / "a" / "model.pt")
+    b, meta_b = _weights(tmp_path / "b" / "model.pt")
+    assert meta_a["iter"] == meta_b["iter"] == 6
+    for k in a:
+        assert torch.equal(a[k], b[k]), k
+    log_a = (tmp_path / "a" / "log.csv").read_text().splitlines()
+    log_b = (tmp_path / "b" / "log.csv").read_text().splitlines()
+    assert [r.split(",")[:3] for r in log_a] == [r.split(",")[:3] for r in log_b]  # iter, loss, lr
+
+
+def test_resume_refuses_other_settings(tmp_path):
+    train(tiny(tmp_path / "a"), stop_after=3)
+    with pytest.raises(ValueError, match="batch"):
+        train(TrainConfig(**{**tiny(tmp_path / "a").to_dict(), "batch": 4}))
+
+
+def test_model_file_describes_itself(tmp_path):
+    train(tiny(tmp_path / "a"), stop_after=3)
+    info = json.loads((tmp_path / "a" / "model.json").read_text())
+    assert info["kind"] == "seg" and info["config"]["image_size"] == 64
+    assert info["meta"]["train_config"]["preset"] == "nat-micro"
+    assert "val_iou" in info["meta"]["val"] and info["params"] > 0
+    m, _ = load_model(tmp_path / "a" / "model.pt")
+    assert m(torch.rand(1, 3, 64, 64))[0].shape == (1, 2, 64, 64)
