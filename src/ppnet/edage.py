@@ -144,9 +144,9 @@ def _segment_coeffs(rng, cfg: EdageConfig, kappa0: float, k: int):
     return L, w3, w4, d1, d2 / (1.0 + d1 * d1) ** 1.5
 
 
-def _segment(rng, cfg: EdageConfig, kappa0: float) -> tuple[np.ndarray, float, float]:
-    """One accepted segment: dense points (64, 2) in its frame, end heading, end curvature.
-    Candidates that curl (end curvature or turn above the limits) are skipped."""
+def _segment(rng, cfg: EdageConfig, kappa0: float) -> tuple[float, float, float, float, float]:
+    """One accepted segment (L, w3, w4, end turn, end curvature). Candidates that curl
+    (end curvature or turn above the limits) are skipped."""
     for _ in range(10):
         L, w3, w4, d1, kap = _segment_coeffs(rng, cfg, kappa0, 16)
         turn = np.arctan(d1)
@@ -154,9 +154,7 @@ def _segment(rng, cfg: EdageConfig, kappa0: float) -> tuple[np.ndarray, float, f
         if len(ok):
             break
     i = int(ok[0]) if len(ok) else int(np.argmin(np.abs(kap)))
-    x = np.linspace(0.0, L[i], 64)
-    y = (0.5 * kappa0 + (w3[i] + w4[i] * x) * x) * x * x
-    return np.stack([x, y], axis=1), float(turn[i]), float(kap[i])
+    return float(L[i]), float(w3[i]), float(w4[i]), float(turn[i]), float(kap[i])
 
 
 def _rotate(P: np.ndarray, a: float) -> np.ndarray:
@@ -173,20 +171,44 @@ def _resample(P: np.ndarray, step: float) -> np.ndarray:
     return np.stack([np.interp(q, s, P[:, 0]), np.interp(q, s, P[:, 1])], axis=1)
 
 
-def generate_path(rng, cfg: EdageConfig) -> np.ndarray:
-    """Waypoints (k, 2) of a C2 chain of polynomial segments, in a local frame."""
+@dataclass
+class Piece:
+    """One polynomial segment y = k0/2 x^2 + w3 x^3 + w4 x^4, x in [0, L], placed at
+    ``origin`` rotated by ``heading``."""
+    origin: np.ndarray  # (2,) xy of x = 0
+    heading: float  # rotation of the segment frame
+    k0: float  # curvature at x = 0 (= end curvature of the previous piece)
+    L: float
+    w3: float
+    w4: float
+
+    def points(self, m: int = 64) -> np.ndarray:
+        x = np.linspace(0.0, self.L, m)
+        y = (0.5 * self.k0 + (self.w3 + self.w4 * x) * x) * x * x
+        return _rotate(np.stack([x, y], axis=1), self.heading) + self.origin
+
+
+def generate_pieces(rng, cfg: EdageConfig) -> list[Piece]:
+    """The C2 chain: each piece starts where, in the direction and with the curvature with
+    which the previous one ends."""
     kappa = rng.uniform(-0.1, 0.1)
-    pts = [np.zeros((1, 2))]
     end = np.zeros(2)
     heading = 0.0
+    pieces = []
     for _ in range(cfg.n_segments):
-        seg, turn, kappa_end = _segment(rng, cfg, kappa)
-        world = _rotate(seg, heading) + end
-        pts.append(world[1:])
+        L, w3, w4, turn, kappa_end = _segment(rng, cfg, kappa)
+        pc = Piece(end, heading, kappa, L, w3, w4)
+        pieces.append(pc)
+        end = pc.points(2)[-1]
         heading += turn
-        end = world[-1]
         kappa = kappa_end
-    return _resample(np.vstack(pts), cfg.waypoint_step)
+    return pieces
+
+
+def generate_path(rng, cfg: EdageConfig) -> np.ndarray:
+    """Waypoints (k, 2) at equal arc length along a C2 chain of polynomial segments."""
+    dense = [np.zeros((1, 2))] + [pc.points()[1:] for pc in generate_pieces(rng, cfg)]
+    return _resample(np.vstack(dense), cfg.waypoint_step)
 
 
 def heading_range(P: np.ndarray) -> float:

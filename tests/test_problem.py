@@ -1,0 +1,104 @@
+"""Problem model: jsonl round trip and every bad-input case names the id and field."""
+
+import json
+
+import numpy as np
+import pytest
+
+from ppnet.cli import main
+from ppnet.maps import save_map_png
+from ppnet.problem import ProblemError, problem_from_dict, read_problems, write_problems
+
+GOOD = {"id": "p1", "world_size": 50.0, "start": [5.0, 5.0], "goal": [45.0, 45.0],
+        "clearance": 1.0, "circles": [[25.0, 25.0, 5.0]]}
+
+
+def test_round_trip(tmp_path):
+    rec = dict(GOOD, cost=12.5, path=[[5.0, 5.0], [45.0, 45.0]])
+    p = problem_from_dict(rec)
+    write_problems(tmp_path / "p.jsonl", [p, p])
+    back = read_problems(tmp_path / "p.jsonl")
+    assert len(back) == 2
+    assert back[0].to_dict() == rec
+    assert back[0].extra["cost"] == 12.5
+
+
+@pytest.mark.parametrize("change, field", [
+    ({"start": [5.0, float("nan")]}, "start"),
+    ({"start": [5.0]}, "start"),
+    ({"goal": [60.0, 5.0]}, "goal"),
+    ({"goal": [25.0, 25.5]}, "goal"),  # inside the circle
+    ({"start": [25.0, 19.5]}, "start"),  # 0.5 from the circle: closer than c
+    ({"clearance": -1}, "clearance"),
+    ({"clearance": "1"}, "clearance"),
+    ({"world_size": float("inf")}, "world_size"),
+    ({"circles": [[1, 2]]}, "circles[0]"),
+    ({"circles": [[1, 2, -3]]}, "circles[0]"),
+    ({"map": "x.png"}, "circles/map"),  # both circles and map
+])
+def test_bad_fields(change, field):
+    with pytest.raises(ProblemError) as e:
+        problem_from_dict(dict(GOOD, **change))
+    assert e.value.field_name == field
+    assert "'p1'" in str(e.value)
+
+
+def test_missing_field():
+    d = dict(GOOD)
+    del d["clearance"]
+    with pytest.raises(ProblemError, match="clearance"):
+        problem_from_dict(d)
+
+
+def test_map_problems(tmp_path):
+    grid = np.zeros((64, 64), dtype=bool)
+    grid[20:40, 20:40] = True
+    save_map_png(tmp_path / "maps" / "m.png", grid)
+    rec = {k: v for k, v in GOOD.items() if k != "circles"}
+    rec["map"] = "maps/m.png"
+    (tmp_path / "p.jsonl").write_text(json.dumps(rec) + "\n")
+    p = read_problems(tmp_path / "p.jsonl")[0]
+    assert p.grid.shape == (64, 64) and p.grid[30, 30] and not p.grid[0, 0]
+    bad = dict(rec, map="maps/missing.png")
+    (tmp_path / "q.jsonl").write_text(json.dumps(bad) + "\n")
+    with pytest.raises(ProblemError, match="not found"):
+        read_problems(tmp_path / "q.jsonl")
+
+
+def test_non_square_and_movingai(tmp_path):
+    from PIL import Image
+
+    from ppnet.maps import MapError, load_map
+
+    Image.new("L", (30, 20), 255).save(tmp_path / "r.png")
+    with pytest.raises(MapError, match="square"):
+        load_map(tmp_path / "r.png")
+    (tmp_path / "m.map").write_text("type octile\nheight 3\nwidth 3\nmap\n..@\n.T.\nG..\n")
+    g = load_map(tmp_path / "m.map")
+    assert g.tolist() == [[False, False, True], [False, True, False], [False, False, False]]
+    (tmp_path / "bad.map").write_text("type octile\nmap\n...\n")
+    with pytest.raises(MapError, match="height"):
+        load_map(tmp_path / "bad.map")
+    (tmp_path / "junk.png").write_bytes(b"not a png")
+    with pytest.raises(MapError, match="cannot read"):
+        load_map(tmp_path / "junk.png")
+
+
+def test_malformed_json_line(tmp_path):
+    f = tmp_path / "p.jsonl"
+    f.write_text(json.dumps(GOOD) + "\n{not json\n")
+    with pytest.raises(ProblemError, match=":2: malformed JSON"):
+        read_problems(f)
+
+
+def test_cli_bad_input_is_one_line(tmp_path, capsys):
+    f = tmp_path / "p.jsonl"
+    f.write_text("{oops\n")
+    (tmp_path / "ds").mkdir()
+    (tmp_path / "ds" / "x").write_text("")
+    rc = main(["generate", "--out", str(tmp_path / "ds"), "--count", "3"])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert err.count("\n") == 1 and "not empty" in err
+    rc = main(["generate", "--out", str(tmp_path / "ds2"), "--count", "3", "--clearance", "nan"])
+    assert rc == 2 and "clearance" in capsys.readouterr().err

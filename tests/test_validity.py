@@ -1,0 +1,76 @@
+"""Validity checkers: exact circle checks vs dense sampling; grid checker tolerance vs brute force."""
+
+import numpy as np
+from hypothesis import given
+from hypothesis import strategies as st
+
+from ppnet.validity import CircleChecker, GridChecker, point_segment_distance
+
+
+def test_point_segment_distance_known():
+    a = np.array([[0.0, 0.0]])
+    b = np.array([[10.0, 0.0]])
+    p = np.array([[5.0, 3.0], [-4.0, 3.0], [13.0, 4.0]])
+    np.testing.assert_allclose(point_segment_distance(p, a, b)[0], [3.0, 5.0, 5.0])
+
+
+coord = st.floats(0, 50, allow_nan=False)
+
+
+@given(st.lists(st.tuples(coord, coord, st.floats(0.1, 8)), min_size=1, max_size=8),
+       st.tuples(coord, coord), st.tuples(coord, coord))
+def test_segment_clearance_matches_dense_sampling(circles, a, b):
+    ch = CircleChecker(np.array(circles), 50.0, 1.0)
+    exact = ch.segment_clearance(np.array([a]), np.array([b]))[0]
+    t = np.linspace(0, 1, 4001)[:, None]
+    pts = np.array(a) * (1 - t) + np.array(b) * t
+    dense = ch.point_clearance(pts).min()
+    step = np.hypot(b[0] - a[0], b[1] - a[1]) / 4000
+    assert exact <= dense + 1e-9
+    assert dense - exact <= step / 2 + 1e-9
+
+
+def test_check_path_reasons():
+    ch = CircleChecker(np.array([[25.0, 25.0, 5.0]]), 50.0, 1.0)
+    s, g = np.array([5.0, 25.0]), np.array([45.0, 25.0])
+    assert not ch.check_path([s, g], s, g).valid
+    ok = ch.check_path([s, [25.0, 18.5], g], s, g)
+    assert ok.valid and 1.0 < ok.min_clearance <= 1.5
+    assert "start" in ch.check_path([[6.0, 25.0], [25.0, 18.5], g], s, g).reason
+    assert "leaves" in ch.check_path([s, [25.0, -1.0], g], s, g).reason
+    assert "non-finite" in ch.check_path([s, [np.nan, 1.0], g], s, g).reason
+
+
+def _brute_square_distance(grid, S, pts):
+    n = grid.shape[0]
+    px = S / n
+    r, c = np.nonzero(grid)
+    cx, cy = (c + 0.5) * px, (r + 0.5) * px
+    dx = np.maximum(np.abs(pts[:, None, 0] - cx[None]) - px / 2, 0)
+    dy = np.maximum(np.abs(pts[:, None, 1] - cy[None]) - px / 2, 0)
+    return np.hypot(dx, dy).min(axis=1)
+
+
+def test_grid_checker_tolerance_half_pixel():
+    rng = np.random.default_rng(0)
+    grid = rng.random((40, 40)) < 0.03
+    grid[10:15, 20:30] = True
+    S = 50.0
+    ch = GridChecker(grid, S, 1.0)
+    pts = rng.uniform(0, S, (3000, 2))
+    est = ch.point_clearance(pts)
+    true = _brute_square_distance(grid, S, pts)
+    px = S / 40
+    assert np.all(est >= true - 1e-9)  # the minimum over real squares is never below the truth
+    assert np.max(est - true) <= 0.5 * px  # documented tolerance
+    inside = grid[np.clip((pts[:, 1] / px).astype(int), 0, 39), np.clip((pts[:, 0] / px).astype(int), 0, 39)]
+    assert np.all(est[inside] == 0)
+
+
+def test_grid_checker_segments():
+    grid = np.zeros((100, 100), dtype=bool)
+    grid[40:60, 40:60] = True  # block [20, 30]^2 in a 50-world
+    ch = GridChecker(grid, 50.0, 1.0)
+    assert not ch.segments_valid([[5, 25]], [[45, 25]])[0]
+    assert ch.segments_valid([[5, 18.5]], [[45, 18.5]])[0]
+    assert not ch.segments_valid([[5, 19.5]], [[45, 19.5]])[0]
