@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import resource
 import subprocess
 import sys
 import tempfile
@@ -32,10 +33,16 @@ def main() -> int:
         t0 = time.perf_counter()
         subprocess.run(cmd, check=True)
         dt = time.perf_counter() - t0
+        ru = resource.getrusage(resource.RUSAGE_CHILDREN)
+        cpu = ru.ru_utime + ru.ru_stime
         size = sum(f.stat().st_size for f in out.rglob("*") if f.is_file())
+    load = os.getloadavg()[0]
     print(f"{args.count} samples, {args.workers} workers, {args.image_size} px, c={args.clearance:g}: "
           f"{dt:.1f} s wall ({args.count / dt:.0f} samples/s), {size / 1e6:.1f} MB on disk "
           f"(process start included)")
+    print(f"CPU time of all processes: {cpu:.1f} s ({cpu / args.count * 1e3:.2f} ms/sample); on "
+          f"{args.workers} otherwise idle cores that is >= {cpu / args.workers:.1f} s wall. "
+          f"Load average during the run: {load:.2f} (other work on the machine slows the wall figure).")
     return 0
 
 
