@@ -1,0 +1,189 @@
+"""Every planner by name: a plain dict, ``PLANNERS[name] -> PlannerSpec``.
+
+All planners follow one contract (:mod:`ppnet.planners.base`): ``plan(problem) ->
+PlanResult``. A spec says how to build the planner, which options it takes, and which
+Python environment runs it:
+
+* ``"main"``: this interpreter (in-process, or in worker processes for isolation);
+* ``"ompl17"``: the separate venv holding ``ompl==1.7.0`` (ABIT*, AIT*, EIT* are bound
+  only there; its interpreter aborts at exit, so it always runs in worker processes).
+  Its interpreter is ``$PPNET_OMPL17_PYTHON``, else ``.venv-ompl17/bin/python`` in the
+  current folder or in the source checkout. Create it with ``make venv-ompl17``, i.e.
+  ``python3.11 -m venv .venv-ompl17 && .venv-ompl17/bin/pip install ompl==1.7.0 numpy scipy pillow``.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+from dataclasses import dataclass
+from functools import lru_cache
+from pathlib import Path
+from typing import Callable
+
+OMPL_OPTIONS = ("time_limit", "until", "reference", "seed", "range")
+
+
+@dataclass(frozen=True)
+class PlannerSpec:
+    factory: Callable  # (**options) -> planner with .plan(problem)
+    env: str  # "main" or "ompl17": the Python environment that can run it
+    options: tuple | None  # option names the factory accepts (None: the factory checks them)
+    doc: str  # one line for --list-planners
+    ompl_class: str | None = None  # our OMPL name (ompl_planners.OMPL_CLASSES) for OMPL planners
+
+
+def _astar(**kw):
+    from ppnet.planners.astar import AStarPlanner
+
+    return AStarPlanner(**kw)
+
+
+def _optimum(**kw):
+    from ppnet.planners.optimum import OptimumPlanner
+
+    if kw:
+        raise ValueError(f"planner 'optimum' takes no options, got {sorted(kw)}")
+    return OptimumPlanner()
+
+
+def _ompl(name: str, cls_name: str | None = None):
+    def make(**kw):
+        from ppnet.planners.ompl_planners import OmplPlanner
+
+        planner = OmplPlanner(cls_name or name, **kw)
+        planner.name = name
+        return planner
+
+    return make
+
+
+def _ppnet(**kw):
+    from ppnet.nn.planner import PPNetPlanner
+
+    return PPNetPlanner(**kw)
+
+
+PLANNERS: dict[str, PlannerSpec] = {
+    "astar": PlannerSpec(_astar, "main", ("resolution", "connectivity", "shortcut", "seed_radius", "retry_unpadded"),
+                         "8-connected grid A* at 224^2 + line-of-sight shortcut (numba)"),
+    "optimum": PlannerSpec(_optimum, "main", (), "reference optimum: exact tangent graph (circles), fine grid (maps)"),
+    "rrtstar": PlannerSpec(_ompl("rrtstar"), "main", OMPL_OPTIONS, "OMPL 2.0 RRT*", "rrtstar"),
+    "informed_rrtstar": PlannerSpec(_ompl("informed_rrtstar"), "main", OMPL_OPTIONS, "OMPL 2.0 Informed RRT*", "informed_rrtstar"),
+    "bitstar": PlannerSpec(_ompl("bitstar"), "main", OMPL_OPTIONS, "OMPL 2.0 BIT*", "bitstar"),
+    "aorrtc": PlannerSpec(_ompl("aorrtc"), "main", OMPL_OPTIONS, "OMPL 2.0 AORRTC (ignores cost thresholds)", "aorrtc"),
+    "abitstar": PlannerSpec(_ompl("abitstar"), "ompl17", OMPL_OPTIONS, "OMPL 1.7 ABIT* (isolated worker venv)", "abitstar"),
+    "aitstar": PlannerSpec(_ompl("aitstar"), "ompl17", OMPL_OPTIONS, "OMPL 1.7 AIT* (isolated worker venv)", "aitstar"),
+    "eitstar": PlannerSpec(_ompl("eitstar"), "ompl17", OMPL_OPTIONS, "OMPL 1.7 EIT* (isolated worker venv)", "eitstar"),
+    "bitstar_ompl17": PlannerSpec(_ompl("bitstar_ompl17", "bitstar"), "ompl17", OMPL_OPTIONS,
+                                  "OMPL 1.7 BIT*: calibrates the 1.7 binding overhead against bitstar", "bitstar"),
+    "ppnet": PlannerSpec(_ppnet, "main", None,
+                         "PPNet (ppnet.nn.planner), learned"),
+}
+
+
+def get_spec(name: str) -> PlannerSpec:
+    if name not in PLANNERS:
+        raise ValueError(f"unknown planner {name!r}; known: {', '.join(PLANNERS)}")
+    return PLANNERS[name]
+
+
+def check_options(name: str, options: dict) -> dict:
+    spec = get_spec(name)
+    if spec.options is None:
+        return dict(options)
+    bad = sorted(set(options) - set(spec.options))
+    if bad:
+        raise ValueError(f"planner {name!r} does not take option(s) {bad}; it takes {list(spec.options)}")
+    return dict(options)
+
+
+def make_planner_local(name: str, **options):
+    """Build a planner in this interpreter (raises ValueError if it cannot run here).
+
+    ``name`` is a key of :data:`PLANNERS`, or ``"package.module:Factory"`` for a planner
+    of your own (it must be importable where it runs, worker processes included).
+    """
+    if ":" in name:
+        import importlib
+
+        mod, _, attr = name.partition(":")
+        try:
+            factory = getattr(importlib.import_module(mod), attr)
+        except (ImportError, AttributeError) as e:
+            raise ValueError(f"cannot import planner {name!r}: {e}") from None
+        return factory(**options)
+    spec = get_spec(name)
+    check_options(name, options)
+    return spec.factory(**options)
+
+
+def ompl17_python() -> str | None:
+    """Interpreter of the ompl 1.7.0 venv, or None if there is none."""
+    env = os.environ.get("PPNET_OMPL17_PYTHON")
+    if env:
+        return env if Path(env).exists() else None
+    here = Path(__file__).resolve()
+    for root in (Path.cwd(), here.parents[3] if len(here.parents) > 3 else Path.cwd()):
+        p = root / ".venv-ompl17" / "bin" / "python"
+        if p.exists():
+            return str(p)
+    return None
+
+
+def python_for(name: str) -> str:
+    """The interpreter that runs planner ``name`` (ValueError if its environment is missing)."""
+    if ":" in name:
+        return sys.executable
+    spec = get_spec(name)
+    if spec.env == "main":
+        return sys.executable
+    py = ompl17_python()
+    if py is None:
+        raise ValueError(f"planner {name!r} needs the ompl 1.7.0 venv: run `make venv-ompl17` "
+                         f"or set PPNET_OMPL17_PYTHON")
+    return py
+
+
+_PROBE = ("import json, os, sys\n"
+          "try:\n"
+          "    from ppnet.planners.ompl_planners import bound_planners, ompl_version\n"
+          "    r = {'planners': bound_planners(), 'version': ompl_version()}\n"
+          "except Exception as e:\n"
+          "    r = {'planners': [], 'error': repr(e)}\n"
+          "sys.stdout.write(json.dumps(r)); sys.stdout.flush(); os._exit(0)\n")
+
+
+@lru_cache(maxsize=None)
+def probe_ompl(python: str) -> dict:
+    """Which OMPL planners an interpreter binds (run in a child: ompl stays out of this one)."""
+    from ppnet.planners.workers import _package_root
+
+    env = dict(os.environ, PYTHONPATH=_package_root())
+    try:
+        out = subprocess.run([python, "-c", _PROBE], capture_output=True, text=True, timeout=120, env=env)
+        return json.loads(out.stdout or "{}") or {"planners": []}
+    except (OSError, subprocess.TimeoutExpired, json.JSONDecodeError) as e:
+        return {"planners": [], "error": repr(e)}
+
+
+def available_planners() -> dict[str, str]:
+    """name -> description, for the planners that can actually run here."""
+    import importlib.util
+
+    out = {}
+    bound = {"main": None, "ompl17": None}
+    for name, spec in PLANNERS.items():
+        if name == "ppnet":
+            if importlib.util.find_spec("ppnet.nn.planner") is None:
+                continue
+        elif spec.ompl_class:
+            if bound[spec.env] is None:
+                py = sys.executable if spec.env == "main" else ompl17_python()
+                bound[spec.env] = probe_ompl(py) if py else {"planners": []}
+            if spec.ompl_class not in bound[spec.env].get("planners", []):
+                continue
+        out[name] = spec.doc
+    return out
