@@ -2,6 +2,7 @@
 
 import math
 
+import numpy as np
 import pytest
 import torch
 
@@ -109,13 +110,13 @@ def test_every_query_sees_exactly_k_squared_keys_at_borders():
 def test_1d_masks_known_values():
     # n=10, k=3, d=2: index 0 -> lattice 0,2,4,.. clamped -> {0,2,4}; index 9 -> {5,7,9}
     m = neighborhood_1d(10, 3, 2)
-    assert m[0].nonzero().flatten().tolist() == [0, 2, 4]
-    assert m[9].nonzero().flatten().tolist() == [5, 7, 9]
-    assert m[4].nonzero().flatten().tolist() == [2, 4, 6]
+    assert np.flatnonzero(m[0]).tolist() == [0, 2, 4]
+    assert np.flatnonzero(m[9]).tolist() == [5, 7, 9]
+    assert np.flatnonzero(m[4]).tolist() == [2, 4, 6]
     w = window_1d(8, 4, 2)  # rolled by -2: windows {2,3,4,5} and {6,7 | 0,1} split by region
-    assert w[2].nonzero().flatten().tolist() == [2, 3, 4, 5]
-    assert w[6].nonzero().flatten().tolist() == [6, 7]
-    assert w[0].nonzero().flatten().tolist() == [0, 1]
+    assert np.flatnonzero(w[2]).tolist() == [2, 3, 4, 5]
+    assert np.flatnonzero(w[6]).tolist() == [6, 7]
+    assert np.flatnonzero(w[0]).tolist() == [0, 1]
 
 
 def test_bad_arguments_raise():

@@ -104,3 +104,30 @@ def test_rc_to_world_uses_exact_endpoints():
     xy = rc_path_to_xy(np.array([[0, 0], [0, 1], [1, 2]]), (0.1, 0.2), (2.4, 1.3), 10.0, 4)
     assert xy[0].tolist() == [0.1, 0.2] and xy[-1].tolist() == [2.4, 1.3]
     assert xy[1].tolist() == [3.75, 1.25]  # pixel (r0, c1) centre: x = 1.5 * 2.5
+
+
+def test_repair_pushes_path_off_obstacle_and_keeps_endpoints():
+    from ppnet.nn.extract import repair
+
+    p = Problem(id=2, world_size=10.0, start=(1.0, 5.0), goal=(9.0, 5.0), clearance=1.0,
+                circles=np.array([[5.0, 6.9, 1.0]]))  # the straight line is 0.9 from the circle
+    chk = make_checker(p)
+    line = np.array([[1.0, 5.0], [9.0, 5.0]])
+    assert not chk.check_path(line).valid
+    out = repair(line, chk, step=0.2)
+    assert out[0].tolist() == [1.0, 5.0] and out[-1].tolist() == [9.0, 5.0]
+    assert chk.check_path(out).valid and chk.check_path(shortcut(out, chk)).valid
+
+
+def test_extract_path_both_decoders_on_ground_truth():
+    from ppnet.edage import EdageConfig, generate_sample
+    from ppnet.nn.data import graded_target
+    from ppnet.nn.extract import extract_path
+    from ppnet.validity import check_path
+
+    s = generate_sample(5, 0, EdageConfig(image_size=128))
+    prob = graded_target(s.waypoints, 1.28)
+    for dec in ("greedy", "astar"):
+        path, figs = extract_path(s.problem, s.space, prob, dec)
+        assert path is not None and check_path(s.problem, path).valid, dec
+        assert figs["cost_raw"] >= check_path(s.problem, path).cost - 1e-9  # shortcutting never lengthens

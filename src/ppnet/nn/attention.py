@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import functools
 
+import numpy as np
 import torch
 import torch.nn as nn
 import torch.nn.functional as F
@@ -31,34 +32,34 @@ PATTERNS = ("global", "window", "neighborhood", "dilated")
 # ----------------------------------------------------------------------------- 1D masks
 
 
-def neighborhood_1d(n: int, kernel: int, dilation: int = 1) -> torch.Tensor:
+def neighborhood_1d(n: int, kernel: int, dilation: int = 1) -> np.ndarray:
     """(n, n) bool: key j is in query i's clamped (dilated) neighbourhood, NATTEN semantics."""
     if kernel * dilation > n:
         raise ValueError(f"neighbourhood too large: {kernel=} x {dilation=} for a length of {n}")
-    i = torch.arange(n)
+    i = np.arange(n)
     r = i % dilation  # residue lattice of each index
     g = i // dilation  # position within the lattice
     size = (n - r + dilation - 1) // dilation  # lattice length for each residue
-    start = torch.clamp(g - kernel // 2, min=0)
-    start = torch.minimum(start, size - kernel)  # slide inwards at the far border
+    start = np.minimum(np.maximum(g - kernel // 2, 0), size - kernel)  # slide inwards at borders
     gj, rj = g[None, :], r[None, :]
     return (rj == r[:, None]) & (gj >= start[:, None]) & (gj < start[:, None] + kernel)
 
 
-def window_1d(n: int, window: int, shift: int = 0) -> torch.Tensor:
+def window_1d(n: int, window: int, shift: int = 0) -> np.ndarray:
     """(n, n) bool: same (shifted) window and same Swin region; shift 0 = plain windows."""
-    i = torch.arange(n)
+    i = np.arange(n)
     p = (i - shift) % n  # position after Swin's cyclic roll by -shift
     win = p // window
     if shift:
-        region = (p >= n - window).long() + (p >= n - shift).long()  # Swin's three slices
+        region = (p >= n - window).astype(np.int64) + (p >= n - shift)  # Swin's three slices
     else:
-        region = torch.zeros_like(p)
+        region = np.zeros_like(p)
     return (win[:, None] == win[None, :]) & (region[:, None] == region[None, :])
 
 
 @functools.lru_cache(maxsize=64)
-def _mask_cpu(pattern: str, H: int, W: int, kernel: int, dilation: int, window: int, shift: int):
+def _mask_np(pattern: str, H: int, W: int, kernel: int, dilation: int, window: int, shift: int):
+    """The mask as a numpy array (cached: a cached torch tensor could be a tracer's fake)."""
     if pattern == "global":
         return None
     if pattern == "window":
@@ -73,7 +74,9 @@ def _mask_cpu(pattern: str, H: int, W: int, kernel: int, dilation: int, window: 
         mw = neighborhood_1d(W, min(kernel, W), dw)
     else:
         raise ValueError(f"unknown attention pattern {pattern!r}; valid: {', '.join(PATTERNS)}")
-    return (mh[:, None, :, None] & mw[None, :, None, :]).reshape(H * W, H * W)  # (HW, HW)
+    m = (mh[:, None, :, None] & mw[None, :, None, :]).reshape(H * W, H * W)  # (HW, HW)
+    m.flags.writeable = False
+    return m
 
 
 def fit_dilation(n: int, kernel: int, dilation: int) -> int:
@@ -81,11 +84,28 @@ def fit_dilation(n: int, kernel: int, dilation: int) -> int:
     return max(1, min(dilation, n // max(kernel, 1)))
 
 
+_DEVICE_MASKS: dict = {}  # (args, device) -> mask on that device, filled outside tracing only
+
+
 def attention_mask(pattern: str, H: int, W: int, kernel: int = 7, dilation: int = 1,
                    window: int = 7, shift: int = 0, device=None) -> torch.Tensor | None:
     """(H*W, H*W) bool mask (True = may attend) for ``pattern`` on an H x W grid; None = global."""
-    m = _mask_cpu(pattern, H, W, kernel, dilation, window, shift)
-    return None if m is None else m.to(device)
+    args = (pattern, H, W, kernel, dilation, window, shift)
+    m = _mask_np(*args)
+    if m is None:
+        return None
+    device = torch.device(device or "cpu")
+    tracing = torch.compiler.is_compiling() or torch.compiler.is_exporting()
+    if device.type == "cpu" or tracing:
+        import warnings
+
+        with warnings.catch_warnings():
+            warnings.simplefilter("ignore")  # read-only array: torch never writes to a mask
+            return torch.from_numpy(m).to(device)
+    key = args + (str(device),)
+    if key not in _DEVICE_MASKS:
+        _DEVICE_MASKS[key] = torch.from_numpy(m.copy()).to(device)
+    return _DEVICE_MASKS[key]
 
 
 # ----------------------------------------------------------------------------- fast kernel

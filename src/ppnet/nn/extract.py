@@ -57,11 +57,14 @@ def greedy_walk(prob: np.ndarray, start_rc, goal_rc, goal_radius: float = 1.5,
 
 
 def corridor_astar(mask: np.ndarray, start_rc, goal_rc, prob: np.ndarray | None = None,
-                   centre_weight: float = 0.0) -> np.ndarray | None:
+                   centre_weight: float = 0.0, edge_px: float = 0.0) -> np.ndarray | None:
     """8-connected A* restricted to ``mask`` cells (start and goal always allowed).
 
-    Step cost = length x (1 + centre_weight x (1 - prob)) so that, with a probability map, the
-    search prefers the corridor's centre; the Euclidean heuristic stays admissible.
+    Step cost = length x penalty. With ``prob``: penalty 1 + centre_weight x (1 - prob). With
+    ``edge_px`` > 0 instead: 1 + centre_weight x max(0, edge_px - d) / edge_px, d = pixel distance
+    to the corridor's edge, so the path keeps to the middle of a corridor of half-width
+    ``edge_px`` (the shortest path inside a clearance tube hugs its edge, i.e. the obstacles).
+    The Euclidean heuristic stays admissible.
     """
     mask = np.asarray(mask, dtype=bool).copy()
     n0, n1 = mask.shape
@@ -71,6 +74,11 @@ def corridor_astar(mask: np.ndarray, start_rc, goal_rc, prob: np.ndarray | None 
     pen = None
     if prob is not None and centre_weight > 0:
         pen = 1.0 + centre_weight * (1.0 - np.clip(prob, 0.0, 1.0))
+    elif edge_px > 0 and centre_weight > 0:
+        from scipy.ndimage import distance_transform_edt
+
+        d = distance_transform_edt(np.pad(mask, 1))[1:-1, 1:-1]
+        pen = 1.0 + centre_weight * np.clip(edge_px - d, 0.0, None) / edge_px
     dist = {s: 0.0}
     parent = {s: None}
     heap = [(math.hypot(s[0] - g[0], s[1] - g[1]), 0.0, s)]
@@ -125,8 +133,72 @@ def shortcut(path: np.ndarray, checker) -> np.ndarray:
     return P[keep]
 
 
+def repair(path: np.ndarray, checker, step: float, margin: float = 0.02, iters: int = 30) -> np.ndarray:
+    """Push vertices that are closer than clearance + ``margin`` away from the obstacles.
+
+    The path is densified to ``step`` (about a pixel) and each offending vertex moves along the
+    numerical gradient of the obstacle distance by its deficit; start and goal stay fixed. This
+    undoes the half-pixel snapping of a pixel path, which matters where the label is taut
+    against an obstacle at exactly the clearance.
+    """
+    from ppnet.render import densify
+
+    P = densify(np.asarray(path, dtype=np.float64), step).copy()
+    c = checker.clearance + margin
+    h = 0.25 * step
+    ex, ey = np.array([h, 0.0]), np.array([0.0, h])
+    for _ in range(iters):
+        d = checker.point_clearance(P)
+        bad = d < c
+        bad[0] = bad[-1] = False
+        if not bad.any():
+            break
+        Q = P[bad]
+        gx = checker.point_clearance(Q + ex) - checker.point_clearance(Q - ex)
+        gy = checker.point_clearance(Q + ey) - checker.point_clearance(Q - ey)
+        g = np.stack([gx, gy], 1)
+        norm = np.linalg.norm(g, axis=1, keepdims=True)
+        g = np.where(norm > 1e-12, g / np.maximum(norm, 1e-12), 0.0)
+        P[bad] = np.clip(Q + g * (c - d[bad])[:, None], 0.0, checker.world_size)
+    return P
+
+
 def start_goal_rc(problem, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Pixels of the start and goal on an n x n map of the problem's world."""
     s = xy_to_rc(np.asarray(problem.start), problem.world_size, n)[0]
     g = xy_to_rc(np.asarray(problem.goal), problem.world_size, n)[0]
     return s, g
+
+
+def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None, decoder: str = "greedy",
+                 do_repair: bool = True, do_shortcut: bool = True, goal_radius: float = 1.5,
+                 centre_weight: float = 4.0, checker=None) -> tuple[np.ndarray | None, dict]:
+    """Decoder + world coordinates + repair + shortcut: (xy path or None, figures).
+
+    ``decoder``: "greedy" walks ``prob`` (the paper's rule); "astar" searches inside ``space``
+    keeping to its middle. Figures: cost_raw (the decoder's polyline), waypoints_raw.
+    """
+    from ppnet.validity import make_checker, path_length
+
+    m = space if space is not None else prob
+    n = m.shape[0]
+    s_rc, g_rc = start_goal_rc(problem, n)
+    if decoder == "greedy":
+        if prob is None:
+            raise ValueError("the greedy decoder needs a probability map")
+        rc = greedy_walk(prob, s_rc, g_rc, goal_radius=goal_radius)
+    elif decoder == "astar":
+        rc = corridor_astar(space, s_rc, g_rc, centre_weight=centre_weight,
+                            edge_px=problem.clearance * n / problem.world_size)
+    else:
+        raise ValueError(f"unknown decoder {decoder!r}; valid: greedy, astar")
+    if rc is None:
+        return None, {}
+    path = rc_path_to_xy(rc, problem.start, problem.goal, problem.world_size, n)
+    figs = {"cost_raw": path_length(path), "waypoints_raw": len(path)}
+    chk = checker or make_checker(problem)
+    if do_repair:
+        path = repair(path, chk, problem.world_size / n)
+    if do_shortcut:
+        path = shortcut(path, chk)
+    return path, figs

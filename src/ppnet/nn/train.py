@@ -128,22 +128,18 @@ def pick_device(name: str) -> torch.device:
 def validate(task: str, model, seg_model, samples, device, batch: int = 16) -> dict:
     """Held-out figures. seg: IoU (pooled and mean) + corridor-A* success on the predicted space;
     gen: greedy-walk success on ground-truth spaces (and on predicted ones when a seg model is given)."""
-    from ppnet.nn.extract import corridor_astar, greedy_walk, rc_path_to_xy, shortcut, start_goal_rc
     from ppnet.nn.data import to_item
-    from ppnet.validity import make_checker
+    from ppnet.nn.extract import extract_path
+    from ppnet.validity import check_path
 
     was_training = model.training
     model.eval()
     inter = union = 0
     ious, ok_astar, ok_gt, ok_pred = [], 0, 0, 0
 
-    def solve(problem, rc):
-        if rc is None:
-            return False
-        n = samples[0].space.shape[0]
-        chk = make_checker(problem)
-        xy = shortcut(rc_path_to_xy(rc, problem.start, problem.goal, problem.world_size, n), chk)
-        return chk.check_path(xy, problem.start, problem.goal).valid
+    def solve(problem, space, prob, decoder):
+        path, _ = extract_path(problem, space, prob, decoder)
+        return path is not None and check_path(problem, path).valid
 
     for a in range(0, len(samples), batch):
         chunk = samples[a:a + batch]
@@ -161,20 +157,18 @@ def validate(task: str, model, seg_model, samples, device, batch: int = 16) -> d
                 i_, u_ = np.logical_and(p, g).sum(), np.logical_or(p, g).sum()
                 inter, union = inter + i_, union + u_
                 ious.append(i_ / u_ if u_ else 1.0)
-        for k, s in enumerate(chunk):
-            sr, gr = start_goal_rc(s.problem, s.space.shape[0])
-            if task == "seg":
-                ok_astar += solve(s.problem, corridor_astar(pred[k], sr, gr))
+        if task == "seg":
+            for k, s in enumerate(chunk):
+                ok_astar += solve(s.problem, pred[k], None, "astar")
         if task == "gen":
             m_gt = model(torch.from_numpy(gt[:, None].astype(np.float32)).to(device))[0].sigmoid().cpu().numpy()
             m_pr = None
             if pred is not None:
                 m_pr = model(torch.from_numpy(pred[:, None].astype(np.float32)).to(device))[0].sigmoid().cpu().numpy()
             for k, s in enumerate(chunk):
-                sr, gr = start_goal_rc(s.problem, s.space.shape[0])
-                ok_gt += solve(s.problem, greedy_walk(m_gt[k], sr, gr))
+                ok_gt += solve(s.problem, gt[k], m_gt[k], "greedy")
                 if m_pr is not None:
-                    ok_pred += solve(s.problem, greedy_walk(m_pr[k], sr, gr))
+                    ok_pred += solve(s.problem, pred[k], m_pr[k], "greedy")
     model.train(was_training)
     n = len(samples)
     out = {}

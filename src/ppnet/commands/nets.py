@@ -1,0 +1,167 @@
+"""``ppnet train``, ``ppnet export``, ``ppnet model-info``, ``ppnet model-eval``, ``ppnet pack-model``.
+
+``train`` flags are generated from :class:`ppnet.nn.train.TrainConfig`, one per field, with the
+field's comment as help: the dataclass stays the one home of every setting.
+"""
+
+from __future__ import annotations
+
+import argparse
+import inspect
+import json
+import re
+import shutil
+from dataclasses import MISSING, fields
+from pathlib import Path
+
+
+def _field_comments(cls) -> dict[str, str]:
+    src = inspect.getsource(cls)
+    return {m.group(1): m.group(2).strip() for m in re.finditer(r"^\s+(\w+): [^=]+=[^#\n]*#(.*)$", src, re.M)}
+
+
+def register(sub) -> None:
+    from ppnet.nn.train import TrainConfig
+
+    p = sub.add_parser("train", help="train SpaceSegNet (seg) or WaypointGenNet (gen)",
+                       description="Train or resume (same --out, same settings) a network. Defaults follow the "
+                                   "paper: SGD momentum 0.9, poly LR with warm-up, lr 0.08, batch 8.")
+    p.add_argument("task", choices=["seg", "gen"])
+    helps = _field_comments(TrainConfig)
+    for f in fields(TrainConfig):
+        if f.name == "task":
+            continue
+        flag = "--" + f.name.replace("_", "-")
+        default = f.default if f.default is not MISSING else f.default_factory()
+        if isinstance(default, bool):
+            p.add_argument(flag, action=argparse.BooleanOptionalAction, default=None, help=helps.get(f.name))
+        else:
+            p.add_argument(flag, type=type(default), default=None, metavar=f.name.upper(),
+                           help=f"{helps.get(f.name, '')} (default {default!r})")
+    p.set_defaults(func=cmd_train)
+
+    p = sub.add_parser("export", help="export model files to ONNX (checked against eager torch)")
+    p.add_argument("model", type=Path, help="a model folder (seg.pt, gen.pt) or one model .pt file")
+    p.add_argument("--onnx", action="store_true", required=True, help="write NAME.onnx beside each NAME.pt")
+    p.set_defaults(func=cmd_export)
+
+    p = sub.add_parser("model-info", help="parameters and FLOPs of a preset or model file")
+    p.add_argument("what", help="a SpaceSegNet / WaypointGenNet preset name, or a model .pt file")
+    p.add_argument("--kind", choices=["seg", "gen"], default="seg", help="preset family (default seg)")
+    p.add_argument("--size", type=int, default=0, help="input side for FLOPs (default: the model's)")
+    p.set_defaults(func=cmd_info)
+
+    p = sub.add_parser("model-eval", help="held-out IoU, success, cost and time of a model, both decoders")
+    p.add_argument("model", help="model folder or shipped name")
+    p.add_argument("--count", type=int, default=200)
+    p.add_argument("--seed", type=int, default=None, help="problem seed (default: the held-out EVAL_SEED)")
+    p.add_argument("--clearance", type=float, default=1.0)
+    p.add_argument("--backend", choices=["torch", "onnx"], default="torch")
+    p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--json", type=Path, default=None, help="also write the figures here")
+    p.set_defaults(func=cmd_eval)
+
+    p = sub.add_parser("pack-model", help="assemble a model folder (seg.pt + gen.pt) from two runs")
+    p.add_argument("--seg", type=Path, required=True, help="SpaceSegNet model.pt (or its run folder)")
+    p.add_argument("--gen", type=Path, required=True, help="WaypointGenNet model.pt (or its run folder)")
+    p.add_argument("--out", type=Path, required=True)
+    p.set_defaults(func=cmd_pack)
+
+
+def cmd_train(args) -> int:
+    from ppnet.nn.train import TrainConfig, train
+
+    d = {f.name: getattr(args, f.name) for f in fields(TrainConfig) if getattr(args, f.name, None) is not None}
+    d["task"] = args.task
+    if "out" not in d:
+        d["out"] = f"runs/{args.task}"
+    if "preset" not in d and args.task == "gen":
+        d["preset"] = "gen-mini"
+    cfg = TrainConfig.from_dict(d)
+    figs = train(cfg)
+    print(json.dumps({"out": cfg.out, **figs}))
+    return 0
+
+
+def cmd_export(args) -> int:
+    from ppnet.nn.export import export_onnx
+
+    files = sorted(args.model.glob("*.pt")) if args.model.is_dir() else [args.model]
+    files = [f for f in files if f.name != "ckpt.pt"]
+    if not files:
+        raise ValueError(f"no model .pt files in {args.model}")
+    for f in files:
+        r = export_onnx(f)
+        print(f"{r['path']}: max |onnx - torch| = {r['max_abs_diff']:.2e}, batch-1 torch {r['torch_ms']:.2f} ms, "
+              f"onnxruntime {r['onnx_ms']:.2f} ms")
+    return 0
+
+
+def count_flops(model, size: int) -> int:
+    import torch
+    from torch.utils.flop_counter import FlopCounterMode
+
+    c = 3 if hasattr(model, "encoder") else model.cfg.in_chans
+    with FlopCounterMode(display=False) as fc, torch.no_grad():
+        model(torch.zeros(1, c, size, size))
+    return int(fc.get_total_flops())
+
+
+def cmd_info(args) -> int:
+    from ppnet.nn.checkpoint import build_model, load_model
+
+    if args.what.endswith(".pt") or Path(args.what).is_file():
+        model, meta = load_model(args.what)
+        name = args.what
+    else:
+        if args.kind == "seg":
+            from ppnet.nn.segnet import get_preset
+        else:
+            from ppnet.nn.gennet import get_preset
+        cfg = get_preset(args.what)
+        model = build_model(args.kind, cfg.to_dict())
+        name = f"{args.kind} preset {args.what}"
+    model.eval()
+    size = args.size or model.cfg.image_size
+    n = sum(p.numel() for p in model.parameters())
+    fl = count_flops(model, size)
+    print(f"{name}: {n / 1e6:.2f} M parameters, {fl / 1e9:.2f} GFLOPs ({fl / 2e9:.2f} GMACs) at {size} x {size} "
+          f"(attention counted dense)")
+    return 0
+
+
+def cmd_eval(args) -> int:
+    from ppnet.nn.evaluate import EVAL_SEED, evaluate
+
+    seed = EVAL_SEED if args.seed is None else args.seed
+    figs = evaluate(args.model, args.count, seed, args.clearance, backend=args.backend, threads=args.threads,
+                    progress=True)
+    text = json.dumps(figs, indent=2)
+    print(text)
+    if args.json:
+        args.json.write_text(text + "\n")
+    return 0
+
+
+def _model_file(p: Path) -> Path:
+    return p / "model.pt" if p.is_dir() else p
+
+
+def cmd_pack(args) -> int:
+    from ppnet.nn.checkpoint import load_model
+
+    args.out.mkdir(parents=True, exist_ok=True)
+    card = {}
+    for kind, src in (("seg", _model_file(args.seg)), ("gen", _model_file(args.gen))):
+        model, meta = load_model(src)
+        got = "seg" if hasattr(model, "encoder") else "gen"
+        if got != kind:
+            raise ValueError(f"{src} is a {got} model, expected {kind}")
+        shutil.copyfile(src, args.out / f"{kind}.pt")
+        shutil.copyfile(src.with_suffix(".json"), args.out / f"{kind}.json")
+        card[kind] = {"source": str(src), "params": sum(p.numel() for p in model.parameters()),
+                      "iter": meta.get("iter"), "val": meta.get("val"),
+                      "preset": meta.get("train_config", {}).get("preset")}
+    (args.out / "card.json").write_text(json.dumps(card, indent=2) + "\n")
+    print(f"wrote {args.out}: seg.pt, gen.pt, card.json")
+    return 0

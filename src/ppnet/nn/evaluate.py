@@ -1,0 +1,63 @@
+"""Held-out evaluation of a PPNet model: path-space IoU, success and cost of both decoders.
+
+Problems come from the EDaGe-PP generator at a seed disjoint from training (``EVAL_SEED``
+by default, neither the training seed 0 nor the validation seed of ``ppnet.nn.data``).
+"""
+
+from __future__ import annotations
+
+import time
+
+import numpy as np
+
+from ppnet.nn.planner import PPNetPlanner
+
+EVAL_SEED = 777_000_001  # held-out test problems (training 0, validation 900001)
+
+
+def evaluate(model, count: int = 200, seed: int = EVAL_SEED, clearance: float = 1.0, world_size: float = 50.0,
+             backend: str = "torch", threads: int | None = None, progress: bool = False) -> dict:
+    """Figures for both decoders on ``count`` fresh problems; ``model`` is a folder or name."""
+    from ppnet.edage import EdageConfig, generate_sample
+    from ppnet.render import resample_grid
+
+    planners = {d: PPNetPlanner(model, backend=backend, decoder=d, threads=threads, keep_maps=True)
+                for d in ("greedy", "astar")}
+    n = planners["greedy"].size
+    cfg = EdageConfig(clearance=clearance, image_size=n, world_size=world_size)
+    inter = union = 0
+    rows = {d: [] for d in planners}
+    it = range(count)
+    if progress:
+        from tqdm import tqdm
+
+        it = tqdm(it, desc="evaluate")
+    for i in it:
+        s = generate_sample(seed, i, cfg)
+        ref = float(s.problem.extra.get("cost", np.nan))
+        for d, pl in planners.items():
+            r = pl.plan(s.problem)
+            rows[d].append((r.success, r.cost / ref if r.success else np.nan, r.time_ms,
+                            r.extras.get("cost_raw", np.nan) / ref, r.reason))
+            if d == "greedy":
+                sp = pl.last["space"]
+                inter += np.logical_and(sp, s.space).sum()
+                union += np.logical_or(sp, s.space).sum()
+    out = {"count": count, "seed": seed, "clearance": clearance, "model_size": n, "backend": backend,
+           "iou": float(inter / max(union, 1))}
+    for d, rs in rows.items():
+        ok = np.array([r[0] for r in rs])
+        ratio = np.array([r[1] for r in rs])
+        raw = np.array([r[3] for r in rs])
+        t = np.array([r[2] for r in rs])
+        reasons = {}
+        for r in rs:
+            if not r[0]:
+                key = r[4].split(" is ")[0] if r[4].startswith("path invalid") else r[4]
+                key = "path invalid" if key.startswith("path invalid") else key
+                reasons[key] = reasons.get(key, 0) + 1
+        out[d] = {"success": float(ok.mean()), "cost_ratio_mean": float(np.nanmean(ratio)) if ok.any() else None,
+                  "cost_ratio_raw_mean": float(np.nanmean(raw[ok])) if ok.any() else None,
+                  "time_ms_median": float(np.median(t)), "time_ms_p99": float(np.percentile(t, 99)),
+                  "failures": reasons}
+    return out

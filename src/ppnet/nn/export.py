@@ -1,0 +1,71 @@
+"""ONNX export of both networks (torch's dynamo exporter), checked against eager torch.
+
+``export_onnx(model.pt)`` writes ``model.onnx`` beside it: input ``x`` with a dynamic batch and
+the model's fixed resolution; output the logits only (seg: (B, 2, N, N), gen: (B, N, N)).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from ppnet.nn.checkpoint import load_model
+
+
+class _LogitsOnly(torch.nn.Module):
+    def __init__(self, net):
+        super().__init__()
+        self.net = net
+
+    def forward(self, x):
+        return self.net(x)[0]
+
+
+def example_input(model, batch: int = 1) -> torch.Tensor:
+    n = model.cfg.image_size
+    c = 3 if hasattr(model, "encoder") else model.cfg.in_chans
+    g = torch.Generator().manual_seed(0)
+    return (torch.rand(batch, c, n, n, generator=g) > 0.5).float() if c == 1 else torch.rand(batch, c, n, n, generator=g)
+
+
+def export_onnx(model_path: str | Path, out: str | Path | None = None, check: bool = True,
+                opset: int | None = None) -> dict:
+    """Export a model file to ONNX; returns {"path", "max_abs_diff", "torch_ms", "onnx_ms"}."""
+    model_path = Path(model_path)
+    out = Path(out) if out else model_path.with_suffix(".onnx")
+    model, _ = load_model(model_path)
+    wrap = _LogitsOnly(model).eval()
+    x = example_input(model, 2)
+    kw = {"opset_version": opset} if opset else {}
+    batch = torch.export.Dim("batch", min=1, max=1024)
+    prog = torch.onnx.export(wrap, (x,), dynamo=True, dynamic_shapes={"x": {0: batch}}, input_names=["x"],
+                             output_names=["logits"], **kw)
+    prog.save(str(out))
+    res = {"path": str(out)}
+    if check:
+        import onnxruntime as ort
+
+        so = ort.SessionOptions()
+        so.intra_op_num_threads = torch.get_num_threads()
+        sess = ort.InferenceSession(str(out), so, providers=["CPUExecutionProvider"])
+        with torch.no_grad():
+            ref = wrap(x).numpy()
+        got = sess.run(None, {"x": x.numpy()})[0]
+        res["max_abs_diff"] = float(np.abs(ref - got).max())
+        x1 = x[:1]
+        res["torch_ms"] = _time(lambda: wrap(x1))
+        res["onnx_ms"] = _time(lambda: sess.run(None, {"x": x1.numpy()}))
+    return res
+
+
+def _time(fn, reps: int = 20) -> float:
+    with torch.no_grad():
+        for _ in range(3):
+            fn()
+        t = time.perf_counter()
+        for _ in range(reps):
+            fn()
+    return (time.perf_counter() - t) / reps * 1e3

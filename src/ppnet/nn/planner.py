@@ -1,0 +1,221 @@
+"""The learned planner behind the one planner contract: ``PPNetPlanner(...).plan(problem)``.
+
+Pipeline: problem -> (N x N) problem image at the model's resolution -> SpaceSegNet -> path
+space Y (arg-max) -> WaypointGenNet -> probability map M -> extraction (the paper's greedy
+arg-max walk, or A* inside Y) -> world path -> repair (push vertices off the obstacles by
+their clearance deficit; undoes pixel snapping) -> shortcutting -> exact re-check (``finish``).
+``time_ms`` is all of it, after a warm-up run at construction; extras give the stages.
+
+A model is a folder holding ``seg.pt`` and ``gen.pt`` (``ppnet.nn.checkpoint`` files), or the
+name of such a folder shipped in ``ppnet/weights/``; ``seg=``/``gen=`` name the files directly.
+``backend="onnx"`` runs ``seg.onnx``/``gen.onnx`` beside them (``ppnet export --onnx``).
+"""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ppnet.nn.extract import extract_path
+from ppnet.planners.base import PlanResult, finish
+from ppnet.render import problem_image
+
+DECODERS = ("greedy", "astar")
+BACKENDS = ("torch", "onnx")
+
+
+def weights_dir() -> Path:
+    return Path(__file__).resolve().parents[1] / "weights"
+
+
+def shipped_models() -> list[str]:
+    d = weights_dir()
+    return sorted(p.name for p in d.iterdir() if (p / "seg.pt").exists()) if d.is_dir() else []
+
+
+def resolve_model(model: str | Path) -> Path:
+    """A model folder from a path or a shipped name; raises ValueError listing shipped names."""
+    p = Path(model)
+    if p.is_dir():
+        return p
+    q = weights_dir() / str(model)
+    if q.is_dir():
+        return q
+    names = shipped_models()
+    raise ValueError(f"no model folder or shipped model named {str(model)!r}; shipped: "
+                     f"{', '.join(names) if names else '(none)'}")
+
+
+class _TorchNet:
+    def __init__(self, path: Path, device: str):
+        import torch
+
+        from ppnet.nn.checkpoint import load_model
+
+        self.torch = torch
+        self.model, self.meta = load_model(path, map_location=device)
+        self.device = device
+        self.size = self.model.cfg.image_size
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        with self.torch.inference_mode():
+            out, _ = self.model(self.torch.from_numpy(x).to(self.device))
+            return out.float().cpu().numpy()
+
+
+class _OnnxNet:
+    def __init__(self, path: Path, threads: int | None):
+        import json
+
+        import onnxruntime as ort
+
+        onnx_path = path.with_suffix(".onnx")
+        if not onnx_path.exists():
+            raise FileNotFoundError(f"{onnx_path} not found; run `ppnet export --onnx {path.parent}` first")
+        so = ort.SessionOptions()
+        if threads:
+            so.intra_op_num_threads = threads
+            so.inter_op_num_threads = 1
+        self.sess = ort.InferenceSession(str(onnx_path), so, providers=["CPUExecutionProvider"])
+        self.input = self.sess.get_inputs()[0].name
+        info = json.loads(path.with_suffix(".json").read_text())
+        self.meta = info.get("meta", {})
+        self.size = info["config"]["image_size"]
+
+    def __call__(self, x: np.ndarray) -> np.ndarray:
+        return self.sess.run(None, {self.input: x})[0]
+
+
+class PPNetPlanner:
+    name = "ppnet"
+
+    def __init__(self, model: str | Path | None = None, seg: str | Path | None = None,
+                 gen: str | Path | None = None, device: str = "cpu", backend: str = "torch",
+                 decoder: str = "greedy", shortcut: bool = True, repair: bool = True, threads: int | None = None,
+                 goal_radius: float = 1.5, keep_maps: bool = False):
+        if backend not in BACKENDS:
+            raise ValueError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
+        if decoder not in DECODERS:
+            raise ValueError(f"unknown decoder {decoder!r}; valid: {', '.join(DECODERS)}")
+        if model is not None:
+            d = resolve_model(model)
+            seg = seg or d / "seg.pt"
+            gen = gen or (d / "gen.pt" if (d / "gen.pt").exists() else None)
+        if seg is None:
+            raise ValueError("PPNetPlanner needs model=FOLDER_OR_NAME or seg=FILE")
+        if gen is None and decoder == "greedy":
+            raise ValueError("the greedy decoder needs a WaypointGenNet (gen.pt); use decoder='astar'")
+        if threads and backend == "torch":
+            import torch
+
+            torch.set_num_threads(threads)
+        make = (lambda p: _TorchNet(Path(p), device)) if backend == "torch" else (lambda p: _OnnxNet(Path(p), threads))
+        self.seg = make(seg)
+        self.gen = make(gen) if gen is not None else None
+        self.size = self.seg.size
+        if self.gen is not None and self.gen.size != self.size:
+            raise ValueError(f"seg and gen resolutions differ: {self.size} vs {self.gen.size}")
+        self.backend, self.decoder, self.do_shortcut, self.do_repair = backend, decoder, shortcut, repair
+        self.goal_radius, self.keep_maps = goal_radius, keep_maps
+        self.last: dict = {}
+        z = np.zeros((1, 3, self.size, self.size), np.float32)  # warm-up: allocations, kernels
+        for _ in range(2):
+            s = self.seg(z)
+            if self.gen is not None:
+                self.gen(np.zeros((1, 1, self.size, self.size), np.float32))
+
+    def maps(self, problems) -> tuple[np.ndarray, np.ndarray | None, float, float]:
+        """(space (B, N, N) bool, prob (B, N, N) float or None, seg_ms, gen_ms) for a batch."""
+        n = self.size
+        img = np.stack([problem_image(p.occupancy(n), p.start, p.goal, p.world_size) for p in problems])
+        x = np.ascontiguousarray(img.transpose(0, 3, 1, 2), dtype=np.float32) / 255.0  # (B, 3, N, N)
+        t = time.perf_counter()
+        logits = self.seg(x)  # (B, 2, N, N)
+        space = logits[:, 1] > logits[:, 0]  # (B, N, N)
+        t1 = time.perf_counter()
+        prob = None
+        if self.gen is not None:
+            m = self.gen(space[:, None].astype(np.float32))  # (B, N, N) logits
+            prob = 1.0 / (1.0 + np.exp(-m))
+        t2 = time.perf_counter()
+        return space, prob, (t1 - t) * 1e3, (t2 - t1) * 1e3
+
+    def _extract(self, problem, space, prob, t0, seg_ms, gen_ms) -> PlanResult:
+        t = time.perf_counter()
+        path, figs = extract_path(problem, space, prob, self.decoder, self.do_repair, self.do_shortcut,
+                                  self.goal_radius)
+        extras = {"seg_ms": seg_ms, "gen_ms": gen_ms, "decoder": self.decoder, "backend": self.backend,
+                  "model_size": self.size, **figs}
+        t_check = time.perf_counter()
+        extras["extract_ms"] = (t_check - t) * 1e3
+        res = finish(problem, path, t0, extras, reason_if_none="no path extracted")
+        res.extras["check_ms"] = (time.perf_counter() - t_check) * 1e3
+        res.time_ms = (time.perf_counter() - t0) * 1e3
+        if self.keep_maps:
+            self.last = {"space": space, "prob": prob}
+        return res
+
+    def plan(self, problem) -> PlanResult:
+        t0 = time.perf_counter()
+        space, prob, seg_ms, gen_ms = self.maps([problem])
+        return self._extract(problem, space[0], None if prob is None else prob[0], t0, seg_ms, gen_ms)
+
+    def plan_batch(self, problems, batch: int = 16) -> list[PlanResult]:
+        """Networks run ``batch`` problems at a time; each result's time_ms is its share of the
+        batch's network time plus its own extraction and check."""
+        out = []
+        for a in range(0, len(problems), batch):
+            chunk = problems[a:a + batch]
+            t0 = time.perf_counter()
+            space, prob, seg_ms, gen_ms = self.maps(chunk)
+            share = (time.perf_counter() - t0) * 1e3 / len(chunk)
+            for k, p in enumerate(chunk):
+                t = time.perf_counter()
+                r = self._extract(p, space[k], None if prob is None else prob[k], t, seg_ms / len(chunk),
+                                  gen_ms / len(chunk))
+                r.time_ms += share
+                r.extras["batch"] = len(chunk)
+                out.append(r)
+        return out
+
+
+def save_figure(path, problem, result: PlanResult, space, prob, title: str = "") -> None:
+    """Problem, predicted path space, probability map and path, side by side."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    n = space.shape[0]
+    S = problem.world_size
+    ext = (0, S, S, 0)
+    img = problem_image(problem.occupancy(n), problem.start, problem.goal, S)
+    fig, ax = plt.subplots(1, 4 if prob is not None else 3, figsize=(16 if prob is not None else 12, 4.2))
+    ax[0].imshow(img, extent=ext)
+    ax[0].set_title("problem")
+    ax[1].imshow(img, extent=ext)
+    ax[1].imshow(np.ma.masked_where(~space, space), extent=ext, cmap="winter", alpha=0.6)
+    ax[1].set_title("predicted path space")
+    k = 2
+    if prob is not None:
+        ax[2].imshow(prob, extent=ext, cmap="magma", vmin=0, vmax=1)
+        ax[2].set_title("waypoint probability map")
+        k = 3
+    ax[k].imshow(img, extent=ext)
+    if result.path:
+        P = np.asarray(result.path)
+        ax[k].plot(P[:, 0], P[:, 1], "-", color="tab:blue" if result.success else "tab:orange", lw=2)
+    status = f"cost {result.cost:.2f}" if result.success else f"FAILED: {result.reason}"
+    ax[k].set_title(f"{status}, {result.time_ms:.1f} ms")
+    for a in ax:
+        a.set_xlim(0, S)
+        a.set_ylim(S, 0)
+        a.set_xticks([])
+        a.set_yticks([])
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    fig.savefig(path, dpi=80)
+    plt.close(fig)
