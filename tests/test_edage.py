@@ -135,3 +135,21 @@ def test_cli_generate_verify_show(tmp_path, capsys):
     man = json.loads((out / "manifest.json").read_text())
     assert man["seed"] == 0 and man["count"] == 4 and man["config"]["clearance"] == 3.0
     assert man["generator"].startswith("edage-pp")
+
+
+@given(seed=st.integers(0, 2**31 - 1), index=st.integers(0, 10**6), c=st.sampled_from([1.0, 3.0]))
+def test_mixed_obstacle_labels_are_valid_on_the_raster(seed, index, c):
+    s = generate_sample(seed, index, EdageConfig(clearance=c, obstacles="mixed", image_size=128))
+    assert s.problem.circles is None and s.problem.grid.shape == (128, 128)
+    chk = check_path(s.problem, s.path)  # GridChecker on the sample's own obstacle raster
+    assert chk.valid, chk.reason
+    assert not np.any(s.problem.grid & s.space)
+
+
+def test_mixed_dataset_verifies(tmp_path):
+    root = tmp_path / "m"
+    generate_dataset(GenerateJob(root, EdageConfig(obstacles="mixed", image_size=64), seed=2, count=5),
+                     progress=False)
+    rec = json.loads((root / "problems.jsonl").read_text().splitlines()[0])
+    assert rec["map"] == rec["files"]["map"]
+    assert verify_dataset(root, progress=False) == (5, [])

@@ -74,3 +74,27 @@ def test_grid_checker_segments():
     assert not ch.segments_valid([[5, 25]], [[45, 25]])[0]
     assert ch.segments_valid([[5, 18.5]], [[45, 18.5]])[0]
     assert not ch.segments_valid([[5, 19.5]], [[45, 19.5]])[0]
+
+
+@given(st.tuples(coord, coord), st.tuples(coord, coord), st.tuples(st.floats(5, 45), st.floats(5, 45)),
+       st.floats(0.5, 10), st.floats(0.2, 10), st.floats(0, 3.2))
+def test_segment_polygon_distance_matches_dense_sampling(a, b, ctr, w, h, ang):
+    from ppnet.render import polygons_grid  # noqa: F401  (same polygon convention)
+    from ppnet.validity import segment_polygon_distance
+
+    u = np.array([np.cos(ang), np.sin(ang)])
+    v = np.array([-u[1], u[0]])
+    poly = np.array([np.array(ctr) + sx * w / 2 * u + sy * h / 2 * v
+                     for sx, sy in ((-1, -1), (1, -1), (1, 1), (-1, 1))])
+    d = segment_polygon_distance(np.array([a]), np.array([b]), poly[None])[0, 0]
+    t = np.linspace(0, 1, 2001)[:, None]
+    pts = np.array(a) * (1 - t) + np.array(b) * t
+    # dense: distance of each sample point to the polygon (0 inside)
+    rel = pts[:, None, :] - poly[None]
+    e = np.roll(poly, -1, axis=0) - poly
+    side = e[None, :, 0] * rel[..., 1] - e[None, :, 1] * rel[..., 0]
+    inside = np.all(side >= 0, axis=1) | np.all(side <= 0, axis=1)
+    dd = point_segment_distance(pts, poly, np.roll(poly, -1, axis=0)).min(axis=0)
+    dense = np.where(inside, 0.0, dd).min()
+    step = np.hypot(b[0] - a[0], b[1] - a[1]) / 2000
+    assert d <= dense + 1e-9 and dense - d <= step + 1e-9

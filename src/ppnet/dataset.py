@@ -40,9 +40,10 @@ class DatasetError(ValueError):
     """A dataset folder that does not match what was asked, or is damaged."""
 
 
-def sample_files(index: int) -> dict[str, str]:
+def sample_files(index: int, with_map: bool = False) -> dict[str, str]:
     d = f"samples/{index // 1000:04d}"
-    return {k: f"{d}/{index:07d}_{k}.png" for k in ("problem", "space", "waypoints")}
+    keys = ("problem", "space", "waypoints") + (("map",) if with_map else ())
+    return {k: f"{d}/{index:07d}_{k}.png" for k in keys}
 
 
 def problem_png(img: np.ndarray) -> bytes:
@@ -61,8 +62,13 @@ def problem_png(img: np.ndarray) -> bytes:
 
 
 def sample_record(s: Sample) -> dict:
+    """The problems.jsonl record of a sample. Mixed-obstacle samples are map problems whose
+    map is the sample's own obstacle PNG (``files["map"]``)."""
+    files = sample_files(s.index, with_map=s.problem.circles is None)
+    if s.problem.circles is None:
+        s.problem.map_path = files["map"]
     d = s.problem.to_dict()
-    d["files"] = sample_files(s.index)
+    d["files"] = files
     return d
 
 
@@ -71,8 +77,10 @@ def write_sample(root: str | os.PathLike, s: Sample, atomic: bool = True) -> dic
     place: for chunked generation, where the chunk record written last (atomically) is
     what marks the images complete."""
     root = Path(root)
-    files = sample_files(s.index)
+    files = sample_files(s.index, with_map=s.problem.circles is None)
     data = {"problem": problem_png(s.image), "space": png_bytes(s.space), "waypoints": png_bytes(s.waypoints)}
+    if "map" in files:
+        data["map"] = png_bytes(~s.problem.grid)
     for k, b in data.items():
         if atomic:
             atomic_write_bytes(root / files[k], b)
@@ -251,7 +259,7 @@ def _verify_record(root: Path, rec: dict, cfg: EdageConfig) -> list[str]:
     from scipy.ndimage import label
 
     from ppnet.problem import ProblemError, problem_from_dict
-    from ppnet.render import circles_grid, problem_image, tube_mask, waypoint_mask, xy_to_rc
+    from ppnet.render import problem_image, tube_mask, waypoint_mask, xy_to_rc
     from ppnet.validity import check_path
 
     pid = rec.get("id")
@@ -279,7 +287,7 @@ def _verify_record(root: Path, rec: dict, cfg: EdageConfig) -> list[str]:
     N, S = cfg.image_size, p.world_size
     if len(path) >= 2:
         space = tube_mask(path, p.clearance, S, N)
-        want = problem_image(circles_grid(p.circles, S, N) & ~space, p.start, p.goal, S, cfg.marker)
+        want = problem_image(p.occupancy(N) & ~space, p.start, p.goal, S, cfg.marker)
         if imgs["problem"].shape != want.shape or not np.array_equal(imgs["problem"], want):
             errs.append(f"problem {pid!r}: problem image does not match the record's obstacles/start/goal")
         if not np.array_equal(imgs["space"].astype(bool), space):

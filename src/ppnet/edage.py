@@ -41,13 +41,13 @@ machine and for any worker count.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 
 import numpy as np
 
 from ppnet.problem import Problem
-from ppnet.render import circles_grid, problem_image, tube_mask, waypoint_mask
-from ppnet.validity import point_segment_distance
+from ppnet.render import circles_grid, polygons_grid, problem_image, tube_mask, waypoint_mask
+from ppnet.validity import point_segment_distance, segment_polygon_distance
 
 GENERATOR_VERSION = "edage-pp/1"
 
@@ -74,6 +74,13 @@ class EdageConfig:
     max_random_circles: int = 50  # random circles drawn per problem (0..this)
     random_radius: tuple[float, float] = (0.2, 5.0)  # radius range of random circles
     placement_retries: int = 50  # rotations tried before the path is redrawn
+    obstacles: str = "circles"  # "circles" (the paper) or "mixed": circles + rectangles + walls
+    max_random_boxes: int = 8  # mixed: random rectangles drawn per problem (0..this)
+    box_size: tuple[float, float] = (1.5, 10.0)  # mixed: side range of rectangles
+    max_random_walls: int = 8  # mixed: random walls (thin rectangles) per problem (0..this)
+    wall_length: tuple[float, float] = (4.0, 25.0)  # mixed: wall length range
+    wall_thickness: tuple[float, float] = (0.4, 1.5)  # mixed: wall thickness range
+    axis_aligned: float = 0.7  # mixed: probability that a rectangle/wall is axis-aligned
     marker: int = 7  # side of the red start/goal squares, pixels
     tighten: bool = True  # pull the label taut against the final obstacles
     max_restarts: int = 100  # path redraws before giving up (a bug if ever reached)
@@ -91,6 +98,10 @@ class EdageConfig:
             raise ValueError(f"n_segments must be >= 1, got {self.n_segments}")
         self.segment_length = tuple(float(v) for v in self.segment_length)
         self.random_radius = tuple(float(v) for v in self.random_radius)
+        for k in ("box_size", "wall_length", "wall_thickness"):
+            setattr(self, k, tuple(float(v) for v in getattr(self, k)))
+        if self.obstacles not in ("circles", "mixed"):
+            raise ValueError(f"obstacles must be 'circles' or 'mixed', got {self.obstacles!r}")
         self.image_size = int(self.image_size)
 
     def to_dict(self) -> dict:
@@ -108,7 +119,7 @@ class EdageConfig:
 @dataclass
 class Sample:
     index: int
-    problem: Problem  # circle world; extra = {"path": ..., "cost": ...}
+    problem: Problem  # circle world (or grid for "mixed"); extra = {"path": ..., "cost": ...}
     image: np.ndarray  # (N, N, 3) uint8 RGB, I_Prob
     space: np.ndarray  # (N, N) bool, I_S
     waypoints: np.ndarray  # (N, N) bool, I_P
@@ -315,7 +326,39 @@ def random_circles(rng, P: np.ndarray, cfg: EdageConfig) -> np.ndarray:
     return np.column_stack([xy, r])[keep]
 
 
-def tighten_path(P: np.ndarray, circles: np.ndarray, clearance: float, stride: int = 3) -> np.ndarray:
+def random_polygons(rng, P: np.ndarray, cfg: EdageConfig, clearance: float) -> np.ndarray:
+    """Mixed worlds: random rectangles and walls (p, 4, 2), kept when ``clearance`` from P."""
+    nb = int(rng.integers(0, cfg.max_random_boxes + 1))
+    nw = int(rng.integers(0, cfg.max_random_walls + 1))
+    w = np.r_[rng.uniform(*cfg.box_size, nb), rng.uniform(*cfg.wall_length, nw)]
+    h = np.r_[rng.uniform(*cfg.box_size, nb), rng.uniform(*cfg.wall_thickness, nw)]
+    k = nb + nw
+    if k == 0:
+        return np.zeros((0, 4, 2))
+    ctr = rng.uniform(0.0, cfg.world_size, (k, 2))
+    free = rng.uniform(0.0, np.pi, k)
+    ang = np.where(rng.random(k) < cfg.axis_aligned, np.pi / 2 * rng.integers(0, 2, k), free)
+    u = np.stack([np.cos(ang), np.sin(ang)], axis=1)
+    v = np.stack([-u[:, 1], u[:, 0]], axis=1)
+    corners = np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], dtype=np.float64) / 2
+    polys = (ctr[:, None, :] + corners[None, :, 0:1] * (w[:, None, None] * u[:, None, :])
+             + corners[None, :, 1:2] * (h[:, None, None] * v[:, None, :]))
+    d = segment_polygon_distance(P[:-1], P[1:], polys).min(axis=0)
+    return polys[d >= clearance + 1e-6]
+
+
+def _chords_clear(A, B, circles, polys, clearance) -> np.ndarray:
+    ok = np.ones(len(A), dtype=bool)
+    if len(circles):
+        d = point_segment_distance(circles[:, :2], A, B) - circles[None, :, 2]
+        ok &= d.min(axis=1) >= clearance + 1e-6
+    if len(polys):
+        ok &= segment_polygon_distance(A, B, polys).min(axis=1) >= clearance + 1e-6
+    return ok
+
+
+def tighten_path(P: np.ndarray, circles: np.ndarray, clearance: float, stride: int = 3,
+                 polys: np.ndarray | None = None) -> np.ndarray:
     """Shortest polyline through a subset of the waypoints of a valid path P (every
     ``stride``-th waypoint and both ends are candidates; an edge i -> j, i < j, exists when
     the straight segment keeps ``clearance`` from every circle, exactly, with a 1e-6 margin).
@@ -328,14 +371,17 @@ def tighten_path(P: np.ndarray, circles: np.ndarray, clearance: float, stride: i
     lo, hi = P.min(axis=0), P.max(axis=0)
     gap = np.maximum(np.maximum(lo - circles[:, :2], circles[:, :2] - hi), 0.0)
     circles = circles[np.hypot(gap[:, 0], gap[:, 1]) < circles[:, 2] + clearance + 1e-6]
-    if len(circles) == 0:
+    polys = np.zeros((0, 4, 2)) if polys is None else polys
+    if len(polys):
+        plo, phi = polys.min(axis=1), polys.max(axis=1)
+        polys = polys[np.all((plo <= hi + clearance) & (phi >= lo - clearance), axis=1)]
+    if len(circles) == 0 and len(polys) == 0:
         return V[[0, -1]].copy()
     I, J = np.triu_indices(n, k=1)
     ok = np.empty(len(I), dtype=bool)
     for a in range(0, len(I), 4096):  # bounded memory
         sl = slice(a, a + 4096)
-        d = point_segment_distance(circles[:, :2], V[I[sl]], V[J[sl]]) - circles[None, :, 2]
-        ok[sl] = d.min(axis=1) >= clearance + 1e-6
+        ok[sl] = _chords_clear(V[I[sl]], V[J[sl]], circles, polys, clearance)
     if stride == 1:
         ok[J == I + 1] = True  # the edges of P itself (valid by construction)
     length = np.hypot(*(V[J] - V[I]).T)
@@ -354,7 +400,7 @@ def tighten_path(P: np.ndarray, circles: np.ndarray, clearance: float, stride: i
         best[j] = cand[k]
         prev[j] = I[sl][k]
     if not np.isfinite(best[-1]):  # a chord of the sparse candidates cut a corner: use all waypoints
-        return tighten_path(P, circles, clearance, stride=1)
+        return tighten_path(P, circles, clearance, stride=1, polys=polys)
     chain = [n - 1]
     while chain[-1] != 0:
         chain.append(int(prev[chain[-1]]))
@@ -368,31 +414,41 @@ def generate_sample(seed: int, index: int, cfg: EdageConfig | None = None) -> Sa
     cfg = cfg or EdageConfig()
     rng = np.random.default_rng([int(seed), int(index)])
     S, c, N = cfg.world_size, cfg.clearance, cfg.image_size
+    mixed = cfg.obstacles == "mixed"
+    # mixed worlds are checked on the raster (GridChecker): keep obstacles one pixel further
+    ce = c + (S / N if mixed else 0.0)
+    gen_cfg = cfg if not mixed else replace(cfg, clearance=ce)
+    polys = np.zeros((0, 4, 2))
     for restart in range(cfg.max_restarts):
         P = generate_path(rng, cfg)
         if heading_range(P) > cfg.max_heading_range:
             continue
-        O = set_obstacles(rng, P, cfg)
-        placed = place(rng, P, O, cfg)
+        O = set_obstacles(rng, P, gen_cfg)
+        placed = place(rng, P, O, gen_cfg)
         if placed is None:
             continue
         P, O = placed
-        R = random_circles(rng, P, cfg)
+        R = random_circles(rng, P, gen_cfg)
+        if mixed:
+            polys = random_polygons(rng, P, cfg, ce)
         circles = np.vstack([O, R])
         n_pocket = len(O)
-        path = tighten_path(P, circles, c) if cfg.tighten else P
+        path = tighten_path(P, circles, ce, polys=polys) if cfg.tighten else P
         break
     else:  # pragma: no cover - would mean impossible settings
         raise RuntimeError(f"EDaGe-PP: no sample after {cfg.max_restarts} restarts ({cfg})")
     grid = circles_grid(circles, S, N)
+    if mixed:
+        grid |= polygons_grid(polys, S, N)
     space = tube_mask(path, c, S, N)
     image = problem_image(grid & ~space, path[0], path[-1], S, cfg.marker)
     wp = waypoint_mask(path, S, N)
     cost = float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
     problem = Problem(
         id=int(index), world_size=S, start=(float(path[0, 0]), float(path[0, 1])),
-        goal=(float(path[-1, 0]), float(path[-1, 1])), clearance=c, circles=circles,
+        goal=(float(path[-1, 0]), float(path[-1, 1])), clearance=c,
+        circles=None if mixed else circles, grid=grid & ~space if mixed else None,
         extra={"path": path.tolist(), "cost": cost})
     stats = {"restarts": restart, "pocket_circles": n_pocket, "random_circles": len(R),
-             "smooth_cost": float(np.sum(np.hypot(*np.diff(P, axis=0).T)))}
+             "polygons": len(polys), "smooth_cost": float(np.sum(np.hypot(*np.diff(P, axis=0).T)))}
     return Sample(int(index), problem, image, space, wp, path, stats)

@@ -41,6 +41,21 @@ def circles_grid(circles: np.ndarray, world_size: float, n: int) -> np.ndarray:
     return grid
 
 
+def polygons_grid(polys: np.ndarray, world_size: float, n: int) -> np.ndarray:
+    """(n, n) bool: pixel centre inside (or on) a convex polygon; polys (p, k, 2) xy vertices."""
+    grid = np.zeros((n, n), dtype=bool)
+    px = world_size / n
+    for poly in np.asarray(polys, dtype=np.float64).reshape(-1, *np.shape(polys)[1:]):
+        lo = np.clip(np.floor(poly.min(axis=0) / px).astype(int), 0, n - 1)
+        hi = np.clip(np.ceil(poly.max(axis=0) / px).astype(int), 0, n - 1)
+        X, Y = np.meshgrid((np.arange(lo[0], hi[0] + 1) + 0.5) * px, (np.arange(lo[1], hi[1] + 1) + 0.5) * px)
+        e = np.roll(poly, -1, axis=0) - poly  # (k, 2)
+        side = e[:, None, None, 0] * (Y[None] - poly[:, None, None, 1]) - e[:, None, None, 1] * (X[None] - poly[:, None, None, 0])
+        inside = np.all(side >= 0, axis=0) | np.all(side <= 0, axis=0)
+        grid[lo[1]:hi[1] + 1, lo[0]:hi[0] + 1] |= inside
+    return grid
+
+
 def tube_mask(path: np.ndarray, clearance: float, world_size: float, n: int) -> np.ndarray:
     """(n, n) bool: pixel centre within ``clearance`` of the polyline (round caps included)."""
     P = np.asarray(path, dtype=np.float64).reshape(-1, 2)

@@ -38,6 +38,42 @@ def point_segment_distance(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> np.nd
     return np.sqrt(dx * dx + dy * dy)
 
 
+def _cross(ox, oy, ax, ay, bx, by):
+    return (ax - ox) * (by - oy) - (ay - oy) * (bx - ox)
+
+
+def segment_polygon_distance(a: np.ndarray, b: np.ndarray, polys: np.ndarray) -> np.ndarray:
+    """Distances between segments a->b (m, 2) and convex polygons (p, k, 2) given by their
+    vertices in order: returns (m, p); 0 where a segment touches or enters a polygon."""
+    a = np.asarray(a, dtype=np.float64).reshape(-1, 2)
+    b = np.asarray(b, dtype=np.float64).reshape(-1, 2)
+    polys = np.asarray(polys, dtype=np.float64)
+    m, (p, k) = len(a), polys.shape[:2]
+    if p == 0 or m == 0:
+        return np.full((m, p), np.inf)
+    e0 = polys.reshape(-1, 2)  # (p*k, 2) edge starts
+    e1 = np.roll(polys, -1, axis=1).reshape(-1, 2)  # edge ends
+    # distance between non-crossing segments: min of the four endpoint-segment distances
+    d = np.minimum(point_segment_distance(e0, a, b), point_segment_distance(e1, a, b))  # (m, p*k)
+    d = np.minimum(d, point_segment_distance(a, e0, e1).T)
+    d = np.minimum(d, point_segment_distance(b, e0, e1).T)
+    # proper crossings of the segment with an edge
+    ax, ay, bx, by = a[:, 0:1], a[:, 1:2], b[:, 0:1], b[:, 1:2]
+    cx, cy, dx, dy = e0[None, :, 0], e0[None, :, 1], e1[None, :, 0], e1[None, :, 1]
+    d1 = _cross(ax, ay, bx, by, cx, cy)
+    d2 = _cross(ax, ay, bx, by, dx, dy)
+    d3 = _cross(cx, cy, dx, dy, ax, ay)
+    d4 = _cross(cx, cy, dx, dy, bx, by)
+    crossing = (d1 * d2 < 0) & (d3 * d4 < 0)
+    d = np.where(crossing, 0.0, d).reshape(m, p, k).min(axis=2)
+    # segment entirely inside a polygon: its start is on the inner side of every edge
+    ex = (e1 - e0).reshape(p, k, 2)
+    rel = a[:, None, None, :] - polys[None]  # (m, p, k, 2)
+    side = ex[None, :, :, 0] * rel[..., 1] - ex[None, :, :, 1] * rel[..., 0]
+    inside = np.all(side >= 0, axis=2) | np.all(side <= 0, axis=2)
+    return np.where(inside, 0.0, d)
+
+
 @dataclass
 class PathCheck:
     valid: bool

@@ -24,6 +24,8 @@ def register(sub) -> None:
     p.add_argument("--method", default="edage", choices=("edage",) + PLANNER_METHODS,
                    help="edage (EDaGe-PP, default) or a classical planner (the paper's Table III)")
     p.add_argument("--no-tighten", action="store_true", help="keep the paper's untightened label paths")
+    p.add_argument("--obstacles", default="circles", choices=("circles", "mixed"),
+                   help="circles (the paper) or mixed: circles + rectangles + walls (map problems)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_generate)
 
@@ -65,7 +67,7 @@ def cmd_generate(args) -> int:
         print(summary)
         return 0
     cfg = EdageConfig(clearance=args.clearance, world_size=args.world_size,
-                      image_size=args.image_size, tighten=not args.no_tighten)
+                      image_size=args.image_size, tighten=not args.no_tighten, obstacles=args.obstacles)
     job = GenerateJob(out=args.out, cfg=cfg, seed=args.seed, count=args.count, shard=parse_shard(args.shard))
     import time
 
