@@ -1,0 +1,88 @@
+"""PPNetPlanner behind the planner contract, with (untrained) micro models; ONNX agreement."""
+
+import numpy as np
+import pytest
+import torch
+
+from ppnet.nn.checkpoint import save_model
+from ppnet.nn.gennet import PRESETS as GEN
+from ppnet.nn.gennet import WaypointGenNet
+from ppnet.nn.planner import PPNetPlanner, resolve_model
+from ppnet.nn.segnet import PRESETS as SEG
+from ppnet.nn.segnet import SpaceSegNet
+from ppnet.problem import Problem
+from ppnet.validity import check_path
+
+
+@pytest.fixture(scope="module")
+def model_dir(tmp_path_factory):
+    torch.manual_seed(0)
+    d = tmp_path_factory.mktemp("model")
+    save_model(d / "seg.pt", SpaceSegNet(SEG["nat-micro"]).eval(), {"note": "untrained"})
+    save_model(d / "gen.pt", WaypointGenNet(GEN["gen-micro"]).eval(), {"note": "untrained"})
+    return d
+
+
+def _problem(grid=None):
+    if grid is not None:
+        return Problem(id="g", world_size=50.0, start=(5.0, 25.0), goal=(45.0, 25.0), clearance=1.0, grid=grid)
+    return Problem(id="c", world_size=50.0, start=(5.0, 25.0), goal=(45.0, 25.0), clearance=1.0,
+                   circles=np.array([[25.0, 10.0, 3.0]]))
+
+
+@pytest.mark.parametrize("decoder", ["greedy", "astar"])
+def test_plan_result_follows_contract(model_dir, decoder):
+    pl = PPNetPlanner(model=model_dir, decoder=decoder, threads=1)
+    assert pl.name == "ppnet"
+    r = pl.plan(_problem())
+    for k in ("seg_ms", "gen_ms", "extract_ms", "check_ms"):
+        assert r.extras[k] >= 0
+    assert r.time_ms >= r.extras["seg_ms"] + r.extras["gen_ms"]
+    if r.success:
+        assert check_path(_problem(), r.path).valid and r.cost == pytest.approx(check_path(_problem(), r.path).cost)
+        assert r.path[0] == [5.0, 25.0] and r.path[-1] == [45.0, 25.0]
+    else:
+        assert r.reason == "no path extracted" or r.reason.startswith("path invalid")
+        assert r.cost == float("inf")
+
+
+def test_any_square_grid_size_is_resampled(model_dir):
+    pl = PPNetPlanner(model=model_dir, decoder="astar", threads=1, keep_maps=True)
+    for n in (50, 200):
+        grid = np.zeros((n, n), bool)
+        r = pl.plan(_problem(grid))
+        assert pl.last["space"].shape == (64, 64)
+        assert r.extras["model_size"] == 64
+
+
+def test_batch_plans_match_single(model_dir):
+    pl = PPNetPlanner(model=model_dir, decoder="greedy", threads=1)
+    probs = [_problem(), _problem(np.zeros((64, 64), bool))]
+    single = [pl.plan(p) for p in probs]
+    batch = pl.plan_batch(probs, batch=2)
+    assert [r.path for r in single] == [r.path for r in batch]
+    assert all(r.extras["batch"] == 2 for r in batch)
+
+
+def test_bad_model_names_raise(model_dir):
+    with pytest.raises(ValueError, match="shipped"):
+        resolve_model("no-such-model")
+    with pytest.raises(ValueError, match="backend"):
+        PPNetPlanner(model=model_dir, backend="tensorrt")
+    with pytest.raises(ValueError, match="astar"):
+        PPNetPlanner(seg=model_dir / "seg.pt", decoder="greedy")
+
+
+@pytest.mark.slow
+def test_onnx_backend_agrees_with_torch(model_dir):
+    pytest.importorskip("onnxscript")
+    from ppnet.nn.export import export_onnx
+
+    for f in ("seg.pt", "gen.pt"):
+        r = export_onnx(model_dir / f)
+        assert r["max_abs_diff"] < 1e-4
+    a = PPNetPlanner(model=model_dir, backend="torch", threads=1, keep_maps=True)
+    b = PPNetPlanner(model=model_dir, backend="onnx", threads=1, keep_maps=True)
+    ra, rb = a.plan(_problem()), b.plan(_problem())
+    assert np.mean(a.last["space"] == b.last["space"]) > 0.999
+    assert np.allclose(a.last["prob"], b.last["prob"], atol=1e-4)
