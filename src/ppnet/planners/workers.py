@@ -37,6 +37,7 @@ import numpy as np
 
 from ppnet.problem import Problem
 
+EOF = {"eof": True}  # read(): the worker closed its channel (exited or crashed)
 READY_TIMEOUT_S = 180.0  # start-up + warm-up (imports, numba compilation) of one worker
 THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
               "NUMBA_NUM_THREADS": "1"}  # one core per worker: no BLAS thread pools spinning
@@ -144,7 +145,7 @@ class _Worker:
         self.proc.stdin.write(json.dumps({"planner": planner, "options": options}) + "\n")
         self.proc.stdin.flush()
         msg = self.read(READY_TIMEOUT_S)
-        if msg is None:
+        if msg is None or msg is EOF:
             self.kill()
             raise RuntimeError(f"worker for {planner!r} did not start ({self.exit_reason()})")
         if "error" in msg:
@@ -152,7 +153,7 @@ class _Worker:
             raise ValueError(f"planner {planner!r} cannot start: {msg['error']}")
 
     def read(self, timeout: float | None):
-        """Next message, or None on timeout / end of stream."""
+        """Next message; None on timeout; EOF when the worker has gone."""
         deadline = None if timeout is None else time.monotonic() + timeout
         while True:
             left = None if deadline is None else max(deadline - time.monotonic(), 0.0)
@@ -160,7 +161,7 @@ class _Worker:
                 return None  # timeout
             line = self.proc.stdout.readline()
             if not line:
-                return None  # worker gone
+                return EOF  # worker gone
             line = line.strip()
             if line:
                 try:
@@ -257,13 +258,16 @@ def run_isolated(planner: str, problems: list[Problem], options: dict | None = N
                     continue
                 msg = w.read(timeout_s)
                 wall = (time.perf_counter() - t0) * 1e3
-                if msg is not None and msg.get("i") == k:
+                if msg is not None and msg is not EOF and msg.get("i") == k:
                     done(k, msg["result"])
                     continue
-                if msg is None and w.alive():
+                if msg is None:
                     reason = f"timeout: no answer within {timeout_s:g} s (worker killed)"
                 else:
-                    w.proc.wait(timeout=5)
+                    try:
+                        w.proc.wait(timeout=5)
+                    except subprocess.TimeoutExpired:
+                        pass
                     reason = f"worker crashed ({w.exit_reason()})"
                 w.kill()
                 w = None

@@ -1,0 +1,159 @@
+"""Referee commands: ``plan`` (one problem or a problem file) and ``bench`` (planners side by side).
+
+Thin: parse, build a :class:`ppnet.planners.bench.RunConfig`, call the library.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+from pathlib import Path
+
+
+def _run_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--time-limit", type=float, default=1.0,
+                   help="seconds per problem for planners with a budget (OMPL; default 1)")
+    p.add_argument("--workers", type=int, default=1, help="parallel worker processes over problems (default 1)")
+    p.add_argument("--timeout", type=float, default=None,
+                   help="hard per-problem limit in seconds; a hung or crashed worker gives a failure "
+                        "(default 2 x time limit + 30)")
+    p.add_argument("--seed", type=int, default=0, help="OMPL seed (default 0)")
+    p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
+                   help="planner option (VALUE parsed as JSON when it can be), repeatable")
+    p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def register(sub) -> None:
+    p = sub.add_parser("plan", help="solve one problem, or every problem of a file, with one planner",
+                       description="Solve problems with a planner. A file: --problems P.jsonl --out R.jsonl. "
+                                   "One problem: --problem FILE, or --map/--start/--goal/--clearance "
+                                   "(prints the result as JSON).")
+    p.add_argument("--list-planners", action="store_true", help="print the planners that can run here and exit")
+    p.add_argument("--planner", default="astar", help="planner name (see --list-planners; default astar)")
+    p.add_argument("--problems", type=Path, help="problems.jsonl to solve")
+    p.add_argument("--out", type=Path, help="results .jsonl (with --problems)")
+    p.add_argument("--problem", type=Path, help="one problem: a .json record or a .jsonl with one line")
+    p.add_argument("--map", type=Path, help="map image or MovingAI .map (one problem)")
+    p.add_argument("--start", type=float, nargs=2, metavar=("X", "Y"), help="start xy (world units)")
+    p.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), help="goal xy (world units)")
+    p.add_argument("--clearance", type=float, help="clearance c (world units)")
+    p.add_argument("--world-size", type=float, default=50.0, help="S: the map covers [0, S]^2 (default 50)")
+    p.add_argument("--png", type=Path, help="one problem: draw map, path, start and goal to this PNG")
+    p.add_argument("--target-ratio", type=float, default=None,
+                   help="OMPL: stop once cost <= RATIO x optimum (e.g. 1.05); default: use the whole budget")
+    _run_args(p)
+    p.set_defaults(func=cmd_plan)
+
+    p = sub.add_parser("bench", help="benchmark planners on a problem file",
+                       description="Run planners on every problem; write DIR/<planner>.jsonl, summary.json, "
+                                   "summary.md and time_vs_ratio.png.")
+    p.add_argument("--problems", type=Path, required=True, help="problems.jsonl")
+    p.add_argument("--planners", required=True, help="comma-separated planner names")
+    p.add_argument("--out", type=Path, required=True, help="output folder")
+    p.add_argument("--target-ratio", type=float, default=None,
+                   help="OMPL: run until cost <= RATIO x optimum (or the time limit), record the time")
+    p.add_argument("--limit", type=int, default=None, help="only the first N problems")
+    _run_args(p)
+    p.set_defaults(func=cmd_bench)
+
+
+def _options(items: list[str]) -> dict:
+    out = {}
+    for item in items:
+        key, sep, val = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"--option expects KEY=VALUE, got {item!r}")
+        try:
+            out[key] = json.loads(val)
+        except json.JSONDecodeError:
+            out[key] = val
+    return out
+
+
+def _config(args):
+    from ppnet.planners.bench import RunConfig
+
+    return RunConfig(time_limit=args.time_limit, until=args.target_ratio, seed=args.seed, workers=args.workers,
+                     timeout_s=args.timeout, options=_options(args.option))
+
+
+def _single_problem(args):
+    from ppnet.problem import ProblemError, problem_from_dict
+
+    if args.problem is not None:
+        if any(v is not None for v in (args.map, args.start, args.goal, args.clearance)):
+            raise ValueError("give either --problem or --map/--start/--goal/--clearance, not both")
+        try:
+            text = args.problem.read_text()
+        except OSError as e:
+            raise ValueError(f"cannot read {args.problem}: {e.strerror}") from None
+        lines = [ln for ln in text.splitlines() if ln.strip()]
+        try:
+            rec = json.loads(text) if len(lines) != 1 else json.loads(lines[0])
+        except json.JSONDecodeError as e:
+            raise ValueError(f"{args.problem}: not a JSON problem record ({e.msg}); "
+                             f"for a file of problems use --problems") from None
+        return problem_from_dict(rec, base_dir=args.problem.parent)
+    missing = [n for n, v in (("--map", args.map), ("--start", args.start), ("--goal", args.goal),
+                              ("--clearance", args.clearance)) if v is None]
+    if missing:
+        raise ValueError(f"one problem needs --problem FILE or --map --start --goal --clearance (missing {', '.join(missing)})")
+    rec = {"id": args.map.stem, "world_size": args.world_size, "start": list(args.start), "goal": list(args.goal),
+           "clearance": args.clearance, "map": str(args.map.resolve())}
+    try:
+        return problem_from_dict(rec)
+    except ProblemError:
+        raise
+
+
+def cmd_plan(args) -> int:
+    from ppnet.planners import available_planners
+
+    if args.list_planners:
+        for name, doc in available_planners().items():
+            print(f"{name:18s} {doc}")
+        return 0
+    from ppnet.planners.bench import run_planner
+
+    cfg = _config(args)
+    if args.problems is not None:
+        from ppnet.io import atomic_write_text
+        from ppnet.problem import dumps_record, read_problems
+
+        if args.out is None:
+            raise ValueError("--problems needs --out R.jsonl")
+        if args.png is not None:
+            raise ValueError("--png draws one problem; use --problem or --map")
+        problems = read_problems(args.problems)
+        rows = run_planner(args.planner, problems, cfg, progress=not args.quiet)
+        atomic_write_text(args.out, "".join(dumps_record({"planner": args.planner, **r}) + "\n" for r in rows))
+        ok = sum(1 for r in rows if r.get("success"))
+        print(f"{args.out}: {ok}/{len(rows)} solved by {args.planner}")
+        return 0
+    problem = _single_problem(args)
+    [res] = run_planner(args.planner, [problem], cfg, progress=False)
+    res = {"planner": args.planner, **res}
+    if args.png is not None:
+        from ppnet.planners.bench import draw_result
+
+        draw_result(problem, res, args.png)
+    json.dump(res, sys.stdout)
+    sys.stdout.write("\n")
+    return 0 if res.get("success") else 1
+
+
+def cmd_bench(args) -> int:
+    from ppnet.planners.bench import run_bench
+    from ppnet.problem import read_problems
+
+    names = [n.strip() for n in args.planners.split(",") if n.strip()]
+    if not names:
+        raise ValueError(f"--planners needs at least one name, got {args.planners!r}")
+    if args.limit is not None and args.limit < 1:
+        raise ValueError(f"--limit must be >= 1, got {args.limit}")
+    problems = read_problems(args.problems)[: args.limit]
+    run_bench(problems, names, _config(args), args.out, meta={"problems_file": str(args.problems)},
+                        progress=not args.quiet)
+    print((args.out / "summary.md").read_text(), end="")
+    return 0

@@ -1,0 +1,99 @@
+"""Bench files, worker isolation (crash / hang -> failure result), referee CLI errors."""
+
+import json
+import os
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from ppnet.cli import main
+from ppnet.planners.base import finish
+from ppnet.planners.bench import RunConfig, run_bench, summarize
+from ppnet.planners.workers import run_isolated
+from ppnet.problem import Problem, write_problems
+
+HERE = Path(__file__).resolve().parent
+
+
+class ScriptedPlanner:
+    """A planner that crashes or hangs on request (used by the worker tests)."""
+
+    name = "scripted"
+
+    def plan(self, problem):
+        t0 = time.perf_counter()
+        if problem.id == "crash":
+            os.abort()
+        if problem.id == "hang":
+            time.sleep(600)
+        return finish(problem, [problem.start, problem.goal], t0)
+
+
+def _free(pid):
+    return Problem(pid, 10.0, (1.0, 1.0), (9.0, 9.0), 0.5, np.zeros((0, 3)))
+
+
+def test_crash_and_hang_become_failures_and_no_result_is_lost(monkeypatch):
+    monkeypatch.setenv("PYTHONPATH", str(HERE) + os.pathsep + os.environ.get("PYTHONPATH", ""))
+    probs = [_free("a"), _free("crash"), _free("b"), _free("hang"), _free("c")]
+    t0 = time.perf_counter()
+    res = run_isolated("test_bench:ScriptedPlanner", probs, workers=2, timeout_s=3.0)
+    assert time.perf_counter() - t0 < 60
+    assert [r["id"] for r in res] == ["a", "crash", "b", "hang", "c"]
+    assert [r["success"] for r in res] == [True, False, True, False, True]
+    assert "crashed" in res[1]["reason"] and "SIGABRT" in res[1]["reason"]
+    assert res[3]["reason"].startswith("timeout")
+
+
+def test_bench_writes_its_files(tmp_path):
+    circles = np.array([[25.0, 25.0, 4.0]])
+    probs = [Problem(i, 50.0, (5.0, 25.0 + i), (45.0, 25.0 - i), 1.0, circles) for i in range(3)]
+    summary = run_bench(probs, ["astar", "optimum"], RunConfig(), tmp_path, progress=False)
+    for f in ("astar.jsonl", "optimum.jsonl", "summary.json", "summary.md", "time_vs_ratio.png"):
+        assert (tmp_path / f).stat().st_size > 0, f
+    rows = [json.loads(line) for line in (tmp_path / "astar.jsonl").read_text().splitlines()]
+    assert len(rows) == 3 and all(r["success"] and 1.0 <= r["cost_ratio"] < 1.03 for r in rows)
+    s = summary["planners"]["optimum"]
+    assert s["success_rate"] == 1.0 and s["cost_ratio"]["max"] == pytest.approx(1.0, abs=1e-4)
+    assert "| astar | 3/3" in (tmp_path / "summary.md").read_text()
+
+
+def test_summary_counts_unreached_targets_as_infinite():
+    rows = [{"success": True, "cost": 1.0, "cost_ratio": 1.0, "time_ms": 5.0, "threshold_reached": True,
+             "threshold_ms": 4.0},
+            {"success": False, "cost": None, "cost_ratio": None, "time_ms": 9.0, "threshold_reached": False,
+             "threshold_ms": None, "reason": "no exact solution within the time limit"}]
+    s = summarize(rows)
+    assert s["success_rate"] == 0.5 and s["target"]["reached"] == 1
+    assert s["target"]["time_ms_p90"] == float("inf")
+    assert s["failures"] == {"no exact solution within the time limit": 1}
+
+
+def test_cli_plan_file_and_single_problem(tmp_path, capsys):
+    p = tmp_path / "p.jsonl"
+    write_problems(p, [Problem("x", 50.0, (5.0, 25.0), (45.0, 25.0), 1.0, np.array([[25.0, 25.0, 4.0]]))])
+    out = tmp_path / "r.jsonl"
+    assert main(["plan", "--problems", str(p), "--planner", "astar", "--out", str(out), "--quiet"]) == 0
+    row = json.loads(out.read_text())
+    assert row["success"] and row["planner"] == "astar"
+    capsys.readouterr()
+    assert main(["plan", "--problem", str(p), "--planner", "optimum", "--png", str(tmp_path / "a.png")]) == 0
+    res = json.loads(capsys.readouterr().out)
+    assert res["success"] and (tmp_path / "a.png").stat().st_size > 0
+
+
+@pytest.mark.parametrize("argv, message", [
+    (["plan", "--planner", "nope", "--problem", "P"], "unknown planner 'nope'"),
+    (["plan", "--planner", "astar", "--start", "1", "1"], "missing --map, --goal, --clearance"),
+    (["bench", "--problems", "P", "--planners", "astar", "--out", "D", "--time-limit", "0"], "time limit must be > 0"),
+    (["plan", "--planner", "astar", "--option", "colour=3", "--problem", "P"], "does not take option"),
+])
+def test_cli_bad_input_is_one_line_and_nonzero(tmp_path, capsys, argv, message):
+    p = tmp_path / "p.jsonl"
+    write_problems(p, [Problem("x", 50.0, (5.0, 25.0), (45.0, 25.0), 1.0, np.zeros((0, 3)))])
+    argv = [str(p) if a == "P" else str(tmp_path / "d") if a == "D" else a for a in argv]
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert message in err and len(err.splitlines()) == 1
