@@ -29,6 +29,16 @@ def register(sub) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_generate)
 
+    p = sub.add_parser("map-suite", help="write held-out non-circle test maps (mazes, bug traps, rooms, ...)",
+                       description="Map problems of the kinds users bring (not circle worlds), with start and "
+                                   "goal reachable under the clearance: for measuring generalisation.")
+    p.add_argument("--out", required=True, type=Path, help="folder for maps/ and problems.jsonl")
+    p.add_argument("--per-kind", type=int, default=20, help="problems per kind")
+    p.add_argument("--clearance", type=float, default=1.0, help="required clearance c")
+    p.add_argument("--seed", type=int, default=0, help="seed")
+    p.add_argument("--size", type=int, default=256, help="map side in pixels")
+    p.set_defaults(func=cmd_map_suite)
+
     p = sub.add_parser("merge", help="join shard folders into one dataset")
     p.add_argument("--out", required=True, type=Path, help="merged dataset folder (new or empty)")
     p.add_argument("shards", nargs="+", type=Path, help="shard folders made by generate --shard")
@@ -75,6 +85,16 @@ def cmd_generate(args) -> int:
     summary = generate_dataset(job, workers=args.workers, progress=not args.quiet)
     dt = time.perf_counter() - t0
     print(f"{summary['out']}: {summary['generated']} generated, {summary['skipped']} already there, {dt:.1f} s")
+    return 0
+
+
+def cmd_map_suite(args) -> int:
+    from ppnet.mapgen import map_suite
+
+    if args.per_kind < 1 or not args.clearance > 0:
+        raise ValueError(f"--per-kind must be >= 1 and --clearance > 0, got {args.per_kind}, {args.clearance}")
+    recs = map_suite(args.out, args.per_kind, args.clearance, args.seed, args.size)
+    print(f"{args.out}: {len(recs)} reachable map problems in problems.jsonl")
     return 0
 
 

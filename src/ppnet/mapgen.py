@@ -1,0 +1,176 @@
+"""Non-circle test maps: mazes, bug traps, rooms with doors, rectangles, walls.
+
+These are *not* training data: they are a held-out suite of the kinds of maps users bring
+(occupancy images), for measuring how a planner trained on EDaGe-PP circle worlds
+generalises. ``map_suite`` writes them as a ``problems.jsonl`` of map problems whose start
+and goal are reachable with the clearance (checked with grid A*). Seeded and pure.
+"""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+import numpy as np
+
+KINDS = ("maze", "bugtrap", "rooms", "rectangles", "walls")
+
+
+def _rect(g: np.ndarray, x0: float, y0: float, x1: float, y1: float) -> None:
+    """Block the world-fraction rectangle [x0, x1] x [y0, y1] (fractions of the side)."""
+    n = g.shape[0]
+    c0, c1 = sorted((int(round(x0 * n)), int(round(x1 * n))))
+    r0, r1 = sorted((int(round(y0 * n)), int(round(y1 * n))))
+    g[max(r0, 0):min(max(r1, r0 + 1), n), max(c0, 0):min(max(c1, c0 + 1), n)] = True
+
+
+def maze(rng, n: int, cells: int = 6, wall: float = 0.02) -> tuple[np.ndarray, None]:
+    """A perfect maze of cells x cells (recursive backtracker), walls of ``wall`` x side."""
+    g = np.zeros((n, n), dtype=bool)
+    seen = np.zeros((cells, cells), dtype=bool)
+    right = np.ones((cells, cells), dtype=bool)  # wall on the right of cell (r, c)
+    down = np.ones((cells, cells), dtype=bool)
+    stack = [(0, 0)]
+    seen[0, 0] = True
+    while stack:
+        r, c = stack[-1]
+        nb = [(r + dr, c + dc) for dr, dc in ((0, 1), (1, 0), (0, -1), (-1, 0))
+              if 0 <= r + dr < cells and 0 <= c + dc < cells and not seen[r + dr, c + dc]]
+        if not nb:
+            stack.pop()
+            continue
+        r2, c2 = nb[int(rng.integers(len(nb)))]
+        if r2 == r:
+            right[r, min(c, c2)] = False
+        else:
+            down[min(r, r2), c] = False
+        seen[r2, c2] = True
+        stack.append((r2, c2))
+    h = 1.0 / cells
+    for r in range(cells):
+        for c in range(cells):
+            if right[r, c] and c < cells - 1:
+                _rect(g, (c + 1) * h - wall / 2, r * h - wall / 2, (c + 1) * h + wall / 2, (r + 1) * h + wall / 2)
+            if down[r, c] and r < cells - 1:
+                _rect(g, c * h - wall / 2, (r + 1) * h - wall / 2, (c + 1) * h + wall / 2, (r + 1) * h + wall / 2)
+    return g, None
+
+
+def bugtrap(rng, n: int) -> tuple[np.ndarray, tuple | None]:
+    """One or two U-shaped traps opening in random directions, plus a few blocks. The
+    first trap's centre (fractions of the side) is returned as the start hint."""
+    g = np.zeros((n, n), dtype=bool)
+    inside = None
+    for _ in range(int(rng.integers(1, 3))):
+        cx, cy = rng.uniform(0.3, 0.7, 2)
+        w, h, t = rng.uniform(0.2, 0.35), rng.uniform(0.2, 0.35), 0.025
+        sides = [(cx - w / 2, cy - h / 2, cx + w / 2, cy - h / 2 + t),  # top
+                 (cx - w / 2, cy + h / 2 - t, cx + w / 2, cy + h / 2),  # bottom
+                 (cx - w / 2, cy - h / 2, cx - w / 2 + t, cy + h / 2),  # left
+                 (cx + w / 2 - t, cy - h / 2, cx + w / 2, cy + h / 2)]  # right
+        del sides[int(rng.integers(4))]  # the opening
+        if inside is None:
+            inside = (cx, cy)
+        for s in sides:
+            _rect(g, *s)
+    for _ in range(int(rng.integers(0, 4))):
+        x, y = rng.uniform(0, 0.9, 2)
+        _rect(g, x, y, x + rng.uniform(0.03, 0.1), y + rng.uniform(0.03, 0.1))
+    return g, inside
+
+
+def rooms(rng, n: int) -> tuple[np.ndarray, None]:
+    """A grid of rooms separated by walls, each wall with one or two door gaps."""
+    g = np.zeros((n, n), dtype=bool)
+    k = int(rng.integers(2, 4))
+    t = 0.02
+    for i in range(1, k):
+        p = i / k + rng.uniform(-0.05, 0.05)
+        for vertical in (True, False):
+            segs = [(0.0, 1.0)]
+            for _ in range(int(rng.integers(1, 3))):
+                d = rng.uniform(0.05, 0.95)
+                wdt = rng.uniform(0.08, 0.14)
+                segs = [s for a, b in segs for s in ((a, max(a, d - wdt / 2)), (min(b, d + wdt / 2), b)) if s[1] > s[0]]
+            for a, b in segs:
+                if vertical:
+                    _rect(g, p - t / 2, a, p + t / 2, b)
+                else:
+                    _rect(g, a, p - t / 2, b, p + t / 2)
+    return g, None
+
+
+def rectangles(rng, n: int) -> tuple[np.ndarray, None]:
+    g = np.zeros((n, n), dtype=bool)
+    for _ in range(int(rng.integers(8, 25))):
+        x, y = rng.uniform(0, 0.95, 2)
+        _rect(g, x, y, x + rng.uniform(0.03, 0.2), y + rng.uniform(0.03, 0.2))
+    return g, None
+
+
+def walls(rng, n: int) -> tuple[np.ndarray, None]:
+    g = np.zeros((n, n), dtype=bool)
+    for _ in range(int(rng.integers(6, 16))):
+        x, y = rng.uniform(0, 1, 2)
+        L = rng.uniform(0.1, 0.5)
+        t = rng.uniform(0.01, 0.03)
+        if rng.random() < 0.5:
+            _rect(g, x, y, x + L, y + t)
+        else:
+            _rect(g, x, y, x + t, y + L)
+    return g, None
+
+
+MAKERS = {"maze": maze, "bugtrap": bugtrap, "rooms": rooms, "rectangles": rectangles, "walls": walls}
+
+
+def hand_made_walls(n: int = 224) -> np.ndarray:
+    """The demo's hand-made map: an outer corridor, two offset walls with gaps and a U-trap."""
+    g = np.zeros((n, n), dtype=bool)
+    _rect(g, 0.30, 0.00, 0.33, 0.62)  # wall from the top, gap below
+    _rect(g, 0.62, 0.38, 0.65, 1.00)  # wall from the bottom, gap above
+    _rect(g, 0.40, 0.15, 0.55, 0.18)  # U-trap opening downwards
+    _rect(g, 0.40, 0.15, 0.43, 0.32)
+    _rect(g, 0.52, 0.15, 0.55, 0.32)
+    _rect(g, 0.75, 0.15, 0.90, 0.25)  # a block
+    _rect(g, 0.08, 0.75, 0.22, 0.85)  # a block
+    return g
+
+
+def map_suite(out: str | os.PathLike, per_kind: int = 20, clearance: float = 1.0, seed: int = 0,
+              n: int = 256, world_size: float = 50.0, kinds=KINDS) -> list[dict]:
+    """Write ``out/maps/<kind>_<i>.png`` and ``out/problems.jsonl`` (reachable problems)."""
+    from ppnet.maps import save_map_png
+    from ppnet.planners.astar import AStarPlanner
+    from ppnet.problem import Problem, write_problems
+    from ppnet.validity import GridChecker
+
+    out = Path(out)
+    recs = []
+    for kind in kinds:
+        for i in range(per_kind):
+            rng = np.random.default_rng([seed, KINDS.index(kind), i])
+            for _ in range(50):
+                grid, hint = MAKERS[kind](rng, n)
+                chk = GridChecker(grid, world_size, clearance)
+                pts = rng.uniform(0, world_size, (400, 2))
+                pts = pts[chk.points_valid(pts)]
+                if len(pts) < 2:
+                    continue
+                s = pts[0]
+                if hint is not None:  # e.g. start inside the bug trap
+                    inner = np.hypot(*(pts / world_size - np.array(hint)).T)
+                    s = pts[int(np.argmin(inner))]
+                far = np.hypot(*(pts - s).T) >= 0.4 * world_size
+                if not far.any():
+                    continue
+                g = pts[np.nonzero(far)[0][0]]
+                pid = f"{kind}_{i:03d}"
+                p = Problem(pid, world_size, tuple(map(float, s)), tuple(map(float, g)), clearance,
+                            grid=grid, map_path=f"maps/{pid}.png")
+                if AStarPlanner().plan(p).success:
+                    save_map_png(out / p.map_path, grid)
+                    recs.append(p.to_dict())
+                    break
+    write_problems(out / "problems.jsonl", recs)
+    return recs
