@@ -97,3 +97,20 @@ def test_cli_bad_input_is_one_line_and_nonzero(tmp_path, capsys, argv, message):
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
     assert message in err and len(err.splitlines()) == 1
+
+
+@pytest.mark.ompl
+def test_planner_dataset_has_the_edage_format_and_verifies(tmp_path):
+    from ppnet.dataset import verify_dataset
+    from ppnet.planners import probe_ompl
+    from ppnet.planners.datagen import generate_planner_dataset
+    import sys
+
+    if "rrtstar" not in probe_ompl(sys.executable).get("planners", []):
+        pytest.skip("ompl 2.0 not installed")
+    s = generate_planner_dataset(tmp_path / "ds", 2, seed=1, method="rrtstar", time_limit=2.0, progress=False)
+    assert s["generated"] == 2 and s["timing"]["solve_s"] > 0 and s["timing"]["format_s"] > 0
+    n, errs = verify_dataset(tmp_path / "ds", progress=False)
+    assert n == 2 and errs == []
+    rec = json.loads((tmp_path / "ds" / "problems.jsonl").read_text().splitlines()[0])
+    assert rec["cost"] <= 1.05 * rec["label_cost"] + 1e-9 and rec["method"] == "rrtstar"

@@ -1,0 +1,132 @@
+"""Planner-generated datasets (the paper's Table III): the EDaGe-PP format, labels by a planner.
+
+For dataset index k the problem (circles, start, goal, clearance) is EDaGe-PP sample i of
+the same seed (i = k unless earlier problems failed); the planner runs until its cost is
+<= ``ratio`` (1.05, as in the paper) x the EDaGe-PP label cost, or ``time_limit``. A
+solved problem becomes sample k with the planner's path as label: the same files, record
+and manifest as :mod:`ppnet.dataset` (``ppnet verify`` checks it the same way). Unsolved
+problems are skipped (and counted); the next EDaGe-PP problems fill their places.
+
+Times are kept apart, per sample: ``problem`` (drawing the problem: EDaGe-PP's own
+generation, which also makes its label, so this overstates what a planner method needs),
+``solve`` (the planner's wall time, failed attempts included) and ``format`` (tube and
+waypoint masks, problem image, PNG files). ``solve + format`` is what a planner method
+costs beyond a problem generator; EDaGe-PP costs ``problem + its own format``.
+
+Seeding: the problems are pure functions of (seed, index); OMPL's sampling is seeded per
+worker process, so labels are reproducible for a given worker count.
+"""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+
+from ppnet.io import atomic_write_text
+from ppnet.problem import Problem, dumps_record
+
+METHODS = ("rrtstar", "informed_rrtstar", "bitstar", "abitstar", "aitstar", "eitstar", "aorrtc")
+
+
+def _format_sample(index: int, problem: Problem, path: np.ndarray, cfg, extra: dict):
+    """The EDaGe-PP Sample of a solved problem (label = ``path``)."""
+    from ppnet.edage import Sample
+    from ppnet.render import circles_grid, problem_image, tube_mask, waypoint_mask
+
+    S, N, c = problem.world_size, cfg.image_size, problem.clearance
+    space = tube_mask(path, c, S, N)
+    grid = circles_grid(problem.circles, S, N)
+    image = problem_image(grid & ~space, problem.start, problem.goal, S, cfg.marker)
+    wp = waypoint_mask(path, S, N)
+    cost = float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
+    p = Problem(int(index), S, problem.start, problem.goal, c, problem.circles,
+                extra={"path": path.tolist(), "cost": cost, **extra})
+    return Sample(int(index), p, image, space, wp, path)
+
+
+def generate_planner_dataset(out_dir, count: int, clearance: float = 1.0, seed: int = 0, method: str = "rrtstar",
+                             workers: int = 1, image_size: int = 224, world_size: float = 50.0,
+                             ratio: float = 1.05, time_limit: float = 5.0, max_rounds: int = 5,
+                             progress: bool = True) -> dict:
+    """Write a dataset of ``count`` planner-labelled samples to ``out_dir``; returns a summary."""
+    from ppnet.dataset import GENERATOR_VERSION, sample_files, write_sample
+    from ppnet.edage import EdageConfig, generate_sample
+    from ppnet.planners import python_for
+    from ppnet.planners.workers import run_isolated
+
+    if method not in METHODS:
+        raise ValueError(f"unknown planner method {method!r}; valid: {', '.join(METHODS)}")
+    if not (isinstance(count, int) and count >= 1):
+        raise ValueError(f"count must be an integer >= 1, got {count!r}")
+    if not ratio >= 1.0:
+        raise ValueError(f"ratio must be >= 1, got {ratio!r}")
+    out = Path(out_dir)
+    if out.exists() and any(out.iterdir()):
+        raise ValueError(f"{out} is not empty; planner datasets are written into a new folder")
+    cfg = EdageConfig(clearance=clearance, image_size=image_size, world_size=world_size)
+    python = python_for(method)
+    opts = {"time_limit": float(time_limit), "until": float(ratio), "reference": "target_cost", "seed": int(seed)}
+
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=count, desc=f"generate ({method})", unit="sample")
+    t_problem = t_solve = t_format = 0.0
+    records: list[dict] = []
+    attempts = failures = 0
+    next_source = 0
+    for _round in range(max_rounds):
+        need = count - len(records)
+        if need <= 0:
+            break
+        # a little headroom for failures after the first round
+        batch = need if _round == 0 else max(need, int(1.5 * need) + 1)
+        probs, labels = [], []
+        for i in range(next_source, next_source + batch):
+            t = time.perf_counter()
+            s = generate_sample(seed, i, cfg)
+            t_problem += time.perf_counter() - t
+            p = s.problem
+            probs.append(Problem(i, p.world_size, p.start, p.goal, p.clearance, p.circles,
+                                 extra={"target_cost": float(p.extra["cost"])}))
+            labels.append(float(p.extra["cost"]))
+        next_source += batch
+        results = run_isolated(method, probs, opts, workers=workers, timeout_s=2 * time_limit + 30, python=python)
+        for p, label, res in zip(probs, labels, results):
+            attempts += 1
+            tm = res.get("time_ms")
+            t_solve += tm / 1e3 if tm is not None and np.isfinite(tm) else time_limit  # lost: charge the budget
+            ok = res.get("success") and res.get("threshold_reached")
+            if not ok or len(records) >= count:
+                failures += int(not ok)
+                continue
+            k = len(records)
+            t = time.perf_counter()
+            sample = _format_sample(k, p, np.asarray(res["path"], dtype=np.float64), cfg,
+                                    {"source_index": int(p.id), "label_cost": label, "method": method,
+                                     "solve_ms": res.get("time_ms"), "threshold_ms": res.get("threshold_ms")})
+            (out / sample_files(k)["problem"]).parent.mkdir(parents=True, exist_ok=True)
+            records.append(write_sample(out, sample))
+            t_format += time.perf_counter() - t
+            if bar is not None:
+                bar.update(1)
+    if bar is not None:
+        bar.close()
+    n = len(records)
+    timing = {"problem_s": t_problem, "solve_s": t_solve, "format_s": t_format,
+              "planner_method_s": t_solve + t_format,
+              "per_sample_ms": {"problem": 1e3 * t_problem / max(attempts, 1), "solve": 1e3 * t_solve / max(n, 1),
+                                "format": 1e3 * t_format / max(n, 1)}}
+    manifest = {"generator": GENERATOR_VERSION, "seed": int(seed), "count": n, "shard": None,
+                "index_range": [0, n], "config": cfg.to_dict(),
+                "labels": {"method": method, "ratio": ratio, "time_limit": time_limit, "attempts": attempts,
+                           "failures": failures, "requested": count, "timing": timing}}
+    out.mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "manifest.json", json.dumps(manifest, indent=2, sort_keys=True) + "\n")
+    atomic_write_text(out / "problems.jsonl", "".join(dumps_record(r) + "\n" for r in records))
+    return {"out": str(out), "method": method, "generated": n, "requested": count, "attempts": attempts,
+            "failures": failures, "success_rate": n / attempts if attempts else None, "timing": timing}
