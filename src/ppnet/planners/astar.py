@@ -12,8 +12,9 @@ transform). Start and goal join the grid through the nearby free centres they se
 The search is A* with an octile (8) or Euclidean (16) heuristic, compiled with numba
 (``cache=True``: the first call in a fresh environment compiles for a few seconds, later
 processes load the cache). The cell path is then shortcut greedily (from each vertex, jump
-to the farthest vertex in exact line of sight) and re-checked by the exact checker
-through :func:`ppnet.planners.base.finish`.
+to the farthest vertex in line of sight: the exact checker on circle worlds; on maps a
+compiled conservative test on the clearance field, see :func:`shortcut_field`) and
+re-checked by the exact checker through :func:`ppnet.planners.base.finish`.
 """
 
 from __future__ import annotations
@@ -89,16 +90,22 @@ def circle_free_mask(circles, world_size: float, n: int, threshold: float) -> np
     return _circle_free_mask(C, float(threshold), int(n), float(world_size) / n)
 
 
-def exact_free_mask_grid(grid: np.ndarray, world_size: float, n: int, threshold: float) -> np.ndarray:
-    """(n, n) bool for a map: cell centre at distance >= ``threshold`` from the blocked squares."""
+def clearance_field(grid: np.ndarray, world_size: float, n: int) -> np.ndarray:
+    """(n, n) float for a map: distance of each cell centre to the blocked squares (the
+    Euclidean feature transform of :class:`ppnet.validity.GridChecker`)."""
     from ppnet.validity import GridChecker
 
-    chk = GridChecker(grid, world_size, threshold)
+    chk = GridChecker(grid, world_size, 0.0)
     px = world_size / n
     ctr = (np.arange(n) + 0.5) * px
     X, Y = np.meshgrid(ctr, ctr)  # X along columns, Y along rows
     d = chk.point_clearance(np.stack([X.ravel(), Y.ravel()], axis=1))
-    return (d >= threshold).reshape(n, n)
+    return np.minimum(d, 4.0 * world_size).reshape(n, n)  # inf (empty map) -> finite
+
+
+def exact_free_mask_grid(grid: np.ndarray, world_size: float, n: int, threshold: float) -> np.ndarray:
+    """(n, n) bool for a map: cell centre at distance >= ``threshold`` from the blocked squares."""
+    return clearance_field(grid, world_size, n) >= threshold
 
 
 def free_mask(problem: Problem, n: int, margin: float) -> np.ndarray:
@@ -263,6 +270,50 @@ def shortcut(path: np.ndarray, checker) -> np.ndarray:
     return P[out]
 
 
+@numba.njit(cache=True)
+def _los_field(D, px, ax, ay, bx, by, need):  # pragma: no cover - compiled
+    """Conservative line of sight on a clearance field: every sample (a quarter cell apart)
+    must keep ``need`` after the Lipschitz correction for its distance to its cell centre."""
+    n = D.shape[0]
+    L = math.hypot(bx - ax, by - ay)
+    k = max(int(math.ceil(L / (0.25 * px))), 1)
+    for s in range(k + 1):
+        t = s / k
+        x = ax + t * (bx - ax)
+        y = ay + t * (by - ay)
+        c = min(max(int(x / px), 0), n - 1)
+        r = min(max(int(y / px), 0), n - 1)
+        if D[r, c] - math.hypot(x - (c + 0.5) * px, y - (r + 0.5) * px) < need:
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def _shortcut_field(P, D, px, need):  # pragma: no cover - compiled
+    keep = np.zeros(P.shape[0], dtype=np.int64)
+    m = 1
+    i = 0
+    last = P.shape[0] - 1
+    while i < last:
+        j = last
+        while j > i + 1 and not _los_field(D, px, P[i, 0], P[i, 1], P[j, 0], P[j, 1], need):
+            j -= 1
+        keep[m] = j
+        m += 1
+        i = j
+    return keep[:m]
+
+
+def shortcut_field(path: np.ndarray, D: np.ndarray, world_size: float, clearance: float) -> np.ndarray:
+    """Greedy shortcut with line of sight judged on a clearance field (fast on maps; the
+    exact re-check still has the last word)."""
+    P = np.ascontiguousarray(path, dtype=np.float64)
+    px = world_size / D.shape[0]
+    step = 0.25 * px
+    need = clearance + (math.sqrt(clearance * clearance + step * step / 4) - clearance)
+    return P[_shortcut_field(P, np.ascontiguousarray(D, dtype=np.float64), px, need)]
+
+
 class AStarPlanner:
     """8-connected grid A* at the model resolution + line-of-sight shortcut (name ``astar``)."""
 
@@ -277,13 +328,19 @@ class AStarPlanner:
         n = cfg.resolution
         px = problem.world_size / n
         checker = make_checker(problem)
-        free = free_mask(problem, n, move_margin(px, cfg.connectivity, problem.clearance))
+        margin = move_margin(px, cfg.connectivity, problem.clearance)
+        D = None
+        if problem.circles is not None:
+            free = free_mask(problem, n, margin)
+        else:
+            D = clearance_field(problem.grid, problem.world_size, n)
+            free = D >= problem.clearance + margin
         t1 = time.perf_counter()
         stats: dict = {}
         path = grid_search(free, problem.start, problem.goal, problem.world_size, cfg.connectivity,
                            checker, cfg.seed_radius, stats)
         if path is None and cfg.retry_unpadded:
-            free = free_mask(problem, n, 0.0)
+            free = free_mask(problem, n, 0.0) if D is None else D >= problem.clearance
             path = grid_search(free, problem.start, problem.goal, problem.world_size, cfg.connectivity,
                                checker, cfg.seed_radius, stats)
             stats["unpadded"] = True
@@ -291,6 +348,6 @@ class AStarPlanner:
         extras = {"grid": n, "unpadded": stats.get("unpadded", False), "expanded": stats.get("expanded", 0),
                   "mask_ms": (t1 - t0) * 1e3, "search_ms": (t2 - t1) * 1e3}
         if path is not None and cfg.shortcut:
-            path = shortcut(path, checker)
+            path = shortcut(path, checker) if D is None else shortcut_field(path, D, problem.world_size, problem.clearance)
             extras["shortcut_ms"] = (time.perf_counter() - t2) * 1e3
         return finish(problem, path, t0, extras, reason_if_none="no grid path")

@@ -23,7 +23,7 @@ import numpy as np
 
 from ppnet.io import atomic_write_text
 from ppnet.planners import PLANNERS, check_options, get_spec, make_planner_local, python_for
-from ppnet.planners.workers import failure, run_isolated
+from ppnet.planners.workers import _warmup_problem, failure, run_isolated
 from ppnet.problem import Problem, dumps_record
 
 
@@ -94,6 +94,10 @@ def run_planner(name: str, problems: list[Problem], cfg: RunConfig, progress: bo
             return run_isolated(name, problems, opts, workers=cfg.workers, timeout_s=cfg.hard_timeout(),
                                 python=python_for(name), on_result=tick)
         planner = make_planner_local(name, **opts)
+        try:
+            planner.plan(_warmup_problem())  # compilation and first-call set-up stay out of the timings
+        except Exception:
+            pass  # a planner that cannot do the warm-up problem still gets the real ones
         out = []
         for k, p in enumerate(problems):
             try:

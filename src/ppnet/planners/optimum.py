@@ -290,18 +290,18 @@ def circle_optimum(circles, start, goal, clearance: float, world_size: float,
 
 def map_optimum(problem: Problem, upsample: int = MAP_UPSAMPLE) -> Optimum:
     """Approximate optimum on an occupancy grid (16-connected fine grid + shortcut)."""
-    from ppnet.planners.astar import exact_free_mask_grid, grid_search, move_margin, shortcut
+    from ppnet.planners.astar import clearance_field, grid_search, move_margin, shortcut_field
     from ppnet.validity import make_checker
 
     n = problem.grid.shape[0] * upsample
     h = problem.world_size / n
     c = problem.clearance
     checker = make_checker(problem)
-    free = exact_free_mask_grid(problem.grid, problem.world_size, n, c + move_margin(h, 16, c))
-    cells = grid_search(free, problem.start, problem.goal, problem.world_size, 16, checker)
+    D = clearance_field(problem.grid, problem.world_size, n)
+    cells = grid_search(D >= c + move_margin(h, 16, c), problem.start, problem.goal, problem.world_size, 16, checker)
     if cells is None:
         return Optimum(float("inf"), None, False, {"grid": n})
-    path = shortcut(cells, checker)
+    path = shortcut_field(cells, D, problem.world_size, c)
     chk = checker.check_path(path, np.asarray(problem.start), np.asarray(problem.goal))
     if not chk.valid:
         return Optimum(float("inf"), None, False, {"grid": n, "reason": chk.reason})

@@ -83,6 +83,7 @@ def failure(problem: Problem, reason: str, time_ms: float = float("nan"), **extr
 
 
 def _warmup_problem() -> Problem:
+    """A tiny circle problem every planner solves before it is timed."""
     return Problem("warmup", 10.0, (1.0, 1.0), (9.0, 9.0), 0.5, np.array([[5.0, 5.0, 1.0]]))
 
 
@@ -100,10 +101,13 @@ def worker_main() -> None:  # pragma: no cover - runs in the child process
         from ppnet.planners import make_planner_local
 
         planner = make_planner_local(setup["planner"], **setup.get("options", {}))
-        planner.plan(_warmup_problem())
-    except Exception as e:  # report and leave: the parent turns it into failures
+    except Exception as e:  # report and leave: the parent turns it into an error
         send({"error": f"{type(e).__name__}: {e}"})
         os._exit(0)
+    try:
+        planner.plan(_warmup_problem())
+    except Exception:
+        pass  # a planner that cannot do the warm-up problem still gets the real ones
     send({"ready": True, "pid": os.getpid()})
     for line in sys.stdin:
         if not line.strip():
