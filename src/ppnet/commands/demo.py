@@ -4,31 +4,79 @@ from __future__ import annotations
 
 from pathlib import Path
 
+DEMO_SEED = 2026  # fresh problems: disjoint from the training (101, 103) and validation (900001) seeds
+
 
 def register(sub) -> None:
-    p = sub.add_parser("demo", help="plan a few fresh problems with the shipped model and draw them",
-                       description="The main job. Until trained weights ship it generates a handful of "
-                                   "EDaGe-PP samples (clearance 1 and 3), verifies them and draws a figure.")
+    p = sub.add_parser("demo", help="plan fresh problems and a hand-made wall map with the shipped model",
+                       description="The main job: plans a few fresh EDaGe-PP problems per shipped clearance "
+                                   "and the hand-made wall map with the shipped PPNet models, writes a figure "
+                                   "per problem (problem, predicted path space, waypoint probability map, "
+                                   "path, cost, time) and prints a line each. Without shipped weights it "
+                                   "draws EDaGe-PP samples instead.")
     p.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder for figures")
-    p.add_argument("--count", type=int, default=4, help="problems per clearance")
-    p.add_argument("--seed", type=int, default=2026, help="seed of the fresh problems")
+    p.add_argument("--count", type=int, default=3, help="fresh problems per clearance")
+    p.add_argument("--seed", type=int, default=DEMO_SEED, help="seed of the fresh problems")
     p.set_defaults(func=cmd_demo)
 
 
+def _hand_made_problem(clearance: float):
+    from importlib.resources import files
+
+    from ppnet.maps import load_map
+    from ppnet.problem import Problem, validate_problem
+
+    grid = load_map(files("ppnet") / "assets" / "walls.png")
+    p = Problem("hand-made-walls", 50.0, (4.0, 46.0), (47.0, 4.0), clearance, grid=grid, map_path="walls.png")
+    validate_problem(p)
+    return p
+
+
 def cmd_demo(args) -> int:
+    args.out.mkdir(parents=True, exist_ok=True)
+    try:
+        from ppnet.nn.zoo import shipped_cards
+    except ImportError:
+        shipped_cards = dict
+    cards = shipped_cards()
+    if not cards:
+        return _samples_demo(args)
+    from ppnet.edage import EdageConfig, generate_sample
+    from ppnet.nn.planner import PPNetPlanner, save_figure
+
+    for name, card in sorted(cards.items(), key=lambda kv: kv[1]["clearance"]):
+        c = float(card["clearance"])
+        planner = PPNetPlanner(model=name, keep_maps=True)
+        obstacles = card.get("obstacles", "circles")
+        probs = [generate_sample(args.seed, i, EdageConfig(clearance=c, obstacles=obstacles)).problem
+                 for i in range(args.count)]
+        for p in probs:
+            p.extra = {}
+        probs.append(_hand_made_problem(c))
+        for p in probs:
+            r = planner.plan(p)
+            fig = args.out / f"{name}_{p.id}.png"
+            save_figure(fig, p, r, planner.last["space"], planner.last["prob"],
+                        f"{name}: problem {p.id}, clearance {c:g}")
+            status = f"cost {r.cost:.2f}" if r.success else f"FAILED ({r.reason})"
+            print(f"{name}  {str(p.id):>16}  {status}  {r.time_ms:.1f} ms  "
+                  f"(seg {r.extras.get('seg_ms', 0):.1f}, gen {r.extras.get('gen_ms', 0):.1f}, "
+                  f"extract {r.extras.get('extract_ms', 0):.1f} ms)  -> {fig}")
+    return 0
+
+
+def _samples_demo(args) -> int:
     from ppnet.edage import EdageConfig, generate_sample
     from ppnet.figures import samples_figure
     from ppnet.validity import check_path
 
-    args.out.mkdir(parents=True, exist_ok=True)
+    print("no trained model is shipped in this installation: drawing EDaGe-PP samples instead")
     for c in (1.0, 3.0):
-        cfg = EdageConfig(clearance=c)
-        samples = [generate_sample(args.seed, i, cfg) for i in range(args.count)]
+        samples = [generate_sample(args.seed, i, EdageConfig(clearance=c)) for i in range(args.count)]
         for s in samples:
             chk = check_path(s.problem, s.path)
             print(f"clearance {c:g}  sample {s.index}: {len(s.problem.circles)} circles, reference path "
-                  f"cost {chk.cost:.2f}, {'valid' if chk.valid else 'INVALID: ' + chk.reason}, "
-                  f"min clearance {chk.min_clearance:.3f}")
+                  f"cost {chk.cost:.2f}, {'valid' if chk.valid else 'INVALID: ' + chk.reason}")
         fig = args.out / f"edage_c{c:g}.png"
         samples_figure(samples, fig, f"EDaGe-PP samples, clearance {c:g}, seed {args.seed}")
         print(f"wrote {fig}")
