@@ -40,8 +40,8 @@ class AStarConfig:
     connectivity: int = 8  # 8 (king moves) or 16 (adds knight moves)
     shortcut: bool = True  # greedy line-of-sight shortcut of the cell path
     seed_radius: float = 2.5  # cells: how far start/goal look for grid centres to join
-    retry_unpadded: bool = True  # no path? search again with margin 0 (moves then unproven;
-    #                              the exact re-check decides)
+    retry_unpadded: bool = True  # no path? search again with margin 0 and twice the seed radius
+    #                              (moves then unproven; the exact re-check decides)
 
     def __post_init__(self):
         if self.connectivity not in (8, 16):
@@ -342,7 +342,7 @@ class AStarPlanner:
         if path is None and cfg.retry_unpadded:
             free = free_mask(problem, n, 0.0) if D is None else D >= problem.clearance
             path = grid_search(free, problem.start, problem.goal, problem.world_size, cfg.connectivity,
-                               checker, cfg.seed_radius, stats)
+                               checker, 2 * cfg.seed_radius, stats)
             stats["unpadded"] = True
         t2 = time.perf_counter()
         extras = {"grid": n, "unpadded": stats.get("unpadded", False), "expanded": stats.get("expanded", 0),
