@@ -68,3 +68,20 @@ def test_model_file_describes_itself(tmp_path):
     assert "val_iou" in info["meta"]["val"] and info["params"] > 0
     m, _ = load_model(tmp_path / "a" / "model.pt")
     assert m(torch.rand(1, 3, 64, 64))[0].shape == (1, 2, 64, 64)
+
+
+@pytest.mark.slow
+def test_torchrun_ddp_two_cpu_ranks(tmp_path):
+    """Two gloo ranks on CPU: the documented multi-GPU path, exercised without GPUs."""
+    import subprocess
+    import sys
+
+    out = tmp_path / "ddp"
+    cmd = [sys.executable, "-m", "torch.distributed.run", "--nproc_per_node", "2", "--master_port", "29533",
+           "-m", "ppnet.cli", "train", "seg", "--preset", "nat-micro", "--out", str(out), "--iters", "4",
+           "--batch", "2", "--ckpt-every", "2", "--val-count", "2", "--workers", "0", "--threads", "1",
+           "--no-progress"]
+    r = subprocess.run(cmd, capture_output=True, text=True, timeout=300)
+    assert r.returncode == 0, r.stderr[-2000:]
+    info = json.loads((out / "model.json").read_text())
+    assert info["meta"]["world"] == 2 and info["meta"]["iter"] == 4

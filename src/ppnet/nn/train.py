@@ -282,7 +282,7 @@ def train(cfg: TrainConfig, stop_after: int | None = None) -> dict:
     logf = open(log_path, "a", newline="") if main else None
     cols = ["iter", "loss", "lr", "it_per_s", "elapsed_s", "val_iou", "val_miou", "val_astar_success",
             "val_walk_success_gt", "val_walk_success_pred"]
-    writer = csv.DictWriter(logf, fieldnames=cols, extrasaction="ignore") if main else None
+    writer = csv.DictWriter(logf, fieldnames=cols, extrasaction="ignore", lineterminator="\n") if main else None
     if new_log:
         writer.writeheader()
     bar = None

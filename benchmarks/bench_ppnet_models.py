@@ -1,0 +1,55 @@
+"""Parameters, FLOPs and batch-1 CPU forward time of every SpaceSegNet / WaypointGenNet preset.
+
+    python benchmarks/bench_ppnet_models.py [--threads 1] [--presets nat-mini conv-mini] [--skip-base]
+
+Base (~100 M) presets are timed at 224 px and take seconds each on a CPU.
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import torch
+
+from ppnet.commands.nets import count_flops
+from ppnet.nn.checkpoint import build_model
+from ppnet.nn.gennet import PRESETS as GEN
+from ppnet.nn.segnet import PRESETS as SEG
+
+
+def forward_ms(model, reps: int) -> float:
+    n = model.cfg.image_size
+    x = torch.rand(1, 3 if hasattr(model, "encoder") else 1, n, n)
+    with torch.inference_mode():
+        for _ in range(2):
+            model(x)
+        t = time.perf_counter()
+        for _ in range(reps):
+            model(x)
+    return (time.perf_counter() - t) / reps * 1e3
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser()
+    ap.add_argument("--threads", type=int, default=1)
+    ap.add_argument("--presets", nargs="*", default=None)
+    ap.add_argument("--skip-base", action="store_true", help="skip the ~100 M parameter presets")
+    args = ap.parse_args()
+    torch.set_num_threads(args.threads)
+    rows = [("seg", k, v) for k, v in SEG.items()] + [("gen", k, v) for k, v in GEN.items()]
+    print(f"{'kind':4s} {'preset':16s} {'size':>4s} {'params M':>9s} {'GMACs':>7s} {'fwd ms':>8s}")
+    for kind, name, cfg in rows:
+        if args.presets and name not in args.presets:
+            continue
+        if args.skip_base and ("-b-" in name or name == "paper"):
+            continue
+        m = build_model(kind, cfg.to_dict()).eval()
+        p = sum(t.numel() for t in m.parameters()) / 1e6
+        macs = count_flops(m, cfg.image_size) / 2e9
+        ms = forward_ms(m, 3 if p > 20 else 20)
+        print(f"{kind:4s} {name:16s} {cfg.image_size:4d} {p:9.2f} {macs:7.2f} {ms:8.2f}")
+
+
+if __name__ == "__main__":
+    main()
