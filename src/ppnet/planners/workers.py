@@ -128,9 +128,26 @@ def worker_main() -> None:  # pragma: no cover - runs in the child process
 
 
 def _package_root() -> str:
+    """A folder whose only content is (a link to) the ppnet package: what a foreign
+    interpreter (the ompl 1.7.0 venv) needs on its path, without this venv's site-packages."""
     import ppnet
 
-    return str(Path(ppnet.__file__).resolve().parent.parent)
+    pkg = Path(ppnet.__file__).resolve().parent
+    if (pkg.parent / "ppnet" == pkg) and pkg.parent.name == "src":
+        return str(pkg.parent)  # a source checkout: src/ holds only ppnet
+    global _LINK_DIR
+    if _LINK_DIR is None:
+        import atexit
+        import shutil
+        import tempfile
+
+        _LINK_DIR = tempfile.mkdtemp(prefix="ppnet-path-")
+        os.symlink(pkg, Path(_LINK_DIR) / "ppnet")
+        atexit.register(shutil.rmtree, _LINK_DIR, True)
+    return _LINK_DIR
+
+
+_LINK_DIR: str | None = None
 
 
 class _Worker:
