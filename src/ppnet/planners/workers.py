@@ -163,12 +163,11 @@ class _Worker:
                                      text=True, bufsize=1, start_new_session=True)
         self.sel = selectors.DefaultSelector()
         self.sel.register(self.proc.stdout, selectors.EVENT_READ)
-        self.proc.stdin.write(json.dumps({"planner": planner, "options": options}) + "\n")
-        self.proc.stdin.flush()
-        msg = self.read(READY_TIMEOUT_S)
+        sent = self.send({"planner": planner, "options": options})
+        msg = self.read(READY_TIMEOUT_S) if sent else None
         if msg is None or msg is EOF:
             self.kill()
-            raise RuntimeError(f"worker for {planner!r} did not start ({self.exit_reason()})")
+            raise ValueError(f"worker for planner {planner!r} did not start with {python} ({self.exit_reason()})")
         if "error" in msg:
             self.kill()
             raise ValueError(f"planner {planner!r} cannot start: {msg['error']}")
