@@ -7,7 +7,6 @@ path comes out, never a partial path.
 
 from __future__ import annotations
 
-import heapq
 import math
 
 import numpy as np
@@ -29,42 +28,51 @@ def greedy_walk(prob: np.ndarray, start_rc, goal_rc, goal_radius: float = 1.5,
     """
     prob = np.asarray(prob, dtype=np.float64)
     n0, n1 = prob.shape
+    w = n1 + 2  # padded width: the border is -inf, never chosen
     max_steps = max_steps if max_steps is not None else 4 * max(n0, n1)
-    P = np.full((n0 + 2, n1 + 2), -np.inf)  # padded: the border is never chosen
+    P = np.full((n0 + 2, w), -np.inf)
     P[1:-1, 1:-1] = prob
-    g = np.asarray(goal_rc, dtype=np.int64)
-    cur = np.asarray(start_rc, dtype=np.int64)
-    path = [cur.copy()]
-    P[cur[0] + 1, cur[1] + 1] = -np.inf  # visited
+    vals = P.ravel().tolist()  # flat python list: the walk is a scalar loop
+    offs = [int(dr) * w + int(dc) for dr, dc in NBRS]
+    gr, gc = int(goal_rc[0]), int(goal_rc[1])
+    cur = (int(start_rc[0]) + 1) * w + int(start_rc[1]) + 1
+    path = [cur]
+    vals[cur] = -math.inf  # visited
+    r2 = goal_radius * goal_radius
     for _ in range(max_steps):
-        if math.hypot(*(cur - g)) <= goal_radius:
-            if (cur != g).any():
-                path.append(g.copy())
-            return np.array(path)
-        nb = cur + NBRS  # (8, 2)
-        vals = P[nb[:, 0] + 1, nb[:, 1] + 1]
-        best = vals.max()
-        if best == -np.inf:
+        r, c = divmod(cur, w)
+        if (r - 1 - gr) ** 2 + (c - 1 - gc) ** 2 <= r2:
+            out = np.array([divmod(k, w) for k in path], dtype=np.int64) - 1
+            if (out[-1] != (gr, gc)).any():
+                out = np.vstack([out, [[gr, gc]]])
+            return out
+        best, bk, bd = -math.inf, -1, math.inf
+        for o in offs:
+            k = cur + o
+            v = vals[k]
+            if v > best or (v == best and v > -math.inf):
+                kr, kc = divmod(k, w)
+                d = (kr - 1 - gr) ** 2 + (kc - 1 - gc) ** 2
+                if v > best or d < bd:
+                    best, bk, bd = v, k, d
+        if bk < 0:
             return None  # boxed in by visited cells and the border
-        cand = np.flatnonzero(vals == best)
-        if len(cand) > 1:  # tie: nearest to the goal
-            d = np.hypot(*(nb[cand] - g).T)
-            cand = cand[[int(np.argmin(d))]]
-        cur = nb[cand[0]]
-        P[cur[0] + 1, cur[1] + 1] = -np.inf
-        path.append(cur.copy())
+        cur = bk
+        vals[cur] = -math.inf
+        path.append(cur)
     return None
 
 
 def corridor_astar(mask: np.ndarray, start_rc, goal_rc, prob: np.ndarray | None = None,
                    centre_weight: float = 0.0, edge_px: float = 0.0) -> np.ndarray | None:
-    """8-connected A* restricted to ``mask`` cells (start and goal always allowed).
+    """8-connected shortest path restricted to ``mask`` cells (start and goal always allowed).
 
     Step cost = length x penalty. With ``prob``: penalty 1 + centre_weight x (1 - prob). With
     ``edge_px`` > 0 instead: 1 + centre_weight x max(0, edge_px - d) / edge_px, d = pixel distance
     to the corridor's edge, so the path keeps to the middle of a corridor of half-width
     ``edge_px`` (the shortest path inside a clearance tube hugs its edge, i.e. the obstacles).
-    The Euclidean heuristic stays admissible.
+    Solved exactly with Dijkstra on the corridor graph (scipy, in C): the same path A* finds,
+    and on a corridor of a few hundred cells faster than a Python A*.
     """
     mask = np.asarray(mask, dtype=bool).copy()
     n0, n1 = mask.shape
@@ -79,31 +87,35 @@ def corridor_astar(mask: np.ndarray, start_rc, goal_rc, prob: np.ndarray | None 
 
         d = distance_transform_edt(np.pad(mask, 1))[1:-1, 1:-1]
         pen = 1.0 + centre_weight * np.clip(edge_px - d, 0.0, None) / edge_px
-    dist = {s: 0.0}
-    parent = {s: None}
-    heap = [(math.hypot(s[0] - g[0], s[1] - g[1]), 0.0, s)]
-    closed = set()
-    while heap:
-        _, d, u = heapq.heappop(heap)
-        if u in closed:
-            continue
-        if u == g:
-            out = []
-            while u is not None:
-                out.append(u)
-                u = parent[u]
-            return np.array(out[::-1], dtype=np.int64)
-        closed.add(u)
-        for (dr, dc), L in zip(NBRS.tolist(), NBR_LEN.tolist()):
-            v = (u[0] + dr, u[1] + dc)
-            if not (0 <= v[0] < n0 and 0 <= v[1] < n1) or not mask[v] or v in closed:
-                continue
-            nd = d + (L * pen[v] if pen is not None else L)
-            if nd < dist.get(v, math.inf):
-                dist[v] = nd
-                parent[v] = u
-                heapq.heappush(heap, (nd + math.hypot(v[0] - g[0], v[1] - g[1]), nd, v))
-    return None
+    # shortest path on the corridor's 8-connected graph (scipy's Dijkstra, in C)
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    rr, cc = np.nonzero(mask)
+    ids = np.full(mask.shape, -1, dtype=np.int64)
+    ids[rr, cc] = np.arange(len(rr))
+    rows, cols, wts = [], [], []
+    for (dr, dc), L in zip(NBRS, NBR_LEN):
+        vr, vc = rr + dr, cc + dc
+        inside = (vr >= 0) & (vr < n0) & (vc >= 0) & (vc < n1)
+        u = np.flatnonzero(inside)
+        v = ids[vr[u], vc[u]]
+        keep = v >= 0
+        u, v = u[keep], v[keep]
+        rows.append(u)
+        cols.append(v)
+        wts.append(L * (pen[rr[v], cc[v]] if pen is not None else np.ones(len(v))))
+    graph = csr_matrix((np.concatenate(wts), (np.concatenate(rows), np.concatenate(cols))),
+                       shape=(len(rr), len(rr)))
+    src, dst = ids[s], ids[g]
+    dist, pred = dijkstra(graph, indices=src, return_predecessors=True)
+    if not np.isfinite(dist[dst]):
+        return None
+    out = [dst]
+    while out[-1] != src:
+        out.append(pred[out[-1]])
+    out = np.array(out[::-1])
+    return np.stack([rr[out], cc[out]], 1).astype(np.int64)
 
 
 def rc_path_to_xy(rc: np.ndarray, start_xy, goal_xy, world_size: float, n: int) -> np.ndarray:
@@ -133,7 +145,7 @@ def shortcut(path: np.ndarray, checker) -> np.ndarray:
     return P[keep]
 
 
-def repair(path: np.ndarray, checker, step: float, margin: float = 0.02, iters: int = 30) -> np.ndarray:
+def repair(path: np.ndarray, checker, step: float, margin: float = 0.02, iters: int = 12) -> np.ndarray:
     """Push vertices that are closer than clearance + ``margin`` away from the obstacles.
 
     The path is densified to ``step`` (about a pixel) and each offending vertex moves along the
@@ -197,8 +209,12 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None, dec
     path = rc_path_to_xy(rc, problem.start, problem.goal, problem.world_size, n)
     figs = {"cost_raw": path_length(path), "waypoints_raw": len(path)}
     chk = checker or make_checker(problem)
-    if do_repair:
-        path = repair(path, chk, problem.world_size / n)
+    raw = path
     if do_shortcut:
-        path = shortcut(path, chk)
+        path = shortcut(raw, chk)
+    if do_repair and not chk.check_path(path).valid:  # repair only what needs it
+        path = repair(raw, chk, problem.world_size / n)
+        figs["repaired"] = True
+        if do_shortcut:
+            path = shortcut(path, chk)
     return path, figs
