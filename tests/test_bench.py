@@ -114,3 +114,15 @@ def test_planner_dataset_has_the_edage_format_and_verifies(tmp_path):
     assert n == 2 and errs == []
     rec = json.loads((tmp_path / "ds" / "problems.jsonl").read_text().splitlines()[0])
     assert rec["cost"] <= 1.05 * rec["label_cost"] + 1e-9 and rec["method"] == "rrtstar"
+
+
+def test_attach_targets_keeps_solved_problems_only(tmp_path):
+    from ppnet.planners.bench import attach_targets
+
+    probs = [_free("a"), _free("b"), _free("c")]
+    res = tmp_path / "r.jsonl"
+    res.write_text('{"id": "a", "success": true, "cost": 12.5}\n{"id": "b", "success": false, "cost": null}\n')
+    kept, left = attach_targets(probs, res)
+    assert [p.id for p in kept] == ["a"] and left == 2 and kept[0].extra["target_cost"] == 12.5
+    with pytest.raises(ValueError, match="no successful result"):
+        attach_targets([_free("z")], res)

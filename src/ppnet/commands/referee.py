@@ -53,6 +53,9 @@ def register(sub) -> None:
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--target-ratio", type=float, default=None,
                    help="OMPL: run until cost <= RATIO x optimum (or the time limit), record the time")
+    p.add_argument("--targets", type=Path, default=None,
+                   help="results .jsonl of another planner (e.g. ppnet): --target-ratio is then relative to "
+                        "its cost per problem (the paper's Table V); problems it did not solve are left out")
     p.add_argument("--limit", type=int, default=None, help="only the first N problems")
     _run_args(p)
     p.set_defaults(func=cmd_bench)
@@ -153,7 +156,16 @@ def cmd_bench(args) -> int:
     if args.limit is not None and args.limit < 1:
         raise ValueError(f"--limit must be >= 1, got {args.limit}")
     problems = read_problems(args.problems)[: args.limit]
-    run_bench(problems, names, _config(args), args.out, meta={"problems_file": str(args.problems)},
-                        progress=not args.quiet)
+    cfg = _config(args)
+    meta = {"problems_file": str(args.problems)}
+    if args.targets is not None:
+        from ppnet.planners.bench import attach_targets
+
+        problems, left_out = attach_targets(problems, args.targets)
+        cfg.reference = "target_cost"
+        meta.update(targets=str(args.targets), left_out_without_target=left_out)
+        print(f"targets from {args.targets}: {len(problems)} problems, {left_out} left out (unsolved there)",
+              file=sys.stderr)
+    run_bench(problems, names, cfg, args.out, meta=meta, progress=not args.quiet)
     print((args.out / "summary.md").read_text(), end="")
     return 0

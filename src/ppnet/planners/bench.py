@@ -30,7 +30,8 @@ from ppnet.problem import Problem, dumps_record
 @dataclass
 class RunConfig:
     time_limit: float = 1.0  # seconds per problem for planners with a budget (OMPL)
-    until: float | None = None  # OMPL: stop once cost <= until x optimum (e.g. 1.05); None: fixed budget
+    until: float | None = None  # OMPL: stop once cost <= until x reference (e.g. 1.05); None: fixed budget
+    reference: str = "optimal_cost"  # problem.extra key of that reference ("target_cost": another planner's cost)
     seed: int = 0  # OMPL process seed
     workers: int = 1  # parallel worker processes over problems
     timeout_s: float | None = None  # per-problem hard limit; None: 2 x time_limit + 30 s
@@ -55,6 +56,8 @@ def planner_options(name: str, cfg: RunConfig) -> dict:
     """The run settings a planner takes, plus its own options (unknown ones raise)."""
     spec = get_spec(name) if ":" not in name else None
     common = {"time_limit": cfg.time_limit, "until": cfg.until, "seed": cfg.seed}
+    if cfg.until is not None:
+        common["reference"] = cfg.reference
     opts = {}
     if spec is not None and spec.options is not None:
         opts = {k: v for k, v in common.items() if k in spec.options and v is not None}
@@ -131,6 +134,25 @@ def add_ratios(name: str, results: list[dict], optima: list[float]) -> list[dict
         row["cost_ratio"] = res["cost"] / opt if ok else None
         rows.append(row)
     return rows
+
+
+def attach_targets(problems: list[Problem], results_path) -> tuple[list[Problem], int]:
+    """Set ``extra["target_cost"]`` from another planner's results (by id); keep only the
+    problems it solved. Returns (problems, number left out)."""
+    from ppnet.problem import iter_records
+
+    try:
+        cost = {r["id"]: r["cost"] for r in iter_records(results_path) if r.get("success") and r.get("cost")}
+    except (OSError, json.JSONDecodeError, KeyError, TypeError) as e:
+        raise ValueError(f"cannot read target costs from {results_path}: {e}") from None
+    kept = []
+    for p in problems:
+        if p.id in cost:
+            p.extra["target_cost"] = float(cost[p.id])
+            kept.append(p)
+    if not kept:
+        raise ValueError(f"{results_path} has no successful result for any of the {len(problems)} problems")
+    return kept, len(problems) - len(kept)
 
 
 def _stats(v) -> dict:
