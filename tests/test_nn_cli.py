@@ -1,0 +1,45 @@
+"""ppnet train / model-info / export / pack-model through the CLI."""
+
+import json
+
+import pytest
+
+from ppnet.cli import main
+
+
+def test_model_info_prints_params_and_flops(capsys):
+    assert main(["model-info", "nat-micro"]) == 0
+    out = capsys.readouterr().out
+    assert "M parameters" in out and "GFLOPs" in out and "64 x 64" in out
+
+
+def test_model_info_bad_preset_is_one_line_error(capsys):
+    assert main(["model-info", "nat-giant"]) == 2
+    err = capsys.readouterr().err
+    assert "nat-mini" in err and "Traceback" not in err
+
+
+def test_train_cli_fills_config_and_resumes(tmp_path, capsys):
+    out = tmp_path / "run"
+    args = ["train", "seg", "--preset", "nat-micro", "--out", str(out), "--iters", "2", "--batch", "2",
+            "--ckpt-every", "2", "--val-count", "2", "--workers", "0", "--threads", "1", "--no-progress"]
+    assert main(args) == 0
+    cfg = json.loads((out / "config.json").read_text())["train"]
+    assert cfg["iters"] == 2 and cfg["optimizer"] == "sgd" and cfg["lr"] == 0.08 and cfg["progress"] is False
+    assert main(args) == 0  # finished run: nothing to do, still succeeds
+    assert main(args[:-1] + ["--batch", "4"]) == 2  # other settings in the same folder: refused
+    assert "batch" in capsys.readouterr().err
+
+
+def test_pack_model_checks_kinds(tmp_path, capsys):
+    from ppnet.nn.checkpoint import save_model
+    from ppnet.nn.gennet import PRESETS as GEN, WaypointGenNet
+    from ppnet.nn.segnet import PRESETS as SEG, SpaceSegNet
+
+    save_model(tmp_path / "s.pt", SpaceSegNet(SEG["nat-micro"]))
+    save_model(tmp_path / "g.pt", WaypointGenNet(GEN["gen-micro"]))
+    assert main(["pack-model", "--seg", str(tmp_path / "s.pt"), "--gen", str(tmp_path / "g.pt"),
+                 "--out", str(tmp_path / "m")]) == 0
+    assert (tmp_path / "m" / "seg.pt").exists() and (tmp_path / "m" / "card.json").exists()
+    assert main(["pack-model", "--seg", str(tmp_path / "g.pt"), "--gen", str(tmp_path / "s.pt"),
+                 "--out", str(tmp_path / "x")]) == 2
