@@ -25,7 +25,7 @@ def main() -> None:
     for backend in ("torch", "onnx") if args.onnx else ("torch",):
         figs = evaluate(args.model, args.count, args.seed, args.clearance, backend=backend, threads=args.threads)
         print(json.dumps(figs))
-        for d in ("greedy", "astar"):
+        for d in ("greedy", "astar", "hybrid"):
             f = figs[d]
             print(f"{backend:5s} {d:6s} IoU {figs['iou']:.3f}  success {f['success']:.3f}  cost/ref "
                   f"{f['cost_ratio_mean']}  median {f['time_ms_median']:.2f} ms  p99 {f['time_ms_p99']:.2f} ms  "

@@ -30,7 +30,7 @@ def _problem(grid=None):
                    circles=np.array([[25.0, 10.0, 3.0]]))
 
 
-@pytest.mark.parametrize("decoder", ["greedy", "astar"])
+@pytest.mark.parametrize("decoder", ["greedy", "astar", "hybrid"])
 def test_plan_result_follows_contract(model_dir, decoder):
     pl = PPNetPlanner(model=model_dir, decoder=decoder, threads=1)
     assert pl.name == "ppnet"

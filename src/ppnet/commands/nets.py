@@ -58,6 +58,8 @@ def register(sub) -> None:
     p.add_argument("--clearance", type=float, default=1.0)
     p.add_argument("--backend", choices=["torch", "onnx"], default="torch")
     p.add_argument("--threads", type=int, default=1)
+    p.add_argument("--decoders", nargs="+", default=["greedy", "astar", "hybrid"],
+                   choices=["greedy", "astar", "hybrid"])
     p.add_argument("--json", type=Path, default=None, help="also write the figures here")
     p.set_defaults(func=cmd_eval)
 
@@ -135,7 +137,7 @@ def cmd_eval(args) -> int:
 
     seed = EVAL_SEED if args.seed is None else args.seed
     figs = evaluate(args.model, args.count, seed, args.clearance, backend=args.backend, threads=args.threads,
-                    progress=True)
+                    progress=True, decoders=tuple(args.decoders))
     text = json.dumps(figs, indent=2)
     print(text)
     if args.json:

@@ -16,14 +16,16 @@ EVAL_SEED = 777_000_001  # held-out test problems (training 0, validation 900001
 
 
 def evaluate(model, count: int = 200, seed: int = EVAL_SEED, clearance: float = 1.0, world_size: float = 50.0,
-             backend: str = "torch", threads: int | None = None, progress: bool = False) -> dict:
+             backend: str = "torch", threads: int | None = None, progress: bool = False,
+             decoders=("greedy", "astar", "hybrid")) -> dict:
     """Figures for both decoders on ``count`` fresh problems; ``model`` is a folder or name."""
     from ppnet.edage import EdageConfig, generate_sample
     from ppnet.render import resample_grid
 
     planners = {d: PPNetPlanner(model, backend=backend, decoder=d, threads=threads, keep_maps=True)
-                for d in ("greedy", "astar")}
-    n = planners["greedy"].size
+                for d in decoders}
+    first = decoders[0]
+    n = planners[first].size
     cfg = EdageConfig(clearance=clearance, image_size=n, world_size=world_size)
     inter = union = 0
     rows = {d: [] for d in planners}
@@ -39,7 +41,7 @@ def evaluate(model, count: int = 200, seed: int = EVAL_SEED, clearance: float = 
             r = pl.plan(s.problem)
             rows[d].append((r.success, r.cost / ref if r.success else np.nan, r.time_ms,
                             r.extras.get("cost_raw", np.nan) / ref, r.reason))
-            if d == "greedy":
+            if d == first:
                 sp = pl.last["space"]
                 inter += np.logical_and(sp, s.space).sum()
                 union += np.logical_or(sp, s.space).sum()

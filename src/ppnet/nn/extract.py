@@ -188,9 +188,23 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None, dec
     """Decoder + world coordinates + repair + shortcut: (xy path or None, figures).
 
     ``decoder``: "greedy" walks ``prob`` (the paper's rule); "astar" searches inside ``space``
-    keeping to its middle. Figures: cost_raw (the decoder's polyline), waypoints_raw.
+    keeping to its middle; "hybrid" is greedy, then astar when the walk's path is not valid.
+    Figures: cost_raw (the decoder's polyline), waypoints_raw, repaired, decoder_used.
     """
-    from ppnet.validity import make_checker, path_length
+    from ppnet.validity import make_checker
+
+    chk = checker or make_checker(problem)
+    if decoder == "hybrid":
+        path, figs = extract_path(problem, space, prob, "greedy", do_repair, do_shortcut, goal_radius,
+                                  centre_weight, chk)
+        if path is not None and chk.check_path(path).valid:
+            return path, figs
+        return extract_path(problem, space, prob, "astar", do_repair, do_shortcut, goal_radius, centre_weight, chk)
+    return _extract_one(problem, space, prob, decoder, do_repair, do_shortcut, goal_radius, centre_weight, chk)
+
+
+def _extract_one(problem, space, prob, decoder, do_repair, do_shortcut, goal_radius, centre_weight, chk):
+    from ppnet.validity import path_length
 
     m = space if space is not None else prob
     n = m.shape[0]
@@ -203,12 +217,11 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None, dec
         rc = corridor_astar(space, s_rc, g_rc, centre_weight=centre_weight,
                             edge_px=problem.clearance * n / problem.world_size)
     else:
-        raise ValueError(f"unknown decoder {decoder!r}; valid: greedy, astar")
+        raise ValueError(f"unknown decoder {decoder!r}; valid: greedy, astar, hybrid")
     if rc is None:
-        return None, {}
+        return None, {"decoder_used": decoder}
     path = rc_path_to_xy(rc, problem.start, problem.goal, problem.world_size, n)
-    figs = {"cost_raw": path_length(path), "waypoints_raw": len(path)}
-    chk = checker or make_checker(problem)
+    figs = {"cost_raw": path_length(path), "waypoints_raw": len(path), "decoder_used": decoder, "repaired": False}
     raw = path
     if do_shortcut:
         path = shortcut(raw, chk)

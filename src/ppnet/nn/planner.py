@@ -2,7 +2,7 @@
 
 Pipeline: problem -> (N x N) problem image at the model's resolution -> SpaceSegNet -> path
 space Y (arg-max) -> WaypointGenNet -> probability map M -> extraction (the paper's greedy
-arg-max walk, or A* inside Y) -> world path -> repair (push vertices off the obstacles by
+arg-max walk; A* inside Y; or "hybrid": the walk, then A* when its path is invalid) -> world path -> repair (push vertices off the obstacles by
 their clearance deficit; undoes pixel snapping) -> shortcutting -> exact re-check (``finish``).
 ``time_ms`` is all of it, after a warm-up run at construction; extras give the stages.
 
@@ -22,7 +22,7 @@ from ppnet.nn.extract import extract_path
 from ppnet.planners.base import PlanResult, finish
 from ppnet.render import problem_image
 
-DECODERS = ("greedy", "astar")
+DECODERS = ("greedy", "astar", "hybrid")
 BACKENDS = ("torch", "onnx")
 
 
@@ -105,7 +105,7 @@ class PPNetPlanner:
             gen = gen or (d / "gen.pt" if (d / "gen.pt").exists() else None)
         if seg is None:
             raise ValueError("PPNetPlanner needs model=FOLDER_OR_NAME or seg=FILE")
-        if gen is None and decoder == "greedy":
+        if gen is None and decoder != "astar":
             raise ValueError("the greedy decoder needs a WaypointGenNet (gen.pt); use decoder='astar'")
         if threads and backend == "torch":
             import torch
