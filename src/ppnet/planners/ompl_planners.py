@@ -177,6 +177,28 @@ class _MotionValidator(ob.MotionValidator):
         return self._segment_ok(s1[0], s1[1], s2[0], s2[1])
 
 
+BOOST_PYTHON = not ompl_version().startswith("2.")  # ompl 1.7.0: Py++/boost.python wrappers
+
+
+def _state_space(S: float):
+    """R^2 with bounds [0, S]^2. On ompl 1.7.0 a space constructed from Python is a
+    boost.python wrapper whose every virtual call (distance, interpolate, ... millions per
+    solve) first looks for a Python override: 5x slower planners. The R^2 subspace that
+    SE2StateSpace's C++ constructor makes is a plain C++ object; we use that one.
+    Returns (space, owner to keep alive)."""
+    bounds = ob.RealVectorBounds(2)
+    bounds.setLow(0.0)
+    bounds.setHigh(S)
+    if BOOST_PYTHON:
+        se2 = ob.SE2StateSpace()
+        se2.setBounds(bounds)  # the bounds of its R^2 subspace
+        space = se2.getSubspace(0)
+        return space, se2
+    space = ob.RealVectorStateSpace(2)
+    space.setBounds(bounds)
+    return space, None
+
+
 def _state(space, x: float, y: float):
     try:
         st = ob.State(space)  # ompl 1.7
@@ -230,19 +252,14 @@ class OmplPlanner:
             extras.update(reference_cost=ref, threshold=threshold)
 
         t0 = time.perf_counter()
-        S = float(problem.world_size)
-        space = ob.RealVectorStateSpace(2)
-        bounds = ob.RealVectorBounds(2)
-        bounds.setLow(0.0)
-        bounds.setHigh(S)
-        space.setBounds(bounds)
+        space, _keep = _state_space(float(problem.world_size))
         si = ob.SpaceInformation(space)
         c = problem.clearance
         if self.ompl_name in DENSE_STATE_PLANNERS:
             # edges are checked at states every edge_step: states need c + m so that the
             # segments between them keep c (see ppnet.planners.astar.move_margin)
             h = cfg.edge_step
-            c = c + math.sqrt(c * c + h * h / 4) - c
+            c = math.sqrt(c * c + h * h / 4)  # = c + m
             si.setStateValidityCheckingResolution(h / space.getMaximumExtent())
             extras["edge_step"] = h
         if problem.circles is not None:
@@ -263,18 +280,20 @@ class OmplPlanner:
         si.setup()
         pdef = ob.ProblemDefinition(si)
         pdef.setStartAndGoalStates(_state(space, *problem.start), _state(space, *problem.goal))
-        objective = ob.PathLengthOptimizationObjective(si)
-        if threshold is not None:
-            objective.setCostThreshold(ob.Cost(threshold))
-        else:
-            objective.setCostThreshold(ob.Cost(0.0))  # never satisfied: use the whole budget
-        pdef.setOptimizationObjective(objective)
-
         planner = getattr(og, OMPL_CLASSES[self.ompl_name])(si)
         if cfg.range > 0 and hasattr(planner, "setRange"):
             planner.setRange(cfg.range)
         planner.setProblemDefinition(pdef)
+        # no objective set from Python: the planner allocates OMPL's path-length objective in
+        # C++ during setup. (A Python-made one is a boost.python wrapper in ompl 1.7.0, and
+        # every virtual call on it, millions per solve, first looks for a Python override.)
         planner.setup()
+        objective = pdef.getOptimizationObjective()
+        if objective is None or "PathLength" not in type(objective).__name__:
+            objective = ob.PathLengthOptimizationObjective(si)  # planners that did not make one
+            pdef.setOptimizationObjective(objective)
+            planner.setup()
+        objective.setCostThreshold(ob.Cost(threshold if threshold is not None else 0.0))  # 0: whole budget
 
         trace: list[tuple[float, float]] = []  # (ms since solve start, cost) per improvement
         reached: list[float] = []
@@ -282,11 +301,11 @@ class OmplPlanner:
         best = [math.inf]
 
         def watch() -> bool:  # polled by the planner between iterations
-            c = planner.bestCost().value()
-            if c < best[0]:
-                best[0] = c
-                trace.append(((time.perf_counter() - t_solve[0]) * 1e3, c))
-                if threshold is not None and c <= threshold and not reached:
+            best_now = planner.bestCost().value()
+            if best_now < best[0]:
+                best[0] = best_now
+                trace.append(((time.perf_counter() - t_solve[0]) * 1e3, best_now))
+                if threshold is not None and best_now <= threshold and not reached:
                     reached.append(trace[-1][0])
             return bool(reached)
 
@@ -301,18 +320,18 @@ class OmplPlanner:
         if pdef.hasExactSolution():
             sol = pdef.getSolutionPath()
             path = [[sol.getState(i)[0], sol.getState(i)[1]] for i in range(sol.getStateCount())]
-            c = float(sol.length())
-            if not trace or c < trace[-1][1] - 1e-12:  # planners that report only at the end
-                trace.append((solve_ms, c))
-            if threshold is not None and not reached and c <= threshold:
+            length = float(sol.length())
+            if not trace or length < trace[-1][1] - 1e-12:  # planners that report only at the end
+                trace.append((solve_ms, length))
+            if threshold is not None and not reached and length <= threshold:
                 reached.append(solve_ms)
         extras["first_solution_ms"] = trace[0][0] if trace else None
-        extras["improvements"] = [[round(t, 4), c] for t, c in trace]
+        extras["improvements"] = [[round(t, 4), cost] for t, cost in trace]
         if threshold is not None:
             extras["threshold_ms"] = reached[0] if reached else None
             extras["threshold_reached"] = bool(reached)
         reason = "no exact solution within the time limit"
         res = finish(problem, path, t0, extras, reason_if_none=reason)
         # drop references to the native objects before the next problem
-        del planner, pdef, si, mv
+        del planner, pdef, si, mv, space, _keep
         return res
