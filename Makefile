@@ -4,7 +4,7 @@ PY := $(VENV)/bin/python
 PIP := $(PY) -m pip install -q -c constraints.txt
 OUT ?= out
 
-.PHONY: venv demo test test-all bench clean
+.PHONY: venv venv-ompl17 demo test test-all bench clean
 
 venv: $(VENV)/.installed
 
@@ -12,6 +12,15 @@ $(VENV)/.installed: pyproject.toml constraints.txt
 	python3 -m venv $(VENV)
 	$(PIP) torch==2.13.0
 	$(PIP) -e '.[test,ompl,onnx]'
+	touch $@
+
+# ompl==1.7.0 binds ABIT*/AIT*/EIT* but aborts at interpreter exit: it lives in its own venv,
+# used only by ppnet's isolated planner workers (see docs/referee.md).
+venv-ompl17: .venv-ompl17/.installed
+
+.venv-ompl17/.installed:
+	python3 -m venv .venv-ompl17
+	.venv-ompl17/bin/python -m pip install -q ompl==1.7.0 numpy scipy pillow
 	touch $@
 
 demo: venv
@@ -24,8 +33,10 @@ test: venv
 test-all: venv
 	$(PY) -m pytest -q -m ''
 
-bench: venv
-	$(PY) benchmarks/bench_generate.py
+bench: venv venv-ompl17
+	$(PY) benchmarks/bench_generate.py --count 10000
+	$(PY) benchmarks/bench_label_quality.py
+	$(PY) benchmarks/bench_planners.py --out $(OUT)/bench_planners
 
 clean:
-	rm -rf $(VENV) $(OUT) .pytest_cache
+	rm -rf $(VENV) .venv-ompl17 $(OUT) .pytest_cache

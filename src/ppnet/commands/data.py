@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-PLANNER_METHODS = ("rrtstar", "informed_rrtstar", "bitstar", "abitstar")
+PLANNER_METHODS = ("rrtstar", "informed_rrtstar", "bitstar", "abitstar", "aitstar", "eitstar", "aorrtc")
 
 
 def register(sub) -> None:
