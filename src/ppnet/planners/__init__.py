@@ -61,6 +61,13 @@ def _ompl(name: str, cls_name: str | None = None):
 
 
 def _ppnet(**kw):
+    """PPNet with ``model=FOLDER_OR_NAME`` (or seg=/gen= files); without one, the shipped
+    model of the nearest clearance, chosen per problem (``ppnet.nn.zoo``)."""
+    if kw.get("model") is None and kw.get("seg") is None:
+        from ppnet.nn.zoo import AutoPPNetPlanner
+
+        kw.pop("model", None)
+        return AutoPPNetPlanner(**kw)
     from ppnet.nn.planner import PPNetPlanner
 
     return PPNetPlanner(**kw)
@@ -80,7 +87,7 @@ PLANNERS: dict[str, PlannerSpec] = {
     "bitstar_ompl17": PlannerSpec(_ompl("bitstar_ompl17", "bitstar"), "ompl17", OMPL_OPTIONS,
                                   "OMPL 1.7 BIT*: calibrates the 1.7 binding overhead against bitstar", "bitstar"),
     "ppnet": PlannerSpec(_ppnet, "main", None,
-                         "PPNet (ppnet.nn.planner), learned"),
+                         "PPNet (learned): shipped model of the nearest clearance, or --option model=DIR"),
 }
 
 
