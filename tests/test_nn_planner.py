@@ -86,3 +86,14 @@ def test_onnx_backend_agrees_with_torch(model_dir):
     ra, rb = a.plan(_problem()), b.plan(_problem())
     assert np.mean(a.last["space"] == b.last["space"]) > 0.999
     assert np.allclose(a.last["prob"], b.last["prob"], atol=1e-4)
+
+
+def test_evaluate_reports_every_decoder(model_dir):
+    from ppnet.nn.evaluate import evaluate
+
+    figs = evaluate(model_dir, count=2, seed=3, threads=1)
+    assert 0.0 <= figs["iou"] <= 1.0 and figs["model_size"] == 64
+    for d in ("greedy", "astar", "hybrid"):
+        assert 0.0 <= figs[d]["success"] <= 1.0
+        assert set(figs[d]["stage_ms_median"]) == {"seg_ms", "gen_ms", "extract_ms", "check_ms"}
+        assert sum(figs[d]["failures"].values()) == round(2 * (1 - figs[d]["success"]))

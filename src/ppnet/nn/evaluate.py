@@ -13,6 +13,7 @@ import numpy as np
 from ppnet.nn.planner import PPNetPlanner
 
 EVAL_SEED = 777_000_001  # held-out test problems (training 0, validation 900001)
+STAGES = ("seg_ms", "gen_ms", "extract_ms", "check_ms")
 
 
 def evaluate(model, count: int = 200, seed: int = EVAL_SEED, clearance: float = 1.0, world_size: float = 50.0,
@@ -40,7 +41,8 @@ def evaluate(model, count: int = 200, seed: int = EVAL_SEED, clearance: float = 
         for d, pl in planners.items():
             r = pl.plan(s.problem)
             rows[d].append((r.success, r.cost / ref if r.success else np.nan, r.time_ms,
-                            r.extras.get("cost_raw", np.nan) / ref, r.reason))
+                            r.extras.get("cost_raw", np.nan) / ref, r.reason,
+                            [r.extras.get(k, np.nan) for k in STAGES]))
             if d == first:
                 sp = pl.last["space"]
                 inter += np.logical_and(sp, s.space).sum()
@@ -61,5 +63,6 @@ def evaluate(model, count: int = 200, seed: int = EVAL_SEED, clearance: float = 
         out[d] = {"success": float(ok.mean()), "cost_ratio_mean": float(np.nanmean(ratio)) if ok.any() else None,
                   "cost_ratio_raw_mean": float(np.nanmean(raw[ok])) if ok.any() else None,
                   "time_ms_median": float(np.median(t)), "time_ms_p99": float(np.percentile(t, 99)),
+                  "stage_ms_median": {k: float(np.nanmedian([r[5][j] for r in rs])) for j, k in enumerate(STAGES)},
                   "failures": reasons}
     return out
