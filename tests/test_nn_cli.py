@@ -43,3 +43,24 @@ def test_pack_model_checks_kinds(tmp_path, capsys):
     assert (tmp_path / "m" / "seg.pt").exists() and (tmp_path / "m" / "card.json").exists()
     assert main(["pack-model", "--seg", str(tmp_path / "g.pt"), "--gen", str(tmp_path / "s.pt"),
                  "--out", str(tmp_path / "x")]) == 2
+
+
+def test_pack_model_half_is_smaller_and_close(tmp_path):
+    import torch
+
+    from ppnet.nn.checkpoint import load_model, save_model
+    from ppnet.nn.gennet import PRESETS as GEN, WaypointGenNet
+    from ppnet.nn.segnet import PRESETS as SEG, SpaceSegNet
+
+    torch.manual_seed(0)
+    seg = SpaceSegNet(SEG["nat-micro"]).eval()
+    save_model(tmp_path / "s.pt", seg)
+    save_model(tmp_path / "g.pt", WaypointGenNet(GEN["gen-micro"]))
+    assert main(["pack-model", "--seg", str(tmp_path / "s.pt"), "--gen", str(tmp_path / "g.pt"),
+                 "--out", str(tmp_path / "m"), "--half"]) == 0
+    assert (tmp_path / "m" / "seg.pt").stat().st_size < 0.6 * (tmp_path / "s.pt").stat().st_size
+    m, meta = load_model(tmp_path / "m" / "seg.pt")
+    assert meta["stored_dtype"] == "float16" and next(m.parameters()).dtype == torch.float32
+    x = torch.rand(1, 3, 64, 64)
+    with torch.no_grad():
+        assert torch.allclose(m(x)[0], seg(x)[0], atol=5e-2)

@@ -74,6 +74,21 @@ def test_bad_model_names_raise(model_dir):
 
 
 @pytest.mark.slow
+def test_onnx_backend_exports_into_cache_when_missing(model_dir, tmp_path, monkeypatch):
+    pytest.importorskip("onnxscript")
+    import shutil
+
+    d = tmp_path / "m"
+    d.mkdir()
+    for f in ("seg.pt", "seg.json", "gen.pt", "gen.json"):
+        shutil.copyfile(model_dir / f, d / f)
+    monkeypatch.setenv("PPNET_CACHE", str(tmp_path / "cache"))
+    pl = PPNetPlanner(model=d, backend="onnx", threads=1)
+    assert len(list((tmp_path / "cache").glob("*.onnx"))) == 2 and not list(d.glob("*.onnx"))
+    assert pl.plan(_problem()).time_ms > 0
+
+
+@pytest.mark.slow
 def test_onnx_backend_agrees_with_torch(model_dir):
     pytest.importorskip("onnxscript")
     from ppnet.nn.export import export_onnx

@@ -67,6 +67,7 @@ def register(sub) -> None:
     p.add_argument("--seg", type=Path, required=True, help="SpaceSegNet model.pt (or its run folder)")
     p.add_argument("--gen", type=Path, required=True, help="WaypointGenNet model.pt (or its run folder)")
     p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--half", action="store_true", help="store weights as float16 (half the size, for shipping)")
     p.set_defaults(func=cmd_pack)
 
 
@@ -150,7 +151,7 @@ def _model_file(p: Path) -> Path:
 
 
 def cmd_pack(args) -> int:
-    from ppnet.nn.checkpoint import load_model
+    from ppnet.nn.checkpoint import load_model, save_model
 
     args.out.mkdir(parents=True, exist_ok=True)
     card = {}
@@ -159,8 +160,11 @@ def cmd_pack(args) -> int:
         got = "seg" if hasattr(model, "encoder") else "gen"
         if got != kind:
             raise ValueError(f"{src} is a {got} model, expected {kind}")
-        shutil.copyfile(src, args.out / f"{kind}.pt")
-        shutil.copyfile(src.with_suffix(".json"), args.out / f"{kind}.json")
+        if args.half:
+            save_model(args.out / f"{kind}.pt", model, meta, half=True)
+        else:
+            shutil.copyfile(src, args.out / f"{kind}.pt")
+            shutil.copyfile(src.with_suffix(".json"), args.out / f"{kind}.json")
         card[kind] = {"source": str(src), "params": sum(p.numel() for p in model.parameters()),
                       "iter": meta.get("iter"), "val": meta.get("val"),
                       "preset": meta.get("train_config", {}).get("preset")}

@@ -59,12 +59,16 @@ def torch_bytes(obj) -> bytes:
     return buf.getvalue()
 
 
-def save_model(path: str | os.PathLike, model, meta: dict | None = None) -> None:
+def save_model(path: str | os.PathLike, model, meta: dict | None = None, half: bool = False) -> None:
+    """``half``: store floating tensors as float16 (half the size; loaded back as float32)."""
     path = Path(path)
     model = getattr(model, "module", model)  # unwrap DDP
+    meta = {**(meta or {}), **({"stored_dtype": "float16"} if half else {})}
     head = {"format": FORMAT, "kind": model_kind(model), "config": json.dumps(model.cfg.to_dict()),
-            "meta": json.dumps(meta or {})}
+            "meta": json.dumps(meta)}
     sd = {k: v.detach().cpu() for k, v in model.state_dict().items()}
+    if half:
+        sd = {k: v.half() if v.is_floating_point() else v for k, v in sd.items()}
     atomic_write_bytes(path, torch_bytes({**head, "state_dict": sd}))
     atomic_write_text(path.with_suffix(".json"), json.dumps(
         {"format": FORMAT, "kind": head["kind"], "config": json.loads(head["config"]), "meta": meta or {},
@@ -80,5 +84,5 @@ def load_model(path: str | os.PathLike, map_location="cpu"):
     if not isinstance(d, dict) or d.get("format") != FORMAT:
         raise ValueError(f"{path}: not a {FORMAT} model file")
     model = build_model(d["kind"], json.loads(d["config"]))
-    model.load_state_dict(d["state_dict"])
+    model.load_state_dict(d["state_dict"])  # copies cast float16 weights back to float32
     return model.eval(), json.loads(d["meta"])

@@ -8,7 +8,8 @@ their clearance deficit; undoes pixel snapping) -> shortcutting -> exact re-chec
 
 A model is a folder holding ``seg.pt`` and ``gen.pt`` (``ppnet.nn.checkpoint`` files), or the
 name of such a folder shipped in ``ppnet/weights/``; ``seg=``/``gen=`` name the files directly.
-``backend="onnx"`` runs ``seg.onnx``/``gen.onnx`` beside them (``ppnet export --onnx``).
+``backend="onnx"`` runs ``seg.onnx``/``gen.onnx`` beside them (``ppnet export --onnx``), or
+exports them once into the user cache when they are missing.
 """
 
 from __future__ import annotations
@@ -48,6 +49,27 @@ def resolve_model(model: str | Path) -> Path:
                      f"{', '.join(names) if names else '(none)'}")
 
 
+def onnx_file(path: Path) -> Path:
+    """``NAME.onnx`` beside ``NAME.pt``; else one exported once into the user cache
+    (``$PPNET_CACHE`` or ~/.cache/ppnet, keyed by the .pt's hash): shipped weights stay small."""
+    import hashlib
+    import os
+
+    beside = path.with_suffix(".onnx")
+    if beside.exists():
+        return beside
+    digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
+    cache = Path(os.environ.get("PPNET_CACHE", Path.home() / ".cache" / "ppnet")) / f"{path.stem}-{digest}.onnx"
+    if not cache.exists():
+        from ppnet.nn.export import export_onnx
+
+        cache.parent.mkdir(parents=True, exist_ok=True)
+        tmp = cache.with_suffix(f".tmp{os.getpid()}.onnx")
+        export_onnx(path, tmp, check=False)
+        os.replace(tmp, cache)
+    return cache
+
+
 class _TorchNet:
     def __init__(self, path: Path, device: str):
         import torch
@@ -71,9 +93,7 @@ class _OnnxNet:
 
         import onnxruntime as ort
 
-        onnx_path = path.with_suffix(".onnx")
-        if not onnx_path.exists():
-            raise FileNotFoundError(f"{onnx_path} not found; run `ppnet export --onnx {path.parent}` first")
+        onnx_path = onnx_file(path)
         so = ort.SessionOptions()
         if threads:
             so.intra_op_num_threads = threads
