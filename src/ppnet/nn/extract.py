@@ -145,7 +145,7 @@ def shortcut(path: np.ndarray, checker) -> np.ndarray:
     return P[keep]
 
 
-def repair(path: np.ndarray, checker, step: float, margin: float = 0.02, iters: int = 12) -> np.ndarray:
+def repair(path: np.ndarray, checker, step: float, margin: float = 0.05, iters: int = 20) -> np.ndarray:
     """Push vertices that are closer than clearance + ``margin`` away from the obstacles.
 
     The path is densified to ``step`` (about a pixel) and each offending vertex moves along the
@@ -226,8 +226,9 @@ def _extract_one(problem, space, prob, decoder, do_repair, do_shortcut, goal_rad
     if do_shortcut:
         path = shortcut(raw, chk)
     if do_repair and not chk.check_path(path).valid:  # repair only what needs it
-        path = repair(raw, chk, problem.world_size / n)
+        fixed = repair(raw, chk, 0.5 * problem.world_size / n)
         figs["repaired"] = True
-        if do_shortcut:
-            path = shortcut(path, chk)
+        path = shortcut(fixed, chk) if do_shortcut else fixed
+        if not chk.check_path(path).valid and do_shortcut:
+            path = shortcut(repair(path, chk, 0.5 * problem.world_size / n), chk)  # once more on the result
     return path, figs
