@@ -19,12 +19,16 @@ NBR_LEN = np.hypot(NBRS[:, 0], NBRS[:, 1])
 
 
 def greedy_walk(prob: np.ndarray, start_rc, goal_rc, goal_radius: float = 1.5,
-                max_steps: int | None = None) -> np.ndarray | None:
+                max_steps: int | None = None, exclude_trail: bool = True) -> np.ndarray | None:
     """The paper's rule: step to the unvisited 8-neighbour of highest probability.
 
     Ties go to the neighbour nearer the goal. Stops once within ``goal_radius`` pixels of the
     goal (the goal is appended) and fails (None) when boxed in or after ``max_steps`` (default
     4 N) steps. Returns the (k, 2) int rc path from start to goal.
+
+    ``exclude_trail``: on leaving a cell, also exclude its 8 neighbours, not just the cell. On
+    a ridge a few pixels wide the plain rule (False) can turn round and walk back along a
+    parallel lane of unvisited cells, doubling the path.
     """
     prob = np.asarray(prob, dtype=np.float64)
     n0, n1 = prob.shape
@@ -57,6 +61,10 @@ def greedy_walk(prob: np.ndarray, start_rc, goal_rc, goal_radius: float = 1.5,
                     best, bk, bd = v, k, d
         if bk < 0:
             return None  # boxed in by visited cells and the border
+        if exclude_trail:
+            for o in offs:
+                if cur + o != bk:
+                    vals[cur + o] = -math.inf
         cur = bk
         vals[cur] = -math.inf
         path.append(cur)
