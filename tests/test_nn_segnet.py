@@ -61,15 +61,25 @@ def test_other_input_sizes():
         assert m(torch.rand(1, 3, n, n))[0].shape == (1, 2, n, n)
 
 
-def test_preset_sizes_match_paper_tables():
-    # constructing is cheap enough (~1 s); counts are the paper's Table I/II within 2 %
-    expect = {"paper": 91.2, "nat-b-uper512": 123.2, "nat-b-pup512": 104.1, "vit-b-pup512": 98.2}
-    for name, m_params in expect.items():
-        n = sum(p.numel() for p in SpaceSegNet(PRESETS[name]).parameters()) / 1e6
-        assert abs(n - m_params) / m_params < 0.02, (name, n)
+def _params(name):
+    return sum(p.numel() for p in SpaceSegNet(PRESETS[name]).parameters()) / 1e6
+
+
+def test_paper_preset_is_91m_and_cpu_presets_small():
+    assert abs(_params("paper") - 91.2) / 91.2 < 0.01  # Table II: NAT-UPerHead-64, 91.2 M
     for name in ("nat-mini", "conv-mini"):
-        n = sum(p.numel() for p in SpaceSegNet(PRESETS[name]).parameters()) / 1e6
-        assert 1.0 < n < 3.5, (name, n)
+        assert 1.0 < _params(name) < 3.5, name
+    assert abs(_params("nat-mini") - _params("conv-mini")) / _params("nat-mini") < 0.1  # same size
+
+
+@pytest.mark.slow
+def test_preset_sizes_match_paper_tables():
+    # counts are the paper's Table I/II within 2 % (Swin: 3.4 %, patch merging replaced)
+    expect = {"nat-b-uper128": 93.4, "nat-b-uper256": 100.1, "nat-b-uper512": 123.2, "nat-b-pup512": 104.1,
+              "dinat-b-pup512": 104.1, "vit-b-pup512": 98.2, "swin-b-pup512": 102.1}
+    for name, m_params in expect.items():
+        n = _params(name)
+        assert abs(n - m_params) / m_params < (0.04 if name.startswith("swin") else 0.02), (name, n)
 
 
 def test_unknown_preset_lists_valid_names():
