@@ -71,6 +71,8 @@ def test_bad_model_names_raise(model_dir):
         PPNetPlanner(model=model_dir, backend="tensorrt")
     with pytest.raises(ValueError, match="astar"):
         PPNetPlanner(seg=model_dir / "seg.pt", decoder="greedy")
+    with pytest.raises(ValueError, match="corridor_threshold"):
+        PPNetPlanner(model=model_dir, corridor_threshold=1.5)
 
 
 @pytest.mark.slow

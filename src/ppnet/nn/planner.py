@@ -114,7 +114,7 @@ class PPNetPlanner:
     def __init__(self, model: str | Path | None = None, seg: str | Path | None = None,
                  gen: str | Path | None = None, device: str = "cpu", backend: str = "torch",
                  decoder: str = "greedy", shortcut: bool = True, repair: bool = True, threads: int | None = None,
-                 goal_radius: float = 1.5, keep_maps: bool = False):
+                 goal_radius: float = 1.5, keep_maps: bool = False, corridor_threshold: float = 0.3):
         if backend not in BACKENDS:
             raise ValueError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
         if decoder not in DECODERS:
@@ -139,6 +139,9 @@ class PPNetPlanner:
             raise ValueError(f"seg and gen resolutions differ: {self.size} vs {self.gen.size}")
         self.backend, self.decoder, self.do_shortcut, self.do_repair = backend, decoder, shortcut, repair
         self.goal_radius, self.keep_maps = goal_radius, keep_maps
+        if not 0.0 < corridor_threshold < 1.0:
+            raise ValueError(f"corridor_threshold must be in (0, 1), got {corridor_threshold}")
+        self.corridor_logit = float(np.log(corridor_threshold / (1.0 - corridor_threshold)))
         self.last: dict = {}
         z = np.zeros((1, 3, self.size, self.size), np.float32)  # warm-up: allocations, kernels
         for _ in range(2):
@@ -146,25 +149,28 @@ class PPNetPlanner:
             if self.gen is not None:
                 self.gen(np.zeros((1, 1, self.size, self.size), np.float32))
 
-    def maps(self, problems) -> tuple[np.ndarray, np.ndarray | None, float, float]:
-        """(space (B, N, N) bool, prob (B, N, N) float or None, seg_ms, gen_ms) for a batch."""
+    def maps(self, problems):
+        """(space, corridor, prob, seg_ms, gen_ms) for a batch: space (B, N, N) bool is the arg-max
+        mask Y (WaypointGenNet's input), corridor the looser P(space) > corridor_threshold mask the
+        corridor search runs in (fewer gaps), prob (B, N, N) the map M or None."""
         n = self.size
         img = np.stack([problem_image(p.occupancy(n), p.start, p.goal, p.world_size) for p in problems])
         x = np.ascontiguousarray(img.transpose(0, 3, 1, 2), dtype=np.float32) / 255.0  # (B, 3, N, N)
         t = time.perf_counter()
         logits = self.seg(x)  # (B, 2, N, N)
-        space = logits[:, 1] > logits[:, 0]  # (B, N, N)
+        diff = logits[:, 1] - logits[:, 0]  # (B, N, N): logit of P(space)
+        space, corridor = diff > 0, diff > self.corridor_logit
         t1 = time.perf_counter()
         prob = None
         if self.gen is not None:
             m = self.gen(space[:, None].astype(np.float32))  # (B, N, N) logits
             prob = 1.0 / (1.0 + np.exp(-m))
         t2 = time.perf_counter()
-        return space, prob, (t1 - t) * 1e3, (t2 - t1) * 1e3
+        return space, corridor, prob, (t1 - t) * 1e3, (t2 - t1) * 1e3
 
-    def _extract(self, problem, space, prob, t0, seg_ms, gen_ms) -> PlanResult:
+    def _extract(self, problem, space, corridor, prob, t0, seg_ms, gen_ms) -> PlanResult:
         t = time.perf_counter()
-        path, figs = extract_path(problem, space, prob, self.decoder, self.do_repair, self.do_shortcut,
+        path, figs = extract_path(problem, corridor, prob, self.decoder, self.do_repair, self.do_shortcut,
                                   self.goal_radius)
         extras = {"seg_ms": seg_ms, "gen_ms": gen_ms, "decoder": self.decoder, "backend": self.backend,
                   "model_size": self.size, **figs}
@@ -174,13 +180,13 @@ class PPNetPlanner:
         res.extras["check_ms"] = (time.perf_counter() - t_check) * 1e3
         res.time_ms = (time.perf_counter() - t0) * 1e3
         if self.keep_maps:
-            self.last = {"space": space, "prob": prob}
+            self.last = {"space": space, "corridor": corridor, "prob": prob}
         return res
 
     def plan(self, problem) -> PlanResult:
         t0 = time.perf_counter()
-        space, prob, seg_ms, gen_ms = self.maps([problem])
-        return self._extract(problem, space[0], None if prob is None else prob[0], t0, seg_ms, gen_ms)
+        space, corridor, prob, seg_ms, gen_ms = self.maps([problem])
+        return self._extract(problem, space[0], corridor[0], None if prob is None else prob[0], t0, seg_ms, gen_ms)
 
     def plan_batch(self, problems, batch: int = 16) -> list[PlanResult]:
         """Networks run ``batch`` problems at a time; each result's time_ms is its share of the
@@ -189,12 +195,12 @@ class PPNetPlanner:
         for a in range(0, len(problems), batch):
             chunk = problems[a:a + batch]
             t0 = time.perf_counter()
-            space, prob, seg_ms, gen_ms = self.maps(chunk)
+            space, corridor, prob, seg_ms, gen_ms = self.maps(chunk)
             share = (time.perf_counter() - t0) * 1e3 / len(chunk)
             for k, p in enumerate(chunk):
                 t = time.perf_counter()
-                r = self._extract(p, space[k], None if prob is None else prob[k], t, seg_ms / len(chunk),
-                                  gen_ms / len(chunk))
+                r = self._extract(p, space[k], corridor[k], None if prob is None else prob[k], t,
+                                  seg_ms / len(chunk), gen_ms / len(chunk))
                 r.time_ms += share
                 r.extras["batch"] = len(chunk)
                 out.append(r)
