@@ -125,15 +125,14 @@ MAKERS = {"maze": maze, "bugtrap": bugtrap, "rooms": rooms, "rectangles": rectan
 
 
 def hand_made_walls(n: int = 224) -> np.ndarray:
-    """The demo's hand-made map: an outer corridor, two offset walls with gaps and a U-trap."""
+    """The demo's hand-made map: a wall from the top with a gap below, a U-trap, two blocks."""
     g = np.zeros((n, n), dtype=bool)
-    _rect(g, 0.30, 0.00, 0.33, 0.62)  # wall from the top, gap below
-    _rect(g, 0.62, 0.38, 0.65, 1.00)  # wall from the bottom, gap above
-    _rect(g, 0.40, 0.15, 0.55, 0.18)  # U-trap opening downwards
-    _rect(g, 0.40, 0.15, 0.43, 0.32)
-    _rect(g, 0.52, 0.15, 0.55, 0.32)
-    _rect(g, 0.75, 0.15, 0.90, 0.25)  # a block
-    _rect(g, 0.08, 0.75, 0.22, 0.85)  # a block
+    _rect(g, 0.45, 0.00, 0.48, 0.60)  # wall from the top, gap below
+    _rect(g, 0.62, 0.55, 0.80, 0.58)  # U-trap opening upwards
+    _rect(g, 0.62, 0.40, 0.65, 0.58)
+    _rect(g, 0.77, 0.40, 0.80, 0.58)
+    _rect(g, 0.70, 0.12, 0.85, 0.22)  # a block
+    _rect(g, 0.10, 0.70, 0.24, 0.80)  # a block
     return g
 
 

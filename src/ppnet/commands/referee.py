@@ -21,6 +21,8 @@ def _run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seed", type=int, default=0, help="OMPL seed (default 0)")
     p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
                    help="planner option (VALUE parsed as JSON when it can be), repeatable")
+    p.add_argument("--model", default=None,
+                   help="ppnet: model folder or shipped name (default: shipped model of the nearest clearance)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
@@ -77,8 +79,9 @@ def _options(items: list[str]) -> dict:
 def _config(args):
     from ppnet.planners.bench import RunConfig
 
+    options_for = {"ppnet": {"model": args.model}} if args.model is not None else {}
     return RunConfig(time_limit=args.time_limit, until=args.target_ratio, seed=args.seed, workers=args.workers,
-                     timeout_s=args.timeout, options=_options(args.option))
+                     timeout_s=args.timeout, options=_options(args.option), options_for=options_for)
 
 
 def _single_problem(args):
@@ -135,6 +138,8 @@ def cmd_plan(args) -> int:
         print(f"{args.out}: {ok}/{len(rows)} solved by {args.planner}")
         return 0
     problem = _single_problem(args)
+    if args.planner == "ppnet" and args.png is not None:
+        return _plan_ppnet_figure(problem, cfg, args.png)
     [res] = run_planner(args.planner, [problem], cfg, progress=False)
     res = {"planner": args.planner, **res}
     if args.png is not None:
@@ -144,6 +149,21 @@ def cmd_plan(args) -> int:
     json.dump(res, sys.stdout)
     sys.stdout.write("\n")
     return 0 if res.get("success") else 1
+
+
+def _plan_ppnet_figure(problem, cfg, png) -> int:
+    """PPNet on one problem, drawn with its predicted space and probability map."""
+    from ppnet.nn.planner import save_figure
+    from ppnet.planners import make_planner_local
+
+    planner = make_planner_local("ppnet", keep_maps=True, **cfg.options, **cfg.options_for.get("ppnet", {}))
+    if hasattr(planner, "planner_for"):
+        planner = planner.planner_for(problem.clearance)
+    res = planner.plan(problem)
+    save_figure(png, problem, res, planner.last["space"], planner.last["prob"], f"PPNet, problem {problem.id}")
+    json.dump({"planner": "ppnet", **res.to_dict()}, sys.stdout)
+    sys.stdout.write("\n")
+    return 0 if res.success else 1
 
 
 def cmd_bench(args) -> int:

@@ -113,7 +113,7 @@ class PPNetPlanner:
 
     def __init__(self, model: str | Path | None = None, seg: str | Path | None = None,
                  gen: str | Path | None = None, device: str = "cpu", backend: str = "torch",
-                 decoder: str = "greedy", shortcut: bool = True, repair: bool = True, threads: int | None = None,
+                 decoder: str = "hybrid", shortcut: bool = True, repair: bool = True, threads: int | None = None,
                  goal_radius: float = 1.5, keep_maps: bool = False, corridor_threshold: float = 0.3):
         if backend not in BACKENDS:
             raise ValueError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")

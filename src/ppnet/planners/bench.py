@@ -37,6 +37,7 @@ class RunConfig:
     timeout_s: float | None = None  # per-problem hard limit; None: 2 x time_limit + 30 s
     isolate: bool | None = None  # worker processes even for in-process planners; None: when needed
     options: dict = field(default_factory=dict)  # planner-specific options (checked by the planner)
+    options_for: dict = field(default_factory=dict)  # {planner name: options for that planner only}
 
     def __post_init__(self):
         if not (self.time_limit > 0 and math.isfinite(self.time_limit)):
@@ -62,6 +63,7 @@ def planner_options(name: str, cfg: RunConfig) -> dict:
     if spec is not None and spec.options is not None:
         opts = {k: v for k, v in common.items() if k in spec.options and v is not None}
     opts.update(cfg.options)
+    opts.update(cfg.options_for.get(name, {}))
     if spec is not None:
         check_options(name, opts)
     return opts
