@@ -66,3 +66,20 @@ class AutoPPNetPlanner:
             for i, r in zip(idx, pl.plan_batch([problems[i] for i in idx], batch)):
                 out[i] = r
         return out
+
+
+def write_model_card(folder, clearance: float, **fields) -> dict:
+    """``model_card.json`` of a packed model folder: the pack's ``card.json`` (presets,
+    parameter counts, iterations, validation) plus ``clearance`` and whatever is given
+    (training data, wall time, hardware, held-out figures)."""
+    from pathlib import Path
+
+    from ppnet.io import atomic_write_text
+
+    folder = Path(folder)
+    base = folder / "card.json"
+    card = json.loads(base.read_text()) if base.exists() else {}
+    card.update(fields)
+    card["clearance"] = float(clearance)
+    atomic_write_text(folder / "model_card.json", json.dumps(card, indent=2, sort_keys=True) + "\n")
+    return card
