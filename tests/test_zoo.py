@@ -1,0 +1,37 @@
+"""Shipped models: chosen by nearest clearance, warn when not exact, plan verified paths."""
+
+import pytest
+
+from ppnet.nn.zoo import AutoPPNetPlanner, model_for_clearance, shipped_cards
+from ppnet.problem import problem_from_dict
+
+pytestmark = pytest.mark.skipif(not shipped_cards(), reason="no shipped weights in this checkout")
+
+
+def test_nearest_clearance():
+    assert model_for_clearance(1.0) == ("ppnet-c1", 1.0)
+    assert model_for_clearance(3.0) == ("ppnet-c3", 3.0)
+    assert model_for_clearance(2.6)[0] == "ppnet-c3"
+    for card in shipped_cards().values():
+        assert {"seg", "gen", "training", "clearance"} <= set(card)
+
+
+def _problem(c):
+    return problem_from_dict({"id": "t", "world_size": 50.0, "start": [5.0, 25.0], "goal": [45.0, 25.0],
+                              "clearance": c, "circles": [[25.0, 27.0, 6.0], [30.0, 10.0, 4.0]]})
+
+
+def test_auto_planner_plans_a_verified_path():
+    from ppnet.validity import check_path
+
+    p = _problem(1.0)
+    res = AutoPPNetPlanner().plan(p)
+    assert res.success, res.reason
+    assert check_path(p, res.path).valid and res.cost > 40.5  # around the circle, not through it
+    assert res.extras["seg_ms"] > 0 and res.time_ms > 0
+
+
+def test_auto_planner_warns_for_other_clearances(capsys):
+    res = AutoPPNetPlanner().plan(_problem(1.2))
+    assert "no shipped model for clearance 1.2; using ppnet-c1" in capsys.readouterr().err
+    assert res.success or res.reason  # failures are reported with their reason, never hidden
