@@ -27,7 +27,7 @@ def _hand_made_problem(clearance: float):
     from ppnet.problem import Problem, validate_problem
 
     grid = load_map(files("ppnet") / "assets" / "walls.png")
-    p = Problem("hand-made-walls", 50.0, (8.0, 44.0), (45.0, 4.0), clearance, grid=grid, map_path="walls.png")
+    p = Problem("hand-made-walls", 50.0, (6.0, 20.0), (40.0, 35.0), clearance, grid=grid, map_path="walls.png")
     validate_problem(p)
     return p
 
