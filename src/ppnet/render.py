@@ -134,11 +134,6 @@ def problem_image(grid: np.ndarray, start, goal, world_size: float, marker: int 
     return img
 
 
-def marker_mask(img: np.ndarray) -> np.ndarray:
-    """(n, n) bool: pure-red marker pixels of a problem image."""
-    return (img[..., 0] == 255) & (img[..., 1] == 0) & (img[..., 2] == 0)
-
-
 def resample_grid(grid: np.ndarray, n: int) -> np.ndarray:
     """Occupancy grid resampled to n x n; an output pixel is blocked if any input pixel it covers is."""
     grid = np.asarray(grid, dtype=bool)
