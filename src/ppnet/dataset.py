@@ -65,9 +65,9 @@ def sample_record(s: Sample) -> dict:
     """The problems.jsonl record of a sample. Mixed-obstacle samples are map problems whose
     map is the sample's own obstacle PNG (``files["map"]``)."""
     files = sample_files(s.index, with_map=s.problem.circles is None)
-    if s.problem.circles is None:
-        s.problem.map_path = files["map"]
     d = s.problem.to_dict()
+    if "map" in files:
+        d["map"] = files["map"]  # replaces the null map path, keeping the key order
     d["files"] = files
     return d
 
