@@ -24,3 +24,34 @@ def test_hand_made_map_matches_shipped_asset():
 
     shipped = load_map(files("ppnet") / "assets" / "walls.png")
     assert np.array_equal(shipped, hand_made_walls(224))
+
+
+def test_training_maps_are_valid_deterministic_and_verify(tmp_path):
+    """obstacles="maps": A*-labelled training maps; labels re-check, same seed same bytes,
+    ``verify`` passes, and the bug-trap start hint follows the rotation."""
+    from ppnet.dataset import GenerateJob, generate_dataset, verify_dataset
+    from ppnet.edage import EdageConfig, generate_sample
+    from ppnet.mapgen import TRAIN_KINDS, training_map
+    from ppnet.validity import check_path
+
+    cfg = EdageConfig(clearance=1.0, image_size=64, obstacles="maps")
+    kinds = set()
+    for i in range(12):
+        s = generate_sample(4, i, cfg)
+        kinds.add(s.stats["kind"])
+        assert s.problem.kind == "map" and check_path(s.problem, s.path).valid
+        assert np.hypot(*(s.path[-1] - s.path[0])) >= 0.35 * 50 - 1e-9
+        assert s.space[~s.problem.grid].sum() == s.space.sum()  # the tube is free
+        again = generate_sample(4, i, cfg)
+        assert np.array_equal(again.image, s.image) and np.array_equal(again.path, s.path)
+    assert kinds <= set(TRAIN_KINDS) and len(kinds) >= 3
+    for seed in range(20):  # the hint stays inside the (rotated) trap: blocked on 3 sides
+        kind, grid, hint = training_map(np.random.default_rng(seed), 128, 1.0, 50.0)
+        if kind == "bugtrap":
+            r, c = int(hint[1] * 128), int(hint[0] * 128)
+            sides = [grid[r, :c].any(), grid[r, c:].any(), grid[:r, c].any(), grid[r:, c].any()]
+            assert sum(sides) >= 3, (seed, sides)
+    root = tmp_path / "maps"
+    generate_dataset(GenerateJob(root, cfg, seed=4, count=5), progress=False)
+    n, errs = verify_dataset(root, progress=False)
+    assert n == 5 and errs == []

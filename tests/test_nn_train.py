@@ -11,8 +11,9 @@ from ppnet.nn.train import TrainConfig, lr_at, train
 
 def tiny(out, task="seg", **kw):
     preset = "nat-micro" if task == "seg" else "gen-micro"
-    return TrainConfig(task=task, preset=preset, out=str(out), iters=6, batch=2, ckpt_every=3, log_every=1,
-                       val_count=2, workers=0, progress=False, **kw)
+    base = dict(task=task, preset=preset, out=str(out), iters=6, batch=2, ckpt_every=3, log_every=1,
+                val_count=2, workers=0, progress=False)
+    return TrainConfig(**{**base, **kw})
 
 
 def test_schedule_warmup_then_poly():
@@ -85,3 +86,35 @@ def test_torchrun_ddp_two_cpu_ranks(tmp_path):
     assert r.returncode == 0, r.stderr[-2000:]
     info = json.loads((out / "model.json").read_text())
     assert info["meta"]["world"] == 2 and info["meta"]["iter"] == 4
+
+
+def test_warm_start_and_two_dataset_folders(tmp_path):
+    """--init starts a new run from a model's weights; --data "a,b" concatenates folders;
+    validation splits over the --val-obstacles families."""
+    from ppnet.dataset import GenerateJob, generate_dataset
+    from ppnet.edage import EdageConfig
+    from ppnet.nn.data import DataConfig, make_dataset, validation_samples
+
+    roots = []
+    for fam in ("circles", "maps"):
+        root = tmp_path / fam
+        generate_dataset(GenerateJob(root, EdageConfig(image_size=64, obstacles=fam), seed=3, count=4),
+                         progress=False)
+        roots.append(str(root))
+    data = ",".join(roots)
+    assert len(make_dataset(DataConfig(source=data, image_size=64))) == 8
+    val = validation_samples(DataConfig(image_size=64, obstacles="circles,maps"), 3)
+    assert [s.problem.kind for s in val] == ["circles", "circles", "map"]
+    train(tiny(tmp_path / "a"), stop_after=3)
+    base, _ = _weights(tmp_path / "a" / "model.pt")
+    cfg = tiny(tmp_path / "b", data=data, init=str(tmp_path / "a" / "model.pt"), iters=1,
+               val_obstacles="circles,maps", lr=1e-9)
+    train(cfg)
+    warm, meta = _weights(tmp_path / "b" / "model.pt")
+    assert meta["train_config"]["init"].endswith("model.pt")
+    params = {n for n, _ in load_model(tmp_path / "a" / "model.pt")[0].named_parameters()}
+    for k in params:  # lr ~ 0: one step leaves the warm-started weights where they were (not BN stats)
+        assert torch.allclose(base[k].float(), warm[k].float(), atol=1e-5), k
+    with pytest.raises(ValueError, match="not a"):
+        train(TrainConfig(task="gen", preset="gen-micro", out=str(tmp_path / "c"), iters=1, batch=2,
+                          init=str(tmp_path / "a" / "model.pt"), val_count=1, workers=0, progress=False))

@@ -52,6 +52,9 @@ from ppnet.validity import point_segment_distance, segment_polygon_distance
 GENERATOR_VERSION = "edage-pp/1"
 
 
+OBSTACLES = ("circles", "mixed", "maps")
+
+
 @dataclass
 class EdageConfig:
     clearance: float = 1.0  # required clearance c (tube half-width), world units
@@ -74,7 +77,7 @@ class EdageConfig:
     max_random_circles: int = 50  # random circles drawn per problem (0..this)
     random_radius: tuple[float, float] = (0.2, 5.0)  # radius range of random circles
     placement_retries: int = 50  # rotations tried before the path is redrawn
-    obstacles: str = "circles"  # "circles" (the paper) or "mixed": circles + rectangles + walls
+    obstacles: str = "circles"  # "circles" (the paper), "mixed" (+ rectangles, walls) or "maps" (A*-labelled)
     max_random_boxes: int = 8  # mixed: random rectangles drawn per problem (0..this)
     box_size: tuple[float, float] = (1.5, 10.0)  # mixed: side range of rectangles
     max_random_walls: int = 8  # mixed: random walls (thin rectangles) per problem (0..this)
@@ -100,8 +103,8 @@ class EdageConfig:
         self.random_radius = tuple(float(v) for v in self.random_radius)
         for k in ("box_size", "wall_length", "wall_thickness"):
             setattr(self, k, tuple(float(v) for v in getattr(self, k)))
-        if self.obstacles not in ("circles", "mixed"):
-            raise ValueError(f"obstacles must be 'circles' or 'mixed', got {self.obstacles!r}")
+        if self.obstacles not in OBSTACLES:
+            raise ValueError(f"obstacles must be one of {', '.join(OBSTACLES)}, got {self.obstacles!r}")
         self.image_size = int(self.image_size)
 
     def to_dict(self) -> dict:
@@ -412,6 +415,10 @@ def tighten_path(P: np.ndarray, circles: np.ndarray, clearance: float, stride: i
 def generate_sample(seed: int, index: int, cfg: EdageConfig | None = None) -> Sample:
     """Sample ``index`` of dataset ``seed``: pure function of (seed, index, cfg)."""
     cfg = cfg or EdageConfig()
+    if cfg.obstacles == "maps":  # not EDaGe-PP: procedural maps labelled by grid A* (ppnet.mapgen)
+        from ppnet.mapgen import map_sample
+
+        return map_sample(seed, index, cfg)
     rng = np.random.default_rng([int(seed), int(index)])
     S, c, N = cfg.world_size, cfg.clearance, cfg.image_size
     mixed = cfg.obstacles == "mixed"

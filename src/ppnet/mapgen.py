@@ -173,3 +173,79 @@ def map_suite(out: str | os.PathLike, per_kind: int = 20, clearance: float = 1.0
                     break
     write_problems(out / "problems.jsonl", recs)
     return recs
+
+
+# ---------------------------------------------------------------- training maps ("maps" obstacles)
+
+TRAIN_KINDS = ("maze", "bugtrap", "rooms", "rectangles", "walls")
+TRAIN_WEIGHTS = (0.25, 0.25, 0.2, 0.15, 0.15)  # mazes and traps need the most examples
+
+
+def training_map(rng, n: int, clearance: float, world_size: float) -> tuple[str, np.ndarray, tuple | None]:
+    """A random occupancy map of one of ``TRAIN_KINDS`` for training data: wider parameter
+    ranges than the test suite (maze cells 3..8 limited by the clearance, wall thickness
+    1-4 % of the side), then a random rotation / mirror. Returns (kind, grid, start hint)."""
+    kind = TRAIN_KINDS[int(rng.choice(len(TRAIN_KINDS), p=TRAIN_WEIGHTS))]
+    if kind == "maze":
+        wall = float(rng.uniform(0.01, 0.04))
+        most = int(np.clip(world_size / (2 * clearance + 2 + wall * world_size), 3, 8))
+        grid, hint = maze(rng, n, cells=int(rng.integers(3, most + 1)), wall=wall)
+    else:
+        grid, hint = MAKERS[kind](rng, n)
+    k, flip = int(rng.integers(4)), bool(rng.random() < 0.5)
+    grid = np.rot90(grid, k)
+    if flip:
+        grid = grid[:, ::-1]
+    if hint is not None:  # follow the hint (x, y fractions; row = y) through the same transform
+        x, y = hint
+        for _ in range(k):  # np.rot90 maps (row, col) -> (n-1-col, row): (x, y) -> (y, 1-x)
+            x, y = y, 1.0 - x
+        if flip:
+            x = 1.0 - x
+        hint = (x, y)
+    return kind, np.ascontiguousarray(grid), hint
+
+
+def map_sample(seed: int, index: int, cfg):
+    """Sample ``index`` of a "maps" dataset: a random training map (maze, bug trap, rooms,
+    rectangles, walls), a start and goal at least 35 % of the side apart (in a bug trap the
+    start or the goal is inside it), labelled with grid A* at twice the image resolution +
+    shortcut (re-checked by the exact grid checker). Pure function of (seed, index, cfg)."""
+    from ppnet.edage import Sample
+    from ppnet.planners.astar import AStarConfig, AStarPlanner
+    from ppnet.problem import Problem
+    from ppnet.render import problem_image, tube_mask, waypoint_mask
+    from ppnet.validity import GridChecker
+
+    rng = np.random.default_rng([int(seed), int(index), 7])
+    S, c, N = cfg.world_size, cfg.clearance, cfg.image_size
+    planner = AStarPlanner(AStarConfig(resolution=2 * N))
+    for attempt in range(cfg.max_restarts):
+        kind, grid, hint = training_map(rng, N, c, S)
+        pts = rng.uniform(0, S, (300, 2))
+        pts = pts[GridChecker(grid, S, c).points_valid(pts)]
+        if len(pts) < 2:
+            continue
+        s = pts[0]
+        if hint is not None and rng.random() < 0.8:
+            s = pts[int(np.argmin(np.hypot(*(pts / S - np.asarray(hint)).T)))]
+        far = np.nonzero(np.hypot(*(pts - s).T) >= 0.35 * S)[0]
+        if len(far) == 0:
+            continue
+        g = pts[far[int(rng.integers(len(far)))]]
+        if rng.random() < 0.5:
+            s, g = g, s
+        res = planner.plan(Problem(int(index), S, tuple(map(float, s)), tuple(map(float, g)), c, grid=grid))
+        if res.success:
+            break
+    else:  # pragma: no cover - would mean impossible settings
+        raise RuntimeError(f"maps: no solvable problem after {cfg.max_restarts} draws ({cfg})")
+    path = np.asarray(res.path, dtype=np.float64)
+    space = tube_mask(path, c, S, N)
+    image = problem_image(grid & ~space, path[0], path[-1], S, cfg.marker)
+    wp = waypoint_mask(path, S, N)
+    cost = float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
+    problem = Problem(id=int(index), world_size=S, start=(float(path[0, 0]), float(path[0, 1])),
+                      goal=(float(path[-1, 0]), float(path[-1, 1])), clearance=c, grid=grid & ~space,
+                      extra={"path": path.tolist(), "cost": cost, "map_kind": kind})
+    return Sample(int(index), problem, image, space, wp, path, {"restarts": attempt, "kind": kind})

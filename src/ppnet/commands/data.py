@@ -24,8 +24,9 @@ def register(sub) -> None:
     p.add_argument("--method", default="edage", choices=("edage",) + PLANNER_METHODS,
                    help="edage (EDaGe-PP, default) or a classical planner (the paper's Table III)")
     p.add_argument("--no-tighten", action="store_true", help="keep the paper's untightened label paths")
-    p.add_argument("--obstacles", default="circles", choices=("circles", "mixed"),
-                   help="circles (the paper) or mixed: circles + rectangles + walls (map problems)")
+    p.add_argument("--obstacles", default="circles", choices=("circles", "mixed", "maps"),
+                   help="circles (the paper); mixed: circles + rectangles + walls (map problems); maps: "
+                        "mazes, bug traps, rooms, rectangles, walls labelled by grid A* (not EDaGe-PP)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_generate)
 

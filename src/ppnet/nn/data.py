@@ -10,7 +10,7 @@ sees exactly the batches of an uninterrupted one, for any number of loader worke
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -31,9 +31,14 @@ class DataConfig:
     world_size: float = 50.0  # side of the world square
     image_size: int = 224  # pixels per side (the model's resolution)
     sigma_px: float = 0.0  # graded target: Gaussian sigma in pixels; 0 = max(1, clearance_px / 2)
+    obstacles: str = "circles"  # obstacle families of generated (online / validation) problems: "a,b"
 
-    def edage(self) -> EdageConfig:
-        return EdageConfig(clearance=self.clearance, image_size=self.image_size, world_size=self.world_size)
+    def families(self) -> list[str]:
+        return [f.strip() for f in self.obstacles.split(",") if f.strip()] or ["circles"]
+
+    def edage(self, obstacles: str | None = None) -> EdageConfig:
+        return EdageConfig(clearance=self.clearance, image_size=self.image_size, world_size=self.world_size,
+                           obstacles=obstacles or self.families()[0])
 
     def sigma(self) -> float:
         if self.sigma_px > 0:
@@ -110,11 +115,15 @@ class DirSamples(torch.utils.data.Dataset):
 
 
 def make_dataset(cfg: DataConfig) -> torch.utils.data.Dataset:
+    """Online samples, one dataset folder, or the concatenation of folders ``"a,b,..."``."""
     if cfg.source == ONLINE:
         return OnlineSamples(cfg)
-    if not Path(cfg.source).is_dir():
-        raise ValueError(f"data must be 'online' or a dataset folder, got {cfg.source!r}")
-    return DirSamples(cfg)
+    roots = [r.strip() for r in cfg.source.split(",") if r.strip()]
+    for r in roots:
+        if not Path(r).is_dir():
+            raise ValueError(f"data must be 'online' or dataset folders, got {r!r} (not a folder)")
+    parts = [DirSamples(replace(cfg, source=r)) for r in roots]
+    return parts[0] if len(parts) == 1 else torch.utils.data.ConcatDataset(parts)
 
 
 class ResumableSampler(torch.utils.data.Sampler):
@@ -151,6 +160,12 @@ class ResumableSampler(torch.utils.data.Sampler):
 
 
 def validation_samples(cfg: DataConfig, count: int, seed: int = VAL_SEED) -> list:
-    """``count`` generator samples of a seed disjoint from training (problem + arrays)."""
-    ecfg = cfg.edage()
-    return [generate_sample(seed, i, ecfg) for i in range(count)]
+    """``count`` generator samples of a seed disjoint from training (problem + arrays), split
+    evenly over the obstacle families of ``cfg.obstacles``."""
+    fams = cfg.families()
+    out = []
+    for k, fam in enumerate(fams):
+        ecfg = cfg.edage(fam)
+        n = count // len(fams) + (k < count % len(fams))
+        out += [generate_sample(seed, i, ecfg) for i in range(n)]
+    return out

@@ -36,7 +36,8 @@ TASKS = ("seg", "gen")
 class TrainConfig:
     task: str = "seg"  # seg (SpaceSegNet) | gen (WaypointGenNet)
     preset: str = "nat-mini"  # model preset (ppnet.nn.segnet / gennet PRESETS)
-    data: str = ONLINE  # "online" (generated in loader workers) or a dataset folder
+    data: str = ONLINE  # "online" (generated in loader workers), a dataset folder, or folders "a,b"
+    init: str = ""  # warm start: a model.pt (or run folder) whose weights start a new run
     out: str = "runs/seg"  # run folder: ckpt.pt, model.pt, model.json, log.csv, config.json
     iters: int = 80_000  # total iterations (paper: 80k for SpaceSegNet)
     batch: int = 8  # samples per iteration and rank (paper: 8)
@@ -57,6 +58,7 @@ class TrainConfig:
     log_every: int = 20  # iterations between log rows
     val_count: int = 64  # held-out problems per validation
     val_seed: int = VAL_SEED  # seed of the held-out problems (disjoint from data_seed)
+    val_obstacles: str = "circles"  # obstacle families of the held-out problems, e.g. "mixed,maps"
     seg_model: str = ""  # gen only: SpaceSegNet model.pt whose predictions feed part of each batch
     pred_frac: float = 0.5  # gen only: fraction of each batch whose input is the predicted space
     workers: int = 1  # DataLoader worker processes (0 = generate in the main process)
@@ -228,7 +230,8 @@ def train(cfg: TrainConfig, stop_after: int | None = None) -> dict:
     np.random.seed(cfg.seed)
     model, size = build(cfg)
     model.to(device)
-    dcfg = DataConfig(cfg.data, cfg.data_seed, cfg.clearance, cfg.world_size, size, cfg.sigma_px)
+    dcfg = DataConfig(cfg.data, cfg.data_seed, cfg.clearance, cfg.world_size, size, cfg.sigma_px,
+                      cfg.val_obstacles)
     if cfg.optimizer == "sgd":
         opt = torch.optim.SGD(model.parameters(), lr=cfg.lr, momentum=cfg.momentum, weight_decay=cfg.weight_decay)
     else:
@@ -257,6 +260,11 @@ def train(cfg: TrainConfig, stop_after: int | None = None) -> dict:
         best = state.get("val", {})
         if main:
             _truncate_log(out / "log.csv", start)
+    elif cfg.init:
+        init_model, _ = load_model(cfg.init, map_location="cpu")
+        if init_model.cfg.to_dict() != model.cfg.to_dict():
+            raise ValueError(f"--init {cfg.init} is not a {cfg.preset} model")
+        model.load_state_dict(init_model.state_dict())
     if main:
         atomic_write_text(out / "config.json", json.dumps({"train": cfg.to_dict(), "model": model.cfg.to_dict(),
                                                            "data": dcfg.to_dict()}, indent=2) + "\n")
