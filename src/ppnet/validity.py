@@ -11,13 +11,15 @@ Two checkers behind one interface:
   (``tests/test_validity.py`` checks this against brute force), and sampling adds at most
   an eighth of a pixel.
 
-Both are vectorised over points and segments (numpy).
+The circle checker is vectorised with numpy; the grid checker's loops are compiled with numba.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 EPS = 1e-9  # numerical slack on distances (world units)
@@ -183,42 +185,58 @@ class GridChecker(_Checker):
             self._feat = idx.astype(np.int32)  # (2, N, N): nearest blocked (row, col)
 
     def point_clearance(self, pts: np.ndarray) -> np.ndarray:
-        pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
+        pts = np.ascontiguousarray(pts, dtype=np.float64).reshape(-1, 2)
         if self.empty:
             return np.full(len(pts), np.inf)
-        n, px = self.n, self.px
-        col = np.clip(np.floor(pts[:, 0] / px).astype(np.int64), 0, n - 1)
-        row = np.clip(np.floor(pts[:, 1] / px).astype(np.int64), 0, n - 1)
-        best = np.full(len(pts), np.inf)
-        for dr in (-1, 0, 1):
-            for dc in (-1, 0, 1):
-                r = np.clip(row + dr, 0, n - 1)
-                c = np.clip(col + dc, 0, n - 1)
-                fr = self._feat[0, r, c]
-                fc = self._feat[1, r, c]
-                # exact distance from the point to the blocked square (fr, fc)
-                cx = (fc + 0.5) * px
-                cy = (fr + 0.5) * px
-                dx = np.maximum(np.abs(pts[:, 0] - cx) - px / 2, 0.0)
-                dy = np.maximum(np.abs(pts[:, 1] - cy) - px / 2, 0.0)
-                best = np.minimum(best, np.hypot(dx, dy))
-        return best
+        return _grid_points(pts, self._feat, self.n, self.px)
 
     def segment_clearance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
-        a = np.asarray(a, dtype=np.float64).reshape(-1, 2)
-        b = np.asarray(b, dtype=np.float64).reshape(-1, 2)
+        a = np.ascontiguousarray(a, dtype=np.float64).reshape(-1, 2)
+        b = np.ascontiguousarray(b, dtype=np.float64).reshape(-1, 2)
         if self.empty or len(a) == 0:
             return np.full(len(a), np.inf)
-        L = np.hypot(*(b - a).T)
-        k = np.maximum(np.ceil(L / (self.SAMPLE * self.px)).astype(np.int64), 1) + 1  # samples
-        seg = np.repeat(np.arange(len(a)), k)
-        start = np.cumsum(k) - k
-        t = (np.arange(k.sum()) - np.repeat(start, k)) / np.repeat(k - 1, k)
-        pts = a[seg] + t[:, None] * (b - a)[seg]
-        d = self.point_clearance(pts)
-        out = np.full(len(a), np.inf)
-        np.minimum.at(out, seg, d)
-        return out
+        return _grid_segments(a, b, self._feat, self.n, self.px, self.SAMPLE)
+
+
+@numba.njit(cache=True)
+def _grid_point(x, y, feat, n, px):  # pragma: no cover - compiled
+    """Exact distance from (x, y) to the nearest blocked squares of its 3 x 3 neighbourhood's
+    features."""
+    col = min(max(int(math.floor(x / px)), 0), n - 1)
+    row = min(max(int(math.floor(y / px)), 0), n - 1)
+    best = np.inf
+    for dr in range(-1, 2):
+        r = min(max(row + dr, 0), n - 1)
+        for dc in range(-1, 2):
+            c = min(max(col + dc, 0), n - 1)
+            dx = max(abs(x - (feat[1, r, c] + 0.5) * px) - px / 2, 0.0)
+            dy = max(abs(y - (feat[0, r, c] + 0.5) * px) - px / 2, 0.0)
+            best = min(best, math.sqrt(dx * dx + dy * dy))
+    return best
+
+
+@numba.njit(cache=True)
+def _grid_points(pts, feat, n, px):  # pragma: no cover - compiled
+    out = np.empty(pts.shape[0])
+    for i in range(pts.shape[0]):
+        out[i] = _grid_point(pts[i, 0], pts[i, 1], feat, n, px)
+    return out
+
+
+@numba.njit(cache=True)
+def _grid_segments(a, b, feat, n, px, sample):  # pragma: no cover - compiled
+    """Minimum over samples every ``sample`` pixels (both ends included) of each segment."""
+    out = np.empty(a.shape[0])
+    for i in range(a.shape[0]):
+        ax, ay = a[i, 0], a[i, 1]
+        dx, dy = b[i, 0] - ax, b[i, 1] - ay
+        k = max(int(math.ceil(math.sqrt(dx * dx + dy * dy) / (sample * px))), 1) + 1
+        best = np.inf
+        for j in range(k):
+            t = j / (k - 1)
+            best = min(best, _grid_point(ax + t * dx, ay + t * dy, feat, n, px))
+        out[i] = best
+    return out
 
 
 def make_checker(problem, clearance: float | None = None) -> _Checker:

@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from ppnet.render import rc_to_xy, xy_to_rc
@@ -18,13 +19,48 @@ NBRS = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (
 NBR_LEN = np.hypot(NBRS[:, 0], NBRS[:, 1])
 
 
+@numba.njit(cache=True)
+def _walk(vals, w, cur, gr, gc, r2, max_steps, exclude_trail, offs):  # pragma: no cover - compiled
+    """The greedy walk on the padded flat map ``vals`` (visited / border = -inf, edited in
+    place): flat indices of the path, or an empty array when it fails."""
+    path = np.empty(max_steps + 1, dtype=np.int64)
+    path[0] = cur
+    k_path = 1
+    vals[cur] = -np.inf
+    for _ in range(max_steps):
+        r, c = cur // w, cur % w
+        if (r - 1 - gr) ** 2 + (c - 1 - gc) ** 2 <= r2:
+            return path[:k_path]
+        best, bk, bd = -np.inf, -1, np.inf
+        for o in offs:
+            k = cur + o
+            v = vals[k]
+            if v > best or (v == best and v > -np.inf):
+                kr, kc = k // w, k % w
+                d = (kr - 1 - gr) ** 2 + (kc - 1 - gc) ** 2
+                if v > best or d < bd:
+                    best, bk, bd = v, k, d
+        if bk < 0:
+            return path[:0]  # boxed in by visited cells and the border
+        if exclude_trail:
+            for o in offs:
+                if cur + o != bk:
+                    vals[cur + o] = -np.inf
+        cur = bk
+        vals[cur] = -np.inf
+        path[k_path] = cur
+        k_path += 1
+    return path[:0]
+
+
 def greedy_walk(prob: np.ndarray, start_rc, goal_rc, goal_radius: float = 1.5,
                 max_steps: int | None = None, exclude_trail: bool = True) -> np.ndarray | None:
     """The paper's rule: step to the unvisited 8-neighbour of highest probability.
 
     Ties go to the neighbour nearer the goal. Stops once within ``goal_radius`` pixels of the
     goal (the goal is appended) and fails (None) when boxed in or after ``max_steps`` (default
-    4 N) steps. Returns the (k, 2) int rc path from start to goal.
+    4 N) steps. Returns the (k, 2) int rc path from start to goal. Cells of ``prob`` set to
+    -inf are never entered (a free-space mask). Compiled with numba.
 
     ``exclude_trail``: on leaving a cell, also exclude its 8 neighbours, not just the cell. On
     a ridge a few pixels wide the plain rule (False) can turn round and walk back along a
@@ -36,39 +72,16 @@ def greedy_walk(prob: np.ndarray, start_rc, goal_rc, goal_radius: float = 1.5,
     max_steps = max_steps if max_steps is not None else 4 * max(n0, n1)
     P = np.full((n0 + 2, w), -np.inf)
     P[1:-1, 1:-1] = prob
-    vals = P.ravel().tolist()  # flat python list: the walk is a scalar loop
-    offs = [int(dr) * w + int(dc) for dr, dc in NBRS]
+    offs = (NBRS[:, 0] * w + NBRS[:, 1]).astype(np.int64)
     gr, gc = int(goal_rc[0]), int(goal_rc[1])
     cur = (int(start_rc[0]) + 1) * w + int(start_rc[1]) + 1
-    path = [cur]
-    vals[cur] = -math.inf  # visited
-    r2 = goal_radius * goal_radius
-    for _ in range(max_steps):
-        r, c = divmod(cur, w)
-        if (r - 1 - gr) ** 2 + (c - 1 - gc) ** 2 <= r2:
-            out = np.array([divmod(k, w) for k in path], dtype=np.int64) - 1
-            if (out[-1] != (gr, gc)).any():
-                out = np.vstack([out, [[gr, gc]]])
-            return out
-        best, bk, bd = -math.inf, -1, math.inf
-        for o in offs:
-            k = cur + o
-            v = vals[k]
-            if v > best or (v == best and v > -math.inf):
-                kr, kc = divmod(k, w)
-                d = (kr - 1 - gr) ** 2 + (kc - 1 - gc) ** 2
-                if v > best or d < bd:
-                    best, bk, bd = v, k, d
-        if bk < 0:
-            return None  # boxed in by visited cells and the border
-        if exclude_trail:
-            for o in offs:
-                if cur + o != bk:
-                    vals[cur + o] = -math.inf
-        cur = bk
-        vals[cur] = -math.inf
-        path.append(cur)
-    return None
+    flat = _walk(P.ravel(), w, cur, gr, gc, float(goal_radius) ** 2, int(max_steps), bool(exclude_trail), offs)
+    if len(flat) == 0:
+        return None
+    out = np.stack([flat // w, flat % w], axis=1) - 1
+    if (out[-1] != (gr, gc)).any():
+        out = np.vstack([out, [[gr, gc]]])
+    return out.astype(np.int64)
 
 
 def corridor_astar(mask: np.ndarray, start_rc, goal_rc, prob: np.ndarray | None = None,
@@ -190,39 +203,78 @@ def start_goal_rc(problem, n: int) -> tuple[np.ndarray, np.ndarray]:
     return s, g
 
 
+def safe_cells(problem, n: int, checker) -> np.ndarray:
+    """(n, n) bool: pixel centres whose distance to the obstacles is at least the clearance
+    plus the margin that keeps every 8-neighbour move between two of them valid
+    (``ppnet.planners.astar.move_margin``). A decoder that only steps on these cells yields a
+    polyline whose every inner segment is valid, so shortcutting keeps it valid."""
+    from ppnet.planners.astar import circle_free_mask, move_margin
+
+    px = problem.world_size / n
+    need = problem.clearance + move_margin(px, 8, problem.clearance)
+    if problem.circles is not None:
+        return circle_free_mask(problem.circles, problem.world_size, n, need)
+    ctr = (np.arange(n) + 0.5) * px
+    X, Y = np.meshgrid(ctr, ctr)
+    return (checker.point_clearance(np.stack([X.ravel(), Y.ravel()], axis=1)) >= need).reshape(n, n)
+
+
 def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None, decoder: str = "greedy",
                  do_repair: bool = True, do_shortcut: bool = True, goal_radius: float = 1.5,
-                 centre_weight: float = 4.0, checker=None) -> tuple[np.ndarray | None, dict]:
+                 centre_weight: float = 4.0, checker=None, safe: bool = True) -> tuple[np.ndarray | None, dict]:
     """Decoder + world coordinates + repair + shortcut: (xy path or None, figures).
 
     ``decoder``: "greedy" walks ``prob`` (the paper's rule); "astar" searches inside ``space``
     keeping to its middle; "hybrid" is greedy, then astar when the walk's path is not valid.
-    Figures: cost_raw (the decoder's polyline), waypoints_raw, repaired, decoder_used.
+    ``safe``: decoders step only on :func:`safe_cells` (beyond the paper: the raw path is then
+    valid without repair); a decoder that finds no path that way runs again unrestricted.
+    Figures: cost_raw (the decoder's polyline), waypoints_raw, repaired, decoder_used, safe.
     """
     from ppnet.validity import make_checker
 
     chk = checker or make_checker(problem)
+    free = None
+    if safe:
+        m = space if space is not None else prob
+        free = safe_cells(problem, m.shape[0], chk)
     if decoder == "hybrid":
-        path, figs = extract_path(problem, space, prob, "greedy", do_repair, do_shortcut, goal_radius,
-                                  centre_weight, chk)
+        path, figs = _extract_safe(problem, space, prob, "greedy", do_repair, do_shortcut, goal_radius,
+                                   centre_weight, chk, free)
         if path is not None and chk.check_path(path).valid:
             return path, figs
-        return extract_path(problem, space, prob, "astar", do_repair, do_shortcut, goal_radius, centre_weight, chk)
-    return _extract_one(problem, space, prob, decoder, do_repair, do_shortcut, goal_radius, centre_weight, chk)
+        return _extract_safe(problem, space, prob, "astar", do_repair, do_shortcut, goal_radius, centre_weight,
+                             chk, free)
+    return _extract_safe(problem, space, prob, decoder, do_repair, do_shortcut, goal_radius, centre_weight, chk,
+                         free)
 
 
-def _extract_one(problem, space, prob, decoder, do_repair, do_shortcut, goal_radius, centre_weight, chk):
+def _extract_safe(problem, space, prob, decoder, do_repair, do_shortcut, goal_radius, centre_weight, chk, free):
+    if free is not None:
+        path, figs = _extract_one(problem, space, prob, decoder, do_repair, do_shortcut, goal_radius,
+                                  centre_weight, chk, free)
+        if path is not None:
+            return path, {**figs, "safe": True}
+    path, figs = _extract_one(problem, space, prob, decoder, do_repair, do_shortcut, goal_radius, centre_weight, chk)
+    return path, {**figs, "safe": False}
+
+
+def _extract_one(problem, space, prob, decoder, do_repair, do_shortcut, goal_radius, centre_weight, chk,
+                 free=None):
     from ppnet.validity import path_length
 
     m = space if space is not None else prob
     n = m.shape[0]
     s_rc, g_rc = start_goal_rc(problem, n)
+    if free is not None:  # start and goal pixels stay allowed
+        free = free.copy()
+        free[tuple(s_rc)] = free[tuple(g_rc)] = True
     if decoder == "greedy":
         if prob is None:
             raise ValueError("the greedy decoder needs a probability map")
-        rc = greedy_walk(prob, s_rc, g_rc, goal_radius=goal_radius)
+        rc = greedy_walk(prob if free is None else np.where(free, prob, -np.inf), s_rc, g_rc,
+                         goal_radius=goal_radius)
     elif decoder == "astar":
-        rc = corridor_astar(space, s_rc, g_rc, centre_weight=centre_weight,
+        rc = corridor_astar(space if free is None else space & free, s_rc, g_rc, centre_weight=centre_weight,
                             edge_px=problem.clearance * n / problem.world_size)
     else:
         raise ValueError(f"unknown decoder {decoder!r}; valid: greedy, astar, hybrid")
@@ -239,4 +291,49 @@ def _extract_one(problem, space, prob, decoder, do_repair, do_shortcut, goal_rad
         path = shortcut(fixed, chk) if do_shortcut else fixed
         if not chk.check_path(path).valid and do_shortcut:
             path = shortcut(repair(path, chk, 0.5 * problem.world_size / n), chk)  # once more on the result
+    if do_shortcut and len(path) > 2 and chk.check_path(path).valid:
+        path = pull_taut(path, chk)
     return path, figs
+
+
+PULL_STEPS = (1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125)
+
+
+def pull_taut(path: np.ndarray, checker, passes: int = 6) -> np.ndarray:
+    """Shorten a valid polyline by moving each inner vertex towards the chord of its two
+    neighbours, or along either adjacent segment (fractions ``PULL_STEPS`` of the way): the
+    shortest candidate that keeps both adjacent segments valid wins; a vertex whose chord is
+    valid is dropped. Every accepted move keeps the path valid and makes it shorter, so the
+    result is valid and never longer. Beyond the paper: it recovers the length lost to
+    pixel-centre vertices kept a move margin away from the obstacles."""
+    P = np.asarray(path, dtype=np.float64).copy()
+    ts = np.asarray(PULL_STEPS)[:, None]
+    for _ in range(passes):
+        moved = False
+        i = 1
+        while i < len(P) - 1:
+            a, v, b = P[i - 1], P[i], P[i + 1]
+            if checker.segments_valid(a[None], b[None])[0]:
+                P = np.delete(P, i, axis=0)
+                moved = True
+                continue
+            ab = b - a
+            L2 = float(ab @ ab)
+            t = 0.0 if L2 == 0 else min(max(float((v - a) @ ab) / L2, 0.0), 1.0)
+            cand = np.concatenate([v + ts * (tgt - v) for tgt in (a + t * ab, a, b)])  # (3k, 2)
+            old = np.hypot(*(v - a)) + np.hypot(*(b - v))
+            new = np.hypot(*(cand - a).T) + np.hypot(*(b - cand).T)
+            ok = new < old - 1e-6
+            if ok.any():
+                idx = np.flatnonzero(ok)
+                m = len(idx)
+                valid = checker.segments_valid(np.concatenate([np.repeat(a[None], m, 0), cand[idx]]),
+                                               np.concatenate([cand[idx], np.repeat(b[None], m, 0)]))
+                good = idx[valid[:m] & valid[m:]]
+                if len(good):
+                    P[i] = cand[good[np.argmin(new[good])]]
+                    moved = True
+            i += 1
+        if not moved:
+            break
+    return P
