@@ -131,3 +131,31 @@ def test_extract_path_both_decoders_on_ground_truth():
         path, figs = extract_path(s.problem, s.space, prob, dec)
         assert path is not None and check_path(s.problem, path).valid, dec
         assert figs["cost_raw"] >= check_path(s.problem, path).cost - 1e-9  # shortcutting never lengthens
+
+
+def test_safe_cells_make_raw_paths_valid_and_pull_taut_shortens():
+    """Stepping only on safe cells gives valid raw polylines (no repair) on ground-truth maps of
+    circle and map problems; pull_taut keeps validity and never lengthens."""
+    from ppnet.edage import EdageConfig, generate_sample
+    from ppnet.nn.data import graded_target
+    from ppnet.nn.extract import extract_path, pull_taut, safe_cells
+    from ppnet.validity import check_path
+
+    repaired = 0
+    for fam in ("circles", "maps"):
+        for i in range(6):
+            s = generate_sample(11, i, EdageConfig(image_size=128, clearance=2.0, obstacles=fam))
+            chk = make_checker(s.problem)
+            free = safe_cells(s.problem, 128, chk)
+            ctr = rc_path_to_xy(np.argwhere(free)[:200], (0, 0), (0, 0), 50.0, 128)[1:-1]
+            assert chk.points_valid(ctr).all()
+            prob = graded_target(s.waypoints, 2.0)
+            for dec in ("greedy", "astar"):
+                path, figs = extract_path(s.problem, s.space, prob, dec)
+                ok = check_path(s.problem, path)
+                assert ok.valid, (fam, i, dec, ok.reason)
+                assert ok.cost <= s.problem.extra["cost"] * 1.05, (fam, i, dec)
+                repaired += figs["repaired"]
+                longer = pull_taut(np.vstack([path[:1], (path[:1] + path[1:2]) / 2, path[1:]]), chk)
+                assert check_path(s.problem, longer).valid and len(longer) <= len(path) + 1
+    assert repaired <= 2

@@ -159,8 +159,28 @@ class CircleChecker(_Checker):
         b = np.asarray(b, dtype=np.float64).reshape(-1, 2)
         if len(self.circles) == 0:
             return np.full(len(a), np.inf)
-        d = point_segment_distance(self.circles[:, :2], a, b) - self.circles[None, :, 2]
-        return np.maximum(d.min(axis=1), 0.0)
+        return _circle_segments(np.ascontiguousarray(a), np.ascontiguousarray(b), self.circles)
+
+
+@numba.njit(cache=True)
+def _circle_segments(a, b, circles):  # pragma: no cover - compiled
+    """min over circles of (segment-centre distance - radius), >= 0: the same closed form as
+    :func:`point_segment_distance`, looped (no (m, k) temporaries)."""
+    out = np.empty(a.shape[0])
+    for i in range(a.shape[0]):
+        ax, ay = a[i, 0], a[i, 1]
+        abx, aby = b[i, 0] - ax, b[i, 1] - ay
+        L2 = abx * abx + aby * aby
+        if not L2 > 0:
+            L2 = 1.0
+        best = np.inf
+        for k in range(circles.shape[0]):
+            apx, apy = circles[k, 0] - ax, circles[k, 1] - ay
+            t = min(max((apx * abx + apy * aby) / L2, 0.0), 1.0)
+            dx, dy = apx - t * abx, apy - t * aby
+            best = min(best, math.sqrt(dx * dx + dy * dy) - circles[k, 2])
+        out[i] = max(best, 0.0)
+    return out
 
 
 class GridChecker(_Checker):

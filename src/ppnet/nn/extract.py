@@ -7,12 +7,14 @@ path comes out, never a partial path.
 
 from __future__ import annotations
 
+import heapq
 import math
 
 import numba
 import numpy as np
 
 from ppnet.render import rc_to_xy, xy_to_rc
+from ppnet.validity import path_length
 
 # 8-neighbourhood offsets (dr, dc) and their lengths
 NBRS = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)], dtype=np.int64)
@@ -92,8 +94,7 @@ def corridor_astar(mask: np.ndarray, start_rc, goal_rc, prob: np.ndarray | None 
     ``edge_px`` > 0 instead: 1 + centre_weight x max(0, edge_px - d) / edge_px, d = pixel distance
     to the corridor's edge, so the path keeps to the middle of a corridor of half-width
     ``edge_px`` (the shortest path inside a clearance tube hugs its edge, i.e. the obstacles).
-    Solved exactly with Dijkstra on the corridor graph (scipy, in C): the same path A* finds,
-    and on a corridor of a few hundred cells faster than a Python A*.
+    Solved exactly by a compiled A* (numba) with the octile heuristic.
     """
     mask = np.asarray(mask, dtype=bool).copy()
     n0, n1 = mask.shape
@@ -108,35 +109,57 @@ def corridor_astar(mask: np.ndarray, start_rc, goal_rc, prob: np.ndarray | None 
 
         d = distance_transform_edt(np.pad(mask, 1))[1:-1, 1:-1]
         pen = 1.0 + centre_weight * np.clip(edge_px - d, 0.0, None) / edge_px
-    # shortest path on the corridor's 8-connected graph (scipy's Dijkstra, in C)
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import dijkstra
-
-    rr, cc = np.nonzero(mask)
-    ids = np.full(mask.shape, -1, dtype=np.int64)
-    ids[rr, cc] = np.arange(len(rr))
-    rows, cols, wts = [], [], []
-    for (dr, dc), L in zip(NBRS, NBR_LEN):
-        vr, vc = rr + dr, cc + dc
-        inside = (vr >= 0) & (vr < n0) & (vc >= 0) & (vc < n1)
-        u = np.flatnonzero(inside)
-        v = ids[vr[u], vc[u]]
-        keep = v >= 0
-        u, v = u[keep], v[keep]
-        rows.append(u)
-        cols.append(v)
-        wts.append(L * (pen[rr[v], cc[v]] if pen is not None else np.ones(len(v))))
-    graph = csr_matrix((np.concatenate(wts), (np.concatenate(rows), np.concatenate(cols))),
-                       shape=(len(rr), len(rr)))
-    src, dst = ids[s], ids[g]
-    dist, pred = dijkstra(graph, indices=src, return_predecessors=True)
-    if not np.isfinite(dist[dst]):
+    if pen is None:
+        pen = np.ones(mask.shape)
+    flat = _corridor_search(mask, np.ascontiguousarray(pen, dtype=np.float64), s[0] * n1 + s[1], g[0] * n1 + g[1])
+    if len(flat) == 0:
         return None
-    out = [dst]
-    while out[-1] != src:
-        out.append(pred[out[-1]])
-    out = np.array(out[::-1])
-    return np.stack([rr[out], cc[out]], 1).astype(np.int64)
+    return np.stack([flat // n1, flat % n1], 1).astype(np.int64)
+
+
+@numba.njit(cache=True)
+def _corridor_search(mask, pen, s, g):  # pragma: no cover - compiled
+    """A* on the 8-connected cells of ``mask``; a move into cell v costs its length x pen[v]
+    (pen >= 1, so the octile distance is an admissible, consistent heuristic and the cost is
+    Dijkstra's). Returns the flat cell indices from s to g, or an empty array."""
+    n0, n1 = mask.shape
+    dist = np.full(n0 * n1, np.inf)
+    pred = np.full(n0 * n1, -1, dtype=np.int64)
+    done = np.zeros(n0 * n1, dtype=np.bool_)
+    gr, gc = g // n1, g % n1
+    dist[s] = 0.0
+    heap = [(0.0, s)]
+    while len(heap) > 0:
+        _, i = heapq.heappop(heap)
+        if done[i]:
+            continue
+        done[i] = True
+        if i == g:
+            break
+        r, c = i // n1, i % n1
+        for m in range(8):
+            rr, cc = r + NBRS[m, 0], c + NBRS[m, 1]
+            if rr < 0 or rr >= n0 or cc < 0 or cc >= n1 or not mask[rr, cc]:
+                continue
+            j = rr * n1 + cc
+            nd = dist[i] + NBR_LEN[m] * pen[rr, cc]
+            if not done[j] and nd < dist[j]:
+                dist[j] = nd
+                pred[j] = i
+                ar, ac = abs(rr - gr), abs(cc - gc)
+                heapq.heappush(heap, (nd + max(ar, ac) + (math.sqrt(2.0) - 1.0) * min(ar, ac), j))
+    if not done[g]:
+        return np.empty(0, dtype=np.int64)
+    k, i = 1, g
+    while i != s:
+        i = pred[i]
+        k += 1
+    out = np.empty(k, dtype=np.int64)
+    i = g
+    for q in range(k - 1, -1, -1):
+        out[q] = i
+        i = pred[i]
+    return out
 
 
 def rc_path_to_xy(rc: np.ndarray, start_xy, goal_xy, world_size: float, n: int) -> np.ndarray:
@@ -260,8 +283,6 @@ def _extract_safe(problem, space, prob, decoder, do_repair, do_shortcut, goal_ra
 
 def _extract_one(problem, space, prob, decoder, do_repair, do_shortcut, goal_radius, centre_weight, chk,
                  free=None):
-    from ppnet.validity import path_length
-
     m = space if space is not None else prob
     n = m.shape[0]
     s_rc, g_rc = start_goal_rc(problem, n)
@@ -299,41 +320,42 @@ def _extract_one(problem, space, prob, decoder, do_repair, do_shortcut, goal_rad
 PULL_STEPS = (1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125)
 
 
-def pull_taut(path: np.ndarray, checker, passes: int = 6) -> np.ndarray:
+def pull_taut(path: np.ndarray, checker, passes: int = 6, tol: float = 1e-4) -> np.ndarray:
     """Shorten a valid polyline by moving each inner vertex towards the chord of its two
     neighbours, or along either adjacent segment (fractions ``PULL_STEPS`` of the way): the
     shortest candidate that keeps both adjacent segments valid wins; a vertex whose chord is
     valid is dropped. Every accepted move keeps the path valid and makes it shorter, so the
-    result is valid and never longer. Beyond the paper: it recovers the length lost to
+    result is valid and never longer. Stops after ``passes`` sweeps or once a sweep gains
+    less than ``tol`` x the length. Beyond the paper: it recovers the length lost to
     pixel-centre vertices kept a move margin away from the obstacles."""
     P = np.asarray(path, dtype=np.float64).copy()
     ts = np.asarray(PULL_STEPS)[:, None]
+    k = 3 * len(PULL_STEPS)
     for _ in range(passes):
-        moved = False
+        gain = 0.0
         i = 1
         while i < len(P) - 1:
             a, v, b = P[i - 1], P[i], P[i + 1]
-            if checker.segments_valid(a[None], b[None])[0]:
-                P = np.delete(P, i, axis=0)
-                moved = True
-                continue
             ab = b - a
             L2 = float(ab @ ab)
             t = 0.0 if L2 == 0 else min(max(float((v - a) @ ab) / L2, 0.0), 1.0)
-            cand = np.concatenate([v + ts * (tgt - v) for tgt in (a + t * ab, a, b)])  # (3k, 2)
+            cand = np.concatenate([v + ts * (tgt - v) for tgt in (a + t * ab, a, b)])  # (k, 2)
+            # one call: a -> candidates, candidates -> b, and the chord a -> b
+            A = np.concatenate([np.broadcast_to(a, (k, 2)), cand, a[None]])
+            B = np.concatenate([cand, np.broadcast_to(b, (k, 2)), b[None]])
+            valid = checker.segments_valid(A, B)
             old = np.hypot(*(v - a)) + np.hypot(*(b - v))
+            if valid[-1]:
+                P = np.delete(P, i, axis=0)
+                gain += old - np.sqrt(L2)
+                continue
             new = np.hypot(*(cand - a).T) + np.hypot(*(b - cand).T)
-            ok = new < old - 1e-6
-            if ok.any():
-                idx = np.flatnonzero(ok)
-                m = len(idx)
-                valid = checker.segments_valid(np.concatenate([np.repeat(a[None], m, 0), cand[idx]]),
-                                               np.concatenate([cand[idx], np.repeat(b[None], m, 0)]))
-                good = idx[valid[:m] & valid[m:]]
-                if len(good):
-                    P[i] = cand[good[np.argmin(new[good])]]
-                    moved = True
+            good = valid[:k] & valid[k:2 * k] & (new < old - 1e-9)
+            if good.any():
+                j = int(np.argmin(np.where(good, new, np.inf)))
+                P[i] = cand[j]
+                gain += old - new[j]
             i += 1
-        if not moved:
+        if gain <= tol * path_length(P):
             break
     return P

@@ -148,6 +148,23 @@ class PPNetPlanner:
             s = self.seg(z)
             if self.gen is not None:
                 self.gen(np.zeros((1, 1, self.size, self.size), np.float32))
+        self._warm_extraction()
+
+    def _warm_extraction(self) -> None:
+        """Run the extraction once on a circle world and on a map: lazy imports (scipy) and
+        numba's compiled kernels load here, not in the first timed plan."""
+        from ppnet.problem import Problem
+
+        n = self.size
+        space = np.zeros((n, n), dtype=bool)
+        space[n // 2 - 2:n // 2 + 3, :] = True
+        prob = space.astype(np.float64)
+        grid = np.zeros((n, n), dtype=bool)
+        grid[:n // 4, :n // 4] = True
+        for p in (Problem("warm-up", 50.0, (1.0, 25.0), (49.0, 25.0), 1.0, circles=np.array([[25.0, 40.0, 2.0]])),
+                  Problem("warm-up", 50.0, (1.0, 25.0), (49.0, 25.0), 1.0, grid=grid)):
+            for dec in ("greedy", "astar"):
+                extract_path(p, space, prob, dec)
 
     def maps(self, problems):
         """(space, corridor, prob, seg_ms, gen_ms) for a batch: space (B, N, N) bool is the arg-max
