@@ -114,3 +114,20 @@ def test_evaluate_reports_every_decoder(model_dir):
         assert 0.0 <= figs[d]["success"] <= 1.0
         assert set(figs[d]["stage_ms_median"]) == {"seg_ms", "gen_ms", "extract_ms", "check_ms"}
         assert sum(figs[d]["failures"].values()) == round(2 * (1 - figs[d]["success"]))
+
+
+def test_astar_fallback_only_when_ppnet_fails(model_dir):
+    """ppnet_astar: a PPNet failure becomes grid A*'s (re-checked) answer, flagged as such;
+    a PPNet success is left alone."""
+    pl = PPNetPlanner(model=model_dir, threads=1, fallback="astar")
+    n = pl.size
+    pl.seg = lambda x: np.stack([np.ones((len(x), n, n)), -np.ones((len(x), n, n))], 1).astype(np.float32)
+    r = pl.plan(_problem())  # no predicted path space at all: PPNet cannot extract a path
+    assert r.success and r.extras["fallback_used"] and r.extras["ppnet_reason"] == "no path extracted"
+    assert check_path(_problem(), r.path).valid and r.time_ms >= r.extras["fallback_ms"]
+    pl.seg = lambda x: np.stack([-np.ones((len(x), n, n)), np.ones((len(x), n, n))], 1).astype(np.float32)
+    pl.decoder = "astar"  # everything predicted free: corridor A* succeeds on its own
+    r = pl.plan(_problem())
+    assert r.success and not r.extras["fallback_used"]
+    with pytest.raises(ValueError, match="fallback"):
+        PPNetPlanner(model=model_dir, fallback="rrt")

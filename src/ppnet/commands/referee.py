@@ -79,7 +79,7 @@ def _options(items: list[str]) -> dict:
 def _config(args):
     from ppnet.planners.bench import RunConfig
 
-    options_for = {"ppnet": {"model": args.model}} if args.model is not None else {}
+    options_for = {k: {"model": args.model} for k in ("ppnet", "ppnet_astar")} if args.model is not None else {}
     return RunConfig(time_limit=args.time_limit, until=args.target_ratio, seed=args.seed, workers=args.workers,
                      timeout_s=args.timeout, options=_options(args.option), options_for=options_for)
 
@@ -138,8 +138,8 @@ def cmd_plan(args) -> int:
         print(f"{args.out}: {ok}/{len(rows)} solved by {args.planner}")
         return 0
     problem = _single_problem(args)
-    if args.planner == "ppnet" and args.png is not None:
-        return _plan_ppnet_figure(problem, cfg, args.png)
+    if args.planner in ("ppnet", "ppnet_astar") and args.png is not None:
+        return _plan_ppnet_figure(problem, cfg, args.png, args.planner)
     [res] = run_planner(args.planner, [problem], cfg, progress=False)
     res = {"planner": args.planner, **res}
     if args.png is not None:
@@ -151,17 +151,17 @@ def cmd_plan(args) -> int:
     return 0 if res.get("success") else 1
 
 
-def _plan_ppnet_figure(problem, cfg, png) -> int:
+def _plan_ppnet_figure(problem, cfg, png, name: str = "ppnet") -> int:
     """PPNet on one problem, drawn with its predicted space and probability map."""
     from ppnet.nn.planner import save_figure
     from ppnet.planners import make_planner_local
 
-    planner = make_planner_local("ppnet", keep_maps=True, **cfg.options, **cfg.options_for.get("ppnet", {}))
+    planner = make_planner_local(name, keep_maps=True, **cfg.options, **cfg.options_for.get(name, {}))
     if hasattr(planner, "planner_for"):
         planner = planner.planner_for(problem.clearance)
     res = planner.plan(problem)
     save_figure(png, problem, res, planner.last["space"], planner.last["prob"], f"PPNet, problem {problem.id}")
-    json.dump({"planner": "ppnet", **res.to_dict()}, sys.stdout)
+    json.dump({"planner": name, **res.to_dict()}, sys.stdout)
     sys.stdout.write("\n")
     return 0 if res.success else 1
 

@@ -5,6 +5,8 @@ space Y (arg-max) -> WaypointGenNet -> probability map M -> extraction (the pape
 arg-max walk; A* inside Y; or "hybrid": the walk, then A* when its path is invalid) -> world path -> repair (push vertices off the obstacles by
 their clearance deficit; undoes pixel snapping) -> shortcutting -> exact re-check (``finish``).
 ``time_ms`` is all of it, after a warm-up run at construction; extras give the stages.
+``fallback="astar"`` (planner ``ppnet_astar``; beyond the paper) runs grid A* when PPNet's
+path fails, and says so in ``extras["fallback_used"]``; the raw pipeline is ``ppnet``.
 
 A model is a folder holding ``seg.pt`` and ``gen.pt`` (``ppnet.nn.checkpoint`` files), or the
 name of such a folder shipped in ``ppnet/weights/``; ``seg=``/``gen=`` name the files directly.
@@ -114,11 +116,19 @@ class PPNetPlanner:
     def __init__(self, model: str | Path | None = None, seg: str | Path | None = None,
                  gen: str | Path | None = None, device: str = "cpu", backend: str = "torch",
                  decoder: str = "hybrid", shortcut: bool = True, repair: bool = True, threads: int | None = None,
-                 goal_radius: float = 1.5, keep_maps: bool = False, corridor_threshold: float = 0.3):
+                 goal_radius: float = 1.5, keep_maps: bool = False, corridor_threshold: float = 0.3,
+                 fallback: str | None = None):
         if backend not in BACKENDS:
             raise ValueError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
         if decoder not in DECODERS:
             raise ValueError(f"unknown decoder {decoder!r}; valid: {', '.join(DECODERS)}")
+        if fallback not in (None, "", "astar"):
+            raise ValueError(f"unknown fallback {fallback!r}; valid: astar (or none)")
+        self.fallback = None
+        if fallback:
+            from ppnet.planners.astar import AStarPlanner
+
+            self.fallback = AStarPlanner()
         if model is not None:
             d = resolve_model(model)
             seg = seg or d / "seg.pt"
@@ -195,6 +205,13 @@ class PPNetPlanner:
         extras["extract_ms"] = (t_check - t) * 1e3
         res = finish(problem, path, t0, extras, reason_if_none="no path extracted")
         res.extras["check_ms"] = (time.perf_counter() - t_check) * 1e3
+        if self.fallback is not None:
+            res.extras["fallback_used"] = False
+            if not res.success:  # grid A* from scratch; its own exact re-check decides
+                fb = self.fallback.plan(problem)
+                res = PlanResult(problem.id, fb.success, fb.path, fb.cost, 0.0, fb.reason,
+                                 {**res.extras, "fallback_used": True, "ppnet_reason": res.reason,
+                                  "fallback_ms": fb.time_ms})
         res.time_ms = (time.perf_counter() - t0) * 1e3
         if self.keep_maps:
             self.last = {"space": space, "corridor": corridor, "prob": prob}

@@ -88,6 +88,8 @@ PLANNERS: dict[str, PlannerSpec] = {
                                   "OMPL 1.7 BIT*: calibrates the 1.7 binding overhead against bitstar", "bitstar"),
     "ppnet": PlannerSpec(_ppnet, "main", None,
                          "PPNet (learned): shipped model of the nearest clearance, or --option model=DIR"),
+    "ppnet_astar": PlannerSpec(lambda **kw: _ppnet(**{"fallback": "astar", **kw}), "main", None,
+                               "PPNet, then grid A* when PPNet's path fails (extras: fallback_used)"),
 }
 
 
@@ -183,7 +185,7 @@ def available_planners() -> dict[str, str]:
     out = {}
     bound = {"main": None, "ompl17": None}
     for name, spec in PLANNERS.items():
-        if name == "ppnet":
+        if name in ("ppnet", "ppnet_astar"):
             if importlib.util.find_spec("ppnet.nn.planner") is None:
                 continue
         elif spec.ompl_class:

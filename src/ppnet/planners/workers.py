@@ -84,7 +84,7 @@ def failure(problem: Problem, reason: str, time_ms: float = float("nan"), **extr
 
 def _warmup_problem() -> Problem:
     """A tiny circle problem every planner solves before it is timed."""
-    return Problem("warmup", 10.0, (1.0, 1.0), (9.0, 9.0), 0.5, np.array([[5.0, 5.0, 1.0]]))
+    return Problem("warmup", 10.0, (1.5, 1.5), (8.5, 8.5), 1.0, np.array([[5.0, 5.0, 1.0]]))  # c = a shipped clearance
 
 
 def worker_main() -> None:  # pragma: no cover - runs in the child process
