@@ -26,7 +26,13 @@ from ppnet.planners.base import PlanResult, finish
 from ppnet.render import problem_image
 
 DECODERS = ("greedy", "astar", "hybrid")
-BACKENDS = ("torch", "onnx")
+BACKENDS = ("auto", "torch", "onnx")
+
+
+def onnx_available() -> bool:
+    import importlib.util
+
+    return all(importlib.util.find_spec(m) is not None for m in ("onnxruntime", "onnx", "onnxscript"))
 
 
 def weights_dir() -> Path:
@@ -97,9 +103,12 @@ class _OnnxNet:
 
         onnx_path = onnx_file(path)
         so = ort.SessionOptions()
-        if threads:
-            so.intra_op_num_threads = threads
-            so.inter_op_num_threads = 1
+        if not threads:  # follow torch's count, which honours OMP_NUM_THREADS (bench workers: 1)
+            import torch
+
+            threads = torch.get_num_threads()
+        so.intra_op_num_threads = threads
+        so.inter_op_num_threads = 1
         self.sess = ort.InferenceSession(str(onnx_path), so, providers=["CPUExecutionProvider"])
         self.input = self.sess.get_inputs()[0].name
         info = json.loads(path.with_suffix(".json").read_text())
@@ -120,6 +129,8 @@ class PPNetPlanner:
                  fallback: str | None = None):
         if backend not in BACKENDS:
             raise ValueError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
+        if backend == "auto":  # onnxruntime when installed (faster here, see the README), else torch
+            backend = "onnx" if onnx_available() else "torch"
         if decoder not in DECODERS:
             raise ValueError(f"unknown decoder {decoder!r}; valid: {', '.join(DECODERS)}")
         if fallback not in (None, "", "astar"):
