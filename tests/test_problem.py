@@ -70,9 +70,15 @@ def test_non_square_and_movingai(tmp_path):
 
     from ppnet.maps import MapError, load_map
 
-    Image.new("L", (30, 20), 255).save(tmp_path / "r.png")
-    with pytest.raises(MapError, match="square"):
-        load_map(tmp_path / "r.png")
+    Image.new("L", (30, 20), 255).save(tmp_path / "r.png")  # 30 wide, 20 high: padded, blocked
+    g = load_map(tmp_path / "r.png")
+    assert g.shape == (30, 30) and not g[:20].any() and g[20:].all()
+    (tmp_path / "tall.map").write_text("type octile\nheight 3\nwidth 2\nmap\n..\n.@\n..\n")
+    assert load_map(tmp_path / "tall.map").tolist() == [[False, False, True], [False, True, True],
+                                                        [False, False, True]]
+    (tmp_path / "none.map").write_text("type octile\nheight 0\nwidth 0\nmap\n")
+    with pytest.raises(MapError, match="empty"):
+        load_map(tmp_path / "none.map")
     (tmp_path / "m.map").write_text("type octile\nheight 3\nwidth 3\nmap\n..@\n.T.\nG..\n")
     g = load_map(tmp_path / "m.map")
     assert g.tolist() == [[False, False, True], [False, True, False], [False, False, False]]

@@ -2,8 +2,10 @@
 
 PNG: white is free, black is blocked; colour and gray images are thresholded at half
 intensity (luminance < 128 is blocked), alpha is ignored. MovingAI: ``.`` and ``G`` are
-free, every other character is blocked. Maps must be square: the N x N image covers the
-whole world [0, S]^2, row 0 at the top (y = 0).
+free, every other character is blocked. The N x N grid covers the whole world [0, S]^2,
+row 0 at the top (y = 0). A W x H map that is not square is padded with blocked cells on the
+right or at the bottom to N = max(W, H): pixel (0, 0) stays at the world's origin, the map
+keeps its aspect ratio and S is the world length of its longer side.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ class MapError(ValueError):
 
 
 def load_map(path: str | os.PathLike) -> np.ndarray:
-    """(N, N) bool occupancy grid, True = blocked."""
+    """(N, N) bool occupancy grid, True = blocked (non-square maps padded, blocked)."""
     path = Path(path)
     if not path.is_file():
         raise MapError(f"map file not found: {path}")
@@ -27,9 +29,21 @@ def load_map(path: str | os.PathLike) -> np.ndarray:
         grid = _load_movingai(path)
     else:
         grid = _load_image(path)
-    if grid.ndim != 2 or grid.shape[0] != grid.shape[1] or grid.shape[0] == 0:
-        raise MapError(f"map {path} must be square, got {grid.shape[1]}x{grid.shape[0]} (width x height)")
-    return grid
+    if grid.ndim != 2 or 0 in grid.shape:
+        raise MapError(f"map {path} is empty ({grid.shape[1] if grid.ndim == 2 else 0} x "
+                       f"{grid.shape[0]} cells)")
+    return pad_square(grid)
+
+
+def pad_square(grid: np.ndarray) -> np.ndarray:
+    """A (H, W) grid padded with blocked cells (right / bottom) to max(H, W) square."""
+    h, w = grid.shape
+    if h == w:
+        return grid
+    n = max(h, w)
+    out = np.ones((n, n), dtype=bool)
+    out[:h, :w] = grid
+    return out
 
 
 def _load_image(path: Path) -> np.ndarray:
