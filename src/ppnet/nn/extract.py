@@ -244,18 +244,26 @@ def safe_cells(problem, n: int, checker) -> np.ndarray:
 
 def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None, decoder: str = "greedy",
                  do_repair: bool = True, do_shortcut: bool = True, goal_radius: float = 1.5,
-                 centre_weight: float = 4.0, checker=None, safe: bool = True) -> tuple[np.ndarray | None, dict]:
+                 centre_weight: float = 4.0, checker=None, safe: bool = True,
+                 smooth_px: float = 1.0) -> tuple[np.ndarray | None, dict]:
     """Decoder + world coordinates + repair + shortcut: (xy path or None, figures).
 
     ``decoder``: "greedy" walks ``prob`` (the paper's rule); "astar" searches inside ``space``
     keeping to its middle; "hybrid" is greedy, then astar when the walk's path is not valid.
     ``safe``: decoders step only on :func:`safe_cells` (beyond the paper: the raw path is then
     valid without repair); a decoder that finds no path that way runs again unrestricted.
+    ``smooth_px``: the greedy walk runs on M blurred by a Gaussian of this sigma (pixels; 0 =
+    off; beyond the paper): pixel-level noise on a flat-topped ridge otherwise turns the walk
+    back on itself (on 150 held-out c = 3 problems: 54 walks arrive unsmoothed, 145 at 1 px).
     Figures: cost_raw (the decoder's polyline), waypoints_raw, repaired, decoder_used, safe.
     """
     from ppnet.validity import make_checker
 
     chk = checker or make_checker(problem)
+    if prob is not None and smooth_px > 0 and decoder in ("greedy", "hybrid"):
+        from scipy.ndimage import gaussian_filter
+
+        prob = gaussian_filter(np.asarray(prob, dtype=np.float64), smooth_px, mode="nearest")
     free = None
     if safe:
         m = space if space is not None else prob
