@@ -168,6 +168,8 @@ def cmd_pack(args) -> int:
         card[kind] = {"source": str(src), "params": sum(p.numel() for p in model.parameters()),
                       "iter": meta.get("iter"), "val": meta.get("val"),
                       "preset": meta.get("train_config", {}).get("preset")}
-    (args.out / "card.json").write_text(json.dumps(card, indent=2) + "\n")
+    from ppnet.io import atomic_write_text
+
+    atomic_write_text(args.out / "card.json", json.dumps(card, indent=2) + "\n")
     print(f"wrote {args.out}: seg.pt, gen.pt, card.json")
     return 0
