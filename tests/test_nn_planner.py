@@ -121,6 +121,7 @@ def test_astar_fallback_only_when_ppnet_fails(model_dir):
     a PPNet success is left alone."""
     pl = PPNetPlanner(model=model_dir, threads=1, fallback="astar")
     n = pl.size
+    # the bridge decoder refuses paths outside the predicted space: with none, PPNet fails
     pl.seg = lambda x: np.stack([np.ones((len(x), n, n)), -np.ones((len(x), n, n))], 1).astype(np.float32)
     r = pl.plan(_problem())  # no predicted path space at all: PPNet cannot extract a path
     assert r.success and r.extras["fallback_used"] and r.extras["ppnet_reason"] == "no path extracted"
@@ -131,3 +132,23 @@ def test_astar_fallback_only_when_ppnet_fails(model_dir):
     assert r.success and not r.extras["fallback_used"]
     with pytest.raises(ValueError, match="fallback"):
         PPNetPlanner(model=model_dir, fallback="rrt")
+
+
+def test_bridge_closes_a_gap_in_the_predicted_space(model_dir):
+    """hybrid + bridge: a predicted corridor with a gap is crossed through free space; the
+    same corridor without the bridge gives no path."""
+    from ppnet.nn.extract import extract_path
+
+    p = Problem(id="gap", world_size=50.0, start=(5.0, 25.0), goal=(45.0, 25.0), clearance=1.0,
+                circles=np.array([[25.0, 5.0, 2.0]]))
+    n = 64
+    space = np.zeros((n, n), dtype=bool)
+    space[30:34, 4:60] = True
+    space[:, 30:33] = False  # a 3-pixel gap
+    walk = np.where(space, 1.0, -np.inf)  # the walk cannot cross the gap either
+    soft = space.astype(np.float64)
+    path, figs = extract_path(p, space, walk, "hybrid", space_prob=soft, smooth_px=0)
+    assert path is not None and check_path(p, path).valid and figs["decoder_used"] == "bridge"
+    assert extract_path(p, space, walk, "hybrid", smooth_px=0)[0] is None
+    far = np.zeros((n, n))  # nothing predicted: the bridge refuses
+    assert extract_path(p, far > 0, np.full((n, n), -np.inf), "hybrid", space_prob=far, smooth_px=0)[0] is None

@@ -245,7 +245,7 @@ def safe_cells(problem, n: int, checker) -> np.ndarray:
 def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None, decoder: str = "greedy",
                  do_repair: bool = True, do_shortcut: bool = True, goal_radius: float = 1.5,
                  centre_weight: float = 4.0, checker=None, safe: bool = True,
-                 smooth_px: float = 1.0) -> tuple[np.ndarray | None, dict]:
+                 smooth_px: float = 1.0, space_prob: np.ndarray | None = None) -> tuple[np.ndarray | None, dict]:
     """Decoder + world coordinates + repair + shortcut: (xy path or None, figures).
 
     ``decoder``: "greedy" walks ``prob`` (the paper's rule); "astar" searches inside ``space``
@@ -273,8 +273,15 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None, dec
                                    centre_weight, chk, free)
         if path is not None and chk.check_path(path).valid:
             return path, figs
-        return _extract_safe(problem, space, prob, "astar", do_repair, do_shortcut, goal_radius, centre_weight,
-                             chk, free)
+        path, figs = _extract_safe(problem, space, prob, "astar", do_repair, do_shortcut, goal_radius,
+                                   centre_weight, chk, free)
+        if space_prob is None or (path is not None and chk.check_path(path).valid):
+            return path, figs
+        bridged, bfigs = _extract_one(problem, space, prob, "bridge", do_repair, do_shortcut, goal_radius,
+                                      centre_weight, chk, free, space_prob)
+        if bridged is not None and chk.check_path(bridged).valid:
+            return bridged, {**bfigs, "safe": free is not None}
+        return path, figs
     return _extract_safe(problem, space, prob, decoder, do_repair, do_shortcut, goal_radius, centre_weight, chk,
                          free)
 
@@ -289,8 +296,12 @@ def _extract_safe(problem, space, prob, decoder, do_repair, do_shortcut, goal_ra
     return path, {**figs, "safe": False}
 
 
+BRIDGE_WEIGHT = 10.0  # bridge decoder: a step outside the predicted space costs 11x one inside
+BRIDGE_MIN_INSIDE = 0.5  # ... and its path must have at least this fraction of cells inside it
+
+
 def _extract_one(problem, space, prob, decoder, do_repair, do_shortcut, goal_radius, centre_weight, chk,
-                 free=None):
+                 free=None, space_prob=None):
     m = space if space is not None else prob
     n = m.shape[0]
     s_rc, g_rc = start_goal_rc(problem, n)
@@ -305,6 +316,13 @@ def _extract_one(problem, space, prob, decoder, do_repair, do_shortcut, goal_rad
     elif decoder == "astar":
         rc = corridor_astar(space if free is None else space & free, s_rc, g_rc, centre_weight=centre_weight,
                             edge_px=problem.clearance * n / problem.world_size)
+    elif decoder == "bridge":
+        mask = np.ones((n, n), dtype=bool) if free is None else free
+        rc = corridor_astar(mask, s_rc, g_rc, prob=space_prob, centre_weight=BRIDGE_WEIGHT)
+        if rc is not None:
+            inside = float(np.mean(space_prob[rc[:, 0], rc[:, 1]] > 0.5))
+            if inside < BRIDGE_MIN_INSIDE:  # mostly outside the prediction: that is A*, not PPNet
+                return None, {"decoder_used": decoder, "bridge_inside": inside}
     else:
         raise ValueError(f"unknown decoder {decoder!r}; valid: greedy, astar, hybrid")
     if rc is None:

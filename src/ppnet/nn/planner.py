@@ -126,7 +126,7 @@ class PPNetPlanner:
                  gen: str | Path | None = None, device: str = "cpu", backend: str = "torch",
                  decoder: str = "hybrid", shortcut: bool = True, repair: bool = True, threads: int | None = None,
                  goal_radius: float = 1.5, keep_maps: bool = False, corridor_threshold: float = 0.3,
-                 fallback: str | None = None):
+                 fallback: str | None = None, bridge: bool = True):
         if backend not in BACKENDS:
             raise ValueError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
         if backend == "auto":  # onnxruntime when installed (faster here, see the README), else torch
@@ -159,7 +159,7 @@ class PPNetPlanner:
         if self.gen is not None and self.gen.size != self.size:
             raise ValueError(f"seg and gen resolutions differ: {self.size} vs {self.gen.size}")
         self.backend, self.decoder, self.do_shortcut, self.do_repair = backend, decoder, shortcut, repair
-        self.goal_radius, self.keep_maps = goal_radius, keep_maps
+        self.goal_radius, self.keep_maps, self.bridge = goal_radius, keep_maps, bridge
         if not 0.0 < corridor_threshold < 1.0:
             raise ValueError(f"corridor_threshold must be in (0, 1), got {corridor_threshold}")
         self.corridor_logit = float(np.log(corridor_threshold / (1.0 - corridor_threshold)))
@@ -188,9 +188,10 @@ class PPNetPlanner:
                 extract_path(p, space, prob, dec)
 
     def maps(self, problems):
-        """(space, corridor, prob, seg_ms, gen_ms) for a batch: space (B, N, N) bool is the arg-max
-        mask Y (WaypointGenNet's input), corridor the looser P(space) > corridor_threshold mask the
-        corridor search runs in (fewer gaps), prob (B, N, N) the map M or None."""
+        """(space, corridor, prob, seg_ms, gen_ms, logit) for a batch: space (B, N, N) bool is the
+        arg-max mask Y (WaypointGenNet's input), corridor the looser P(space) > corridor_threshold
+        mask the corridor search runs in (fewer gaps), prob (B, N, N) the map M or None, logit the
+        logit of P(space) (the bridge decoder's guide)."""
         n = self.size
         img = np.stack([problem_image(p.occupancy(n), p.start, p.goal, p.world_size) for p in problems])
         x = np.ascontiguousarray(img.transpose(0, 3, 1, 2), dtype=np.float32) / 255.0  # (B, 3, N, N)
@@ -204,12 +205,15 @@ class PPNetPlanner:
             m = self.gen(space[:, None].astype(np.float32))  # (B, N, N) logits
             prob = 1.0 / (1.0 + np.exp(-m))
         t2 = time.perf_counter()
-        return space, corridor, prob, (t1 - t) * 1e3, (t2 - t1) * 1e3
+        return space, corridor, prob, (t1 - t) * 1e3, (t2 - t1) * 1e3, diff
 
-    def _extract(self, problem, space, corridor, prob, t0, seg_ms, gen_ms) -> PlanResult:
+    def _extract(self, problem, space, corridor, prob, t0, seg_ms, gen_ms, logit=None) -> PlanResult:
         t = time.perf_counter()
+        space_prob = None
+        if self.bridge and logit is not None and self.decoder == "hybrid":
+            space_prob = 1.0 / (1.0 + np.exp(-np.clip(logit, -30.0, 30.0)))
         path, figs = extract_path(problem, corridor, prob, self.decoder, self.do_repair, self.do_shortcut,
-                                  self.goal_radius)
+                                  self.goal_radius, space_prob=space_prob)
         extras = {"seg_ms": seg_ms, "gen_ms": gen_ms, "decoder": self.decoder, "backend": self.backend,
                   "model_size": self.size, **figs}
         t_check = time.perf_counter()
@@ -230,8 +234,9 @@ class PPNetPlanner:
 
     def plan(self, problem) -> PlanResult:
         t0 = time.perf_counter()
-        space, corridor, prob, seg_ms, gen_ms = self.maps([problem])
-        return self._extract(problem, space[0], corridor[0], None if prob is None else prob[0], t0, seg_ms, gen_ms)
+        space, corridor, prob, seg_ms, gen_ms, logit = self.maps([problem])
+        return self._extract(problem, space[0], corridor[0], None if prob is None else prob[0], t0, seg_ms, gen_ms,
+                             logit[0])
 
     def plan_batch(self, problems, batch: int = 16) -> list[PlanResult]:
         """Networks run ``batch`` problems at a time; each result's time_ms is its share of the
@@ -240,12 +245,12 @@ class PPNetPlanner:
         for a in range(0, len(problems), batch):
             chunk = problems[a:a + batch]
             t0 = time.perf_counter()
-            space, corridor, prob, seg_ms, gen_ms = self.maps(chunk)
+            space, corridor, prob, seg_ms, gen_ms, logit = self.maps(chunk)
             share = (time.perf_counter() - t0) * 1e3 / len(chunk)
             for k, p in enumerate(chunk):
                 t = time.perf_counter()
                 r = self._extract(p, space[k], corridor[k], None if prob is None else prob[k], t,
-                                  seg_ms / len(chunk), gen_ms / len(chunk))
+                                  seg_ms / len(chunk), gen_ms / len(chunk), logit[k])
                 r.time_ms += share
                 r.extras["batch"] = len(chunk)
                 out.append(r)
