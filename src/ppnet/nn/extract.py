@@ -170,23 +170,50 @@ def rc_path_to_xy(rc: np.ndarray, start_xy, goal_xy, world_size: float, n: int) 
     return xy
 
 
-def shortcut(path: np.ndarray, checker) -> np.ndarray:
-    """Greedy shortcutting: from each kept vertex jump to the farthest vertex in straight sight.
+def centre_clearance(checker) -> np.ndarray | None:
+    """A map checker's obstacle distance at its pixel centres (cached on the checker), or None
+    for circle worlds and empty maps."""
+    from ppnet.validity import GridChecker
 
-    ``checker`` is a ``ppnet.validity`` checker (``segments_valid``). Segments of the input
-    that are themselves invalid are kept as they are (the result is then still invalid).
-    """
+    if not isinstance(checker, GridChecker) or checker.empty:
+        return None
+    D = getattr(checker, "_centre_clearance", None)
+    if D is None:
+        n, px = checker.n, checker.px
+        ctr = (np.arange(n) + 0.5) * px
+        X, Y = np.meshgrid(ctr, ctr)
+        D = checker.point_clearance(np.stack([X.ravel(), Y.ravel()], axis=1)).reshape(n, n)
+        D = np.ascontiguousarray(np.minimum(D, 4.0 * checker.world_size))
+        checker._centre_clearance = D
+    return D
+
+
+def visible(checker, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """(m,) bool: segments A -> B keep the clearance. Circle worlds: exact. Maps: the
+    conservative compiled line of sight on :func:`centre_clearance` (early exit: long winding
+    maze paths need thousands of these)."""
+    D = centre_clearance(checker)
+    if D is None:
+        return checker.segments_valid(A, B)
+    from ppnet.planners.astar import los_field_many
+
+    return los_field_many(D, checker.world_size, checker.clearance, A, B)
+
+
+def shortcut(path: np.ndarray, checker) -> np.ndarray:
+    """Greedy shortcutting: from each kept vertex jump to the farthest vertex in straight sight
+    (:func:`visible`). Segments of the input not in sight are kept as they are (the result is
+    then invalid and the exact re-check says so)."""
+    from ppnet.planners.astar import shortcut as shortcut_exact
+    from ppnet.planners.astar import shortcut_field
+
     P = np.asarray(path, dtype=np.float64).reshape(-1, 2)
     if len(P) <= 2:
         return P
-    keep = [0]
-    i = 0
-    while i < len(P) - 1:
-        ok = checker.segments_valid(np.repeat(P[i:i + 1], len(P) - i - 1, axis=0), P[i + 1:])  # (len-i-1,)
-        j = i + 1 + int(np.flatnonzero(ok)[-1]) if ok.any() else i + 1
-        keep.append(j)
-        i = j
-    return P[keep]
+    D = centre_clearance(checker)
+    if D is not None:
+        return shortcut_field(P, D, checker.world_size, checker.clearance)
+    return shortcut_exact(P, checker)
 
 
 def repair(path: np.ndarray, checker, step: float, margin: float = 0.05, iters: int = 20) -> np.ndarray:
@@ -346,7 +373,7 @@ def _extract_one(problem, space, prob, decoder, do_repair, do_shortcut, goal_rad
 PULL_STEPS = (1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125)
 
 
-def pull_taut(path: np.ndarray, checker, passes: int = 6, tol: float = 1e-4) -> np.ndarray:
+def pull_taut(path: np.ndarray, checker, passes: int = 4, tol: float = 1e-3) -> np.ndarray:
     """Shorten a valid polyline by moving each inner vertex towards the chord of its two
     neighbours, or along either adjacent segment (fractions ``PULL_STEPS`` of the way): the
     shortest candidate that keeps both adjacent segments valid wins; a vertex whose chord is
@@ -369,7 +396,7 @@ def pull_taut(path: np.ndarray, checker, passes: int = 6, tol: float = 1e-4) -> 
             # one call: a -> candidates, candidates -> b, and the chord a -> b
             A = np.concatenate([np.broadcast_to(a, (k, 2)), cand, a[None]])
             B = np.concatenate([cand, np.broadcast_to(b, (k, 2)), b[None]])
-            valid = checker.segments_valid(A, B)
+            valid = visible(checker, A, B)
             old = np.hypot(*(v - a)) + np.hypot(*(b - v))
             if valid[-1]:
                 P = np.delete(P, i, axis=0)

@@ -304,14 +304,33 @@ def _shortcut_field(P, D, px, need):  # pragma: no cover - compiled
     return keep[:m]
 
 
+@numba.njit(cache=True)
+def _los_field_many(D, px, A, B, need):  # pragma: no cover - compiled
+    out = np.empty(A.shape[0], dtype=np.bool_)
+    for i in range(A.shape[0]):
+        out[i] = _los_field(D, px, A[i, 0], A[i, 1], B[i, 0], B[i, 1], need)
+    return out
+
+
+def field_need(world_size: float, n: int, clearance: float) -> float:
+    """The clearance a quarter-cell-sampled line of sight must keep at its samples."""
+    step = 0.25 * world_size / n
+    return clearance + (math.sqrt(clearance * clearance + step * step / 4) - clearance)
+
+
+def los_field_many(D: np.ndarray, world_size: float, clearance: float, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """(m,) bool: conservative line of sight of segments A -> B on the clearance field D."""
+    need = field_need(world_size, D.shape[0], clearance)
+    return _los_field_many(D, world_size / D.shape[0], np.ascontiguousarray(A, dtype=np.float64).reshape(-1, 2),
+                           np.ascontiguousarray(B, dtype=np.float64).reshape(-1, 2), need)
+
+
 def shortcut_field(path: np.ndarray, D: np.ndarray, world_size: float, clearance: float) -> np.ndarray:
     """Greedy shortcut with line of sight judged on a clearance field (fast on maps; the
     exact re-check still has the last word)."""
     P = np.ascontiguousarray(path, dtype=np.float64)
-    px = world_size / D.shape[0]
-    step = 0.25 * px
-    need = clearance + (math.sqrt(clearance * clearance + step * step / 4) - clearance)
-    return P[_shortcut_field(P, np.ascontiguousarray(D, dtype=np.float64), px, need)]
+    need = field_need(world_size, D.shape[0], clearance)
+    return P[_shortcut_field(P, np.ascontiguousarray(D, dtype=np.float64), world_size / D.shape[0], need)]
 
 
 class AStarPlanner:

@@ -160,9 +160,11 @@ def attach_targets(problems: list[Problem], results_path) -> tuple[list[Problem]
 def _stats(v) -> dict:
     v = np.asarray([x for x in v if x is not None and math.isfinite(x)], dtype=np.float64)
     if len(v) == 0:
-        return {"n": 0, "mean": None, "std": None, "median": None, "p90": None, "p95": None, "max": None}
+        return {"n": 0, "mean": None, "std": None, "median": None, "p90": None, "p95": None, "p99": None,
+                "max": None}
     return {"n": int(len(v)), "mean": float(v.mean()), "std": float(v.std()), "median": float(np.median(v)),
-            "p90": float(np.percentile(v, 90)), "p95": float(np.percentile(v, 95)), "max": float(v.max())}
+            "p90": float(np.percentile(v, 90)), "p95": float(np.percentile(v, 95)),
+            "p99": float(np.percentile(v, 99)), "max": float(v.max())}
 
 
 def _quantile(v: np.ndarray, q: float) -> float:
@@ -182,6 +184,23 @@ def summarize(rows: list[dict]) -> dict:
          "cost": _stats([r["cost"] for r in ok]), "cost_ratio": _stats([r["cost_ratio"] for r in ok]),
          "time_ms": _stats([r["time_ms"] for r in rows if r.get("time_ms") is not None]),
          "failures": reasons}
+    # learned planners: which stage produced each success (PPNet's decoders, the A* fallback)
+    stages: dict[str, int] = {}
+    for r in ok:
+        key = "fallback astar" if r.get("fallback_used") else r.get("decoder_used")
+        if key:
+            stages[key] = stages.get(key, 0) + 1
+    if stages:
+        s["solved_by"] = stages
+    # map suites name problems KIND_NNN: success per kind
+    kinds = [str(r.get("id")).rsplit("_", 1) for r in rows]
+    if n and all(len(k) == 2 and k[1].isdigit() and not k[0].isdigit() for k in kinds):
+        by: dict[str, list[int]] = {}
+        for (kind, _), r in zip(kinds, rows):
+            by.setdefault(kind, [0, 0])
+            by[kind][0] += bool(r.get("success"))
+            by[kind][1] += 1
+        s["by_kind"] = {k: {"successes": a, "problems": b} for k, (a, b) in by.items()}
     if any("threshold_reached" in r for r in rows):
         hit = [r["threshold_ms"] for r in rows if r.get("threshold_reached") and r.get("success")]
         # problems that never reached the target count as +inf in the percentiles
@@ -223,6 +242,14 @@ def summary_markdown(summary: dict, meta: dict) -> str:
     fails = {n: s["failures"] for n, s in summary["planners"].items() if s["failures"]}
     if fails:
         lines += ["", "Failures: " + "; ".join(f"{n}: {f}" for n, f in fails.items())]
+    solved = {n: s["solved_by"] for n, s in summary["planners"].items() if s.get("solved_by")}
+    if solved:
+        lines += ["", "Successes by stage: " + "; ".join(f"{n}: {f}" for n, f in solved.items())]
+    kinds = {n: s["by_kind"] for n, s in summary["planners"].items() if s.get("by_kind")}
+    if kinds:
+        lines += ["", "Success by map kind: " + "; ".join(
+            f"{n}: " + ", ".join(f"{k} {v['successes']}/{v['problems']}" for k, v in f.items())
+            for n, f in kinds.items())]
     return "\n".join(lines) + "\n"
 
 
