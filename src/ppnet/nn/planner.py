@@ -103,11 +103,9 @@ class _OnnxNet:
 
         onnx_path = onnx_file(path)
         so = ort.SessionOptions()
-        if not threads:  # follow torch's count, which honours OMP_NUM_THREADS (bench workers: 1)
-            import torch
-
-            threads = torch.get_num_threads()
-        so.intra_op_num_threads = threads
+        # default 1 thread: on this 2-core machine 2 intra-op threads made these small nets slower
+        # (c = 1: 31.6 against 20.9 ms median per problem; README, benchmarks/bench_shipped.sh)
+        so.intra_op_num_threads = threads or 1
         so.inter_op_num_threads = 1
         self.sess = ort.InferenceSession(str(onnx_path), so, providers=["CPUExecutionProvider"])
         self.input = self.sess.get_inputs()[0].name
@@ -123,14 +121,15 @@ class PPNetPlanner:
     name = "ppnet"
 
     def __init__(self, model: str | Path | None = None, seg: str | Path | None = None,
-                 gen: str | Path | None = None, device: str = "cpu", backend: str = "torch",
+                 gen: str | Path | None = None, device: str = "cpu", backend: str = "auto",
                  decoder: str = "hybrid", shortcut: bool = True, repair: bool = True, threads: int | None = None,
                  goal_radius: float = 1.5, keep_maps: bool = False, corridor_threshold: float = 0.3,
                  fallback: str | None = None, bridge: bool = True):
         if backend not in BACKENDS:
             raise ValueError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
-        if backend == "auto":  # onnxruntime when installed (faster here, see the README), else torch
-            backend = "onnx" if onnx_available() else "torch"
+        auto = backend == "auto"  # onnxruntime when installed (faster here, see the README), else torch
+        if auto:
+            backend = "onnx" if onnx_available() and device == "cpu" else "torch"
         if decoder not in DECODERS:
             raise ValueError(f"unknown decoder {decoder!r}; valid: {', '.join(DECODERS)}")
         if fallback not in (None, "", "astar"):
@@ -153,8 +152,19 @@ class PPNetPlanner:
 
             torch.set_num_threads(threads)
         make = (lambda p: _TorchNet(Path(p), device)) if backend == "torch" else (lambda p: _OnnxNet(Path(p), threads))
-        self.seg = make(seg)
-        self.gen = make(gen) if gen is not None else None
+        try:
+            self.seg = make(seg)
+            self.gen = make(gen) if gen is not None else None
+        except Exception as e:  # noqa: BLE001 - auto: any ONNX export / load problem -> torch
+            if not (auto and backend == "onnx"):
+                raise
+            import sys
+
+            print(f"ppnet: warning: onnxruntime backend unavailable ({type(e).__name__}: {e}); using torch",
+                  file=sys.stderr)
+            backend = "torch"
+            self.seg = _TorchNet(Path(seg), device)
+            self.gen = _TorchNet(Path(gen), device) if gen is not None else None
         self.size = self.seg.size
         if self.gen is not None and self.gen.size != self.size:
             raise ValueError(f"seg and gen resolutions differ: {self.size} vs {self.gen.size}")
