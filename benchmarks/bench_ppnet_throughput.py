@@ -21,7 +21,7 @@ def main() -> None:
     ap.add_argument("--problems", default="data/test_c1/problems.jsonl")
     ap.add_argument("--count", type=int, default=200)
     ap.add_argument("--batch", type=int, nargs="+", default=[1, 16])
-    ap.add_argument("--backend", default="torch")
+    ap.add_argument("--backend", default="auto")
     args = ap.parse_args()
     probs = read_problems(args.problems)[: args.count]
     for p in probs:
