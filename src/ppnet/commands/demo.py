@@ -47,7 +47,7 @@ def cmd_demo(args) -> int:
     for name, card in sorted(cards.items(), key=lambda kv: kv[1]["clearance"]):
         c = float(card["clearance"])
         planner = PPNetPlanner(model=name, keep_maps=True)
-        obstacles = card.get("obstacles", "circles")
+        obstacles = card.get("obstacles", "circles").split(",")[0]  # the model's first training family
         probs = [generate_sample(args.seed, i, EdageConfig(clearance=c, obstacles=obstacles)).problem
                  for i in range(args.count)]
         for p in probs:
