@@ -21,7 +21,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ppnet.nn.extract import extract_path
+from ppnet.nn.extract import extract_path, pull_taut
+from ppnet.validity import make_checker
 from ppnet.planners.base import PlanResult, finish
 from ppnet.render import problem_image
 
@@ -195,7 +196,10 @@ class PPNetPlanner:
         for p in (Problem("warm-up", 50.0, (1.0, 25.0), (49.0, 25.0), 1.0, circles=np.array([[25.0, 40.0, 2.0]])),
                   Problem("warm-up", 50.0, (1.0, 25.0), (49.0, 25.0), 1.0, grid=grid)):
             for dec in ("greedy", "astar"):
-                extract_path(p, space, prob, dec)
+                extract_path(p, space, prob, dec, space_prob=prob)
+            chk = make_checker(p)  # kernels only long / bent paths reach
+            pull_taut(np.array([[1.0, 25.0], [25.0, 24.0], [49.0, 25.0]]), chk)
+            extract_path(p, space, prob, "hybrid", space_prob=prob)
 
     def maps(self, problems):
         """(space, corridor, prob, seg_ms, gen_ms, logit) for a batch: space (B, N, N) bool is the
