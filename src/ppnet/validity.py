@@ -267,6 +267,8 @@ def make_checker(problem, clearance: float | None = None) -> _Checker:
     return GridChecker(problem.grid, problem.world_size, c)
 
 
-def check_path(problem, path) -> PathCheck:
-    """Validity of ``path`` for ``problem``: endpoints, world bounds and clearance."""
-    return make_checker(problem).check_path(path, np.asarray(problem.start), np.asarray(problem.goal))
+def check_path(problem, path, checker=None) -> PathCheck:
+    """Validity of ``path`` for ``problem``: endpoints, world bounds and clearance.
+    ``checker``: ``make_checker(problem)`` built already (maps: saves its feature transform)."""
+    chk = checker if checker is not None else make_checker(problem)
+    return chk.check_path(path, np.asarray(problem.start), np.asarray(problem.goal))

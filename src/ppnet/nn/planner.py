@@ -226,13 +226,14 @@ class PPNetPlanner:
         space_prob = None
         if self.bridge and logit is not None and self.decoder == "hybrid":
             space_prob = 1.0 / (1.0 + np.exp(-np.clip(logit, -30.0, 30.0)))
+        chk = make_checker(problem)  # one exact checker for the extraction and the re-check
         path, figs = extract_path(problem, corridor, prob, self.decoder, self.do_repair, self.do_shortcut,
-                                  self.goal_radius, space_prob=space_prob)
+                                  self.goal_radius, checker=chk, space_prob=space_prob)
         extras = {"seg_ms": seg_ms, "gen_ms": gen_ms, "decoder": self.decoder, "backend": self.backend,
                   "model_size": self.size, **figs}
         t_check = time.perf_counter()
         extras["extract_ms"] = (t_check - t) * 1e3
-        res = finish(problem, path, t0, extras, reason_if_none="no path extracted")
+        res = finish(problem, path, t0, extras, reason_if_none="no path extracted", checker=chk)
         res.extras["check_ms"] = (time.perf_counter() - t_check) * 1e3
         if self.fallback is not None:
             res.extras["fallback_used"] = False

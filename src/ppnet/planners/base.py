@@ -42,14 +42,15 @@ class Planner(Protocol):
 
 
 def finish(problem: Problem, path, t0: float, extras: dict | None = None,
-           reason_if_none: str = "no path found") -> PlanResult:
-    """Re-check ``path`` exactly and build the result; ``t0`` is ``time.perf_counter()`` at start."""
+           reason_if_none: str = "no path found", checker=None) -> PlanResult:
+    """Re-check ``path`` exactly and build the result; ``t0`` is ``time.perf_counter()`` at start.
+    ``checker``: the problem's ``make_checker(problem)``, when the planner built it already."""
     extras = dict(extras or {})
     if path is None or len(path) == 0:
         dt = (time.perf_counter() - t0) * 1e3
         return PlanResult(problem.id, False, [], float("inf"), dt, reason_if_none, extras)
     P = np.asarray(path, dtype=np.float64).reshape(-1, 2)
-    chk = check_path(problem, P)
+    chk = check_path(problem, P, checker)
     dt = (time.perf_counter() - t0) * 1e3
     pl = P.tolist()
     if not chk.valid:
