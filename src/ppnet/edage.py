@@ -447,15 +447,29 @@ def generate_sample(seed: int, index: int, cfg: EdageConfig | None = None) -> Sa
     grid = circles_grid(circles, S, N)
     if mixed:
         grid |= polygons_grid(polys, S, N)
+    stats = {"restarts": restart, "pocket_circles": n_pocket, "random_circles": len(R),
+             "polygons": len(polys), "smooth_cost": float(np.sum(np.hypot(*np.diff(P, axis=0).T)))}
+    return labelled_sample(index, path, grid, c, S, cfg.marker, circles=None if mixed else circles, stats=stats)
+
+
+def labelled_sample(index: int, path: np.ndarray, grid: np.ndarray, clearance: float, world_size: float,
+                    marker: int, circles: np.ndarray | None = None, start=None, goal=None,
+                    extra: dict | None = None, stats: dict | None = None) -> Sample:
+    """The Sample of a labelled problem: ``grid`` (N x N, True = blocked) is the obstacle raster
+    at the image resolution, ``path`` the label. I_S is the label's clearance tube, I_P its
+    pixel line, I_Prob the obstacles outside the tube with start / goal markers (start / goal
+    default to the path's ends). Circle worlds keep ``circles``; otherwise the problem is a
+    map whose grid is the raster outside the tube. extra = {"path", "cost", **extra}."""
+    S, c, N = world_size, clearance, grid.shape[0]
+    start = path[0] if start is None else start
+    goal = path[-1] if goal is None else goal
     space = tube_mask(path, c, S, N)
-    image = problem_image(grid & ~space, path[0], path[-1], S, cfg.marker)
+    image = problem_image(grid & ~space, start, goal, S, marker)
     wp = waypoint_mask(path, S, N)
     cost = float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
     problem = Problem(
-        id=int(index), world_size=S, start=(float(path[0, 0]), float(path[0, 1])),
-        goal=(float(path[-1, 0]), float(path[-1, 1])), clearance=c,
-        circles=None if mixed else circles, grid=grid & ~space if mixed else None,
-        extra={"path": path.tolist(), "cost": cost})
-    stats = {"restarts": restart, "pocket_circles": n_pocket, "random_circles": len(R),
-             "polygons": len(polys), "smooth_cost": float(np.sum(np.hypot(*np.diff(P, axis=0).T)))}
-    return Sample(int(index), problem, image, space, wp, path, stats)
+        id=int(index), world_size=S, start=(float(start[0]), float(start[1])),
+        goal=(float(goal[0]), float(goal[1])), clearance=c, circles=circles,
+        grid=grid & ~space if circles is None else None,
+        extra={"path": path.tolist(), "cost": cost, **(extra or {})})
+    return Sample(int(index), problem, image, space, wp, path, stats or {})

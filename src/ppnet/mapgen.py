@@ -211,10 +211,9 @@ def map_sample(seed: int, index: int, cfg):
     rectangles, walls), a start and goal at least 35 % of the side apart (in a bug trap the
     start or the goal is inside it), labelled with grid A* at twice the image resolution +
     shortcut (re-checked by the exact grid checker). Pure function of (seed, index, cfg)."""
-    from ppnet.edage import Sample
+    from ppnet.edage import labelled_sample
     from ppnet.planners.astar import AStarConfig, AStarPlanner
     from ppnet.problem import Problem
-    from ppnet.render import problem_image, tube_mask, waypoint_mask
     from ppnet.validity import GridChecker
 
     rng = np.random.default_rng([int(seed), int(index), 7])
@@ -240,12 +239,5 @@ def map_sample(seed: int, index: int, cfg):
             break
     else:  # pragma: no cover - would mean impossible settings
         raise RuntimeError(f"maps: no solvable problem after {cfg.max_restarts} draws ({cfg})")
-    path = np.asarray(res.path, dtype=np.float64)
-    space = tube_mask(path, c, S, N)
-    image = problem_image(grid & ~space, path[0], path[-1], S, cfg.marker)
-    wp = waypoint_mask(path, S, N)
-    cost = float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
-    problem = Problem(id=int(index), world_size=S, start=(float(path[0, 0]), float(path[0, 1])),
-                      goal=(float(path[-1, 0]), float(path[-1, 1])), clearance=c, grid=grid & ~space,
-                      extra={"path": path.tolist(), "cost": cost, "map_kind": kind})
-    return Sample(int(index), problem, image, space, wp, path, {"restarts": attempt, "kind": kind})
+    return labelled_sample(index, np.asarray(res.path, dtype=np.float64), grid, c, S, cfg.marker,
+                           extra={"map_kind": kind}, stats={"restarts": attempt, "kind": kind})

@@ -217,6 +217,17 @@ class GridChecker(_Checker):
             return np.full(len(a), np.inf)
         return _grid_segments(a, b, self._feat, self.n, self.px, self.SAMPLE)
 
+    def centre_clearance(self, n: int) -> np.ndarray:
+        """(n, n) obstacle distance at the centres of an n x n pixel grid over the world,
+        capped at 4 S (an empty map is all free); cached per n."""
+        cache = self.__dict__.setdefault("_centres", {})
+        if n not in cache:
+            ctr = (np.arange(n) + 0.5) * (self.world_size / n)
+            X, Y = np.meshgrid(ctr, ctr)  # X along columns, Y along rows
+            d = self.point_clearance(np.stack([X.ravel(), Y.ravel()], axis=1))
+            cache[n] = np.ascontiguousarray(np.minimum(d, 4.0 * self.world_size).reshape(n, n))
+        return cache[n]
+
 
 @numba.njit(cache=True)
 def _grid_point(x, y, feat, n, px):  # pragma: no cover - compiled

@@ -77,9 +77,10 @@ def _options(items: list[str]) -> dict:
 
 
 def _config(args):
+    from ppnet.planners import PPNET_PLANNERS
     from ppnet.planners.bench import RunConfig
 
-    options_for = {k: {"model": args.model} for k in ("ppnet", "ppnet_astar")} if args.model is not None else {}
+    options_for = {k: {"model": args.model} for k in PPNET_PLANNERS} if args.model is not None else {}
     return RunConfig(time_limit=args.time_limit, until=args.target_ratio, seed=args.seed, workers=args.workers,
                      timeout_s=args.timeout, options=_options(args.option), options_for=options_for)
 
@@ -138,7 +139,9 @@ def cmd_plan(args) -> int:
         print(f"{args.out}: {ok}/{len(rows)} solved by {args.planner}")
         return 0
     problem = _single_problem(args)
-    if args.planner in ("ppnet", "ppnet_astar") and args.png is not None:
+    from ppnet.planners import PPNET_PLANNERS
+
+    if args.planner in PPNET_PLANNERS and args.png is not None:
         return _plan_ppnet_figure(problem, cfg, args.png, args.planner)
     [res] = run_planner(args.planner, [problem], cfg, progress=False)
     res = {"planner": args.planner, **res}

@@ -171,21 +171,13 @@ def rc_path_to_xy(rc: np.ndarray, start_xy, goal_xy, world_size: float, n: int) 
 
 
 def centre_clearance(checker) -> np.ndarray | None:
-    """A map checker's obstacle distance at its pixel centres (cached on the checker), or None
-    for circle worlds and empty maps."""
+    """A map checker's obstacle distance at its own pixel centres, or None for circle worlds
+    and empty maps."""
     from ppnet.validity import GridChecker
 
     if not isinstance(checker, GridChecker) or checker.empty:
         return None
-    D = getattr(checker, "_centre_clearance", None)
-    if D is None:
-        n, px = checker.n, checker.px
-        ctr = (np.arange(n) + 0.5) * px
-        X, Y = np.meshgrid(ctr, ctr)
-        D = checker.point_clearance(np.stack([X.ravel(), Y.ravel()], axis=1)).reshape(n, n)
-        D = np.ascontiguousarray(np.minimum(D, 4.0 * checker.world_size))
-        checker._centre_clearance = D
-    return D
+    return checker.centre_clearance(checker.n)
 
 
 def visible(checker, A: np.ndarray, B: np.ndarray) -> np.ndarray:
@@ -264,9 +256,7 @@ def safe_cells(problem, n: int, checker) -> np.ndarray:
     need = problem.clearance + move_margin(px, 8, problem.clearance)
     if problem.circles is not None:
         return circle_free_mask(problem.circles, problem.world_size, n, need)
-    ctr = (np.arange(n) + 0.5) * px
-    X, Y = np.meshgrid(ctr, ctr)
-    return (checker.point_clearance(np.stack([X.ravel(), Y.ravel()], axis=1)) >= need).reshape(n, n)
+    return checker.centre_clearance(n) >= need
 
 
 def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None, decoder: str = "greedy",
@@ -296,31 +286,33 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None, dec
         m = space if space is not None else prob
         free = safe_cells(problem, m.shape[0], chk)
     if decoder == "hybrid":
-        path, figs = _extract_safe(problem, space, prob, "greedy", do_repair, do_shortcut, goal_radius,
-                                   centre_weight, chk, free)
-        if path is not None and chk.check_path(path).valid:
+        path, figs, valid = _extract_safe(problem, space, prob, "greedy", do_repair, do_shortcut, goal_radius,
+                                          centre_weight, chk, free)
+        if valid:
             return path, figs
-        path, figs = _extract_safe(problem, space, prob, "astar", do_repair, do_shortcut, goal_radius,
-                                   centre_weight, chk, free)
-        if space_prob is None or (path is not None and chk.check_path(path).valid):
+        path, figs, valid = _extract_safe(problem, space, prob, "astar", do_repair, do_shortcut, goal_radius,
+                                          centre_weight, chk, free)
+        if space_prob is None or valid:
             return path, figs
-        bridged, bfigs = _extract_one(problem, space, prob, "bridge", do_repair, do_shortcut, goal_radius,
-                                      centre_weight, chk, free, space_prob)
-        if bridged is not None and chk.check_path(bridged).valid:
+        bridged, bfigs, bvalid = _extract_one(problem, space, prob, "bridge", do_repair, do_shortcut, goal_radius,
+                                              centre_weight, chk, free, space_prob)
+        if bvalid:
             return bridged, {**bfigs, "safe": free is not None}
         return path, figs
     return _extract_safe(problem, space, prob, decoder, do_repair, do_shortcut, goal_radius, centre_weight, chk,
-                         free)
+                         free)[:2]
 
 
 def _extract_safe(problem, space, prob, decoder, do_repair, do_shortcut, goal_radius, centre_weight, chk, free):
+    """(path, figs, valid): on the safe cells first, unrestricted when that finds no path."""
     if free is not None:
-        path, figs = _extract_one(problem, space, prob, decoder, do_repair, do_shortcut, goal_radius,
-                                  centre_weight, chk, free)
+        path, figs, valid = _extract_one(problem, space, prob, decoder, do_repair, do_shortcut, goal_radius,
+                                         centre_weight, chk, free)
         if path is not None:
-            return path, {**figs, "safe": True}
-    path, figs = _extract_one(problem, space, prob, decoder, do_repair, do_shortcut, goal_radius, centre_weight, chk)
-    return path, {**figs, "safe": False}
+            return path, {**figs, "safe": True}, valid
+    path, figs, valid = _extract_one(problem, space, prob, decoder, do_repair, do_shortcut, goal_radius,
+                                     centre_weight, chk)
+    return path, {**figs, "safe": False}, valid
 
 
 BRIDGE_WEIGHT = 10.0  # bridge decoder: a step outside the predicted space costs 11x one inside
@@ -349,25 +341,28 @@ def _extract_one(problem, space, prob, decoder, do_repair, do_shortcut, goal_rad
         if rc is not None:
             inside = float(np.mean(space_prob[rc[:, 0], rc[:, 1]] > 0.5))
             if inside < BRIDGE_MIN_INSIDE:  # mostly outside the prediction: that is A*, not PPNet
-                return None, {"decoder_used": decoder, "bridge_inside": inside}
+                return None, {"decoder_used": decoder, "bridge_inside": inside}, False
     else:
         raise ValueError(f"unknown decoder {decoder!r}; valid: greedy, astar, hybrid")
     if rc is None:
-        return None, {"decoder_used": decoder}
+        return None, {"decoder_used": decoder}, False
     path = rc_path_to_xy(rc, problem.start, problem.goal, problem.world_size, n)
     figs = {"cost_raw": path_length(path), "waypoints_raw": len(path), "decoder_used": decoder, "repaired": False}
     raw = path
     if do_shortcut:
         path = shortcut(raw, chk)
-    if do_repair and not chk.check_path(path).valid:  # repair only what needs it
+    valid = chk.check_path(path).valid
+    if do_repair and not valid:  # repair only what needs it
         fixed = repair(raw, chk, 0.5 * problem.world_size / n)
         figs["repaired"] = True
         path = shortcut(fixed, chk) if do_shortcut else fixed
         if not chk.check_path(path).valid and do_shortcut:
             path = shortcut(repair(path, chk, 0.5 * problem.world_size / n), chk)  # once more on the result
-    if do_shortcut and len(path) > 2 and chk.check_path(path).valid:
+        valid = chk.check_path(path).valid
+    if do_shortcut and len(path) > 2 and valid:
         path = pull_taut(path, chk)
-    return path, figs
+        valid = chk.check_path(path).valid  # maps: pull_taut judges sight on the centre field
+    return path, figs, valid
 
 
 PULL_STEPS = (1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125)

@@ -73,6 +73,8 @@ def _ppnet(**kw):
     return PPNetPlanner(**kw)
 
 
+PPNET_PLANNERS = ("ppnet", "ppnet_astar")  # the learned planners: model options, figures with maps
+
 PLANNERS: dict[str, PlannerSpec] = {
     "astar": PlannerSpec(_astar, "main", ("resolution", "connectivity", "shortcut", "seed_radius", "retry_unpadded"),
                          "8-connected grid A* at 224^2 + line-of-sight shortcut (numba)"),
@@ -185,7 +187,7 @@ def available_planners() -> dict[str, str]:
     out = {}
     bound = {"main": None, "ompl17": None}
     for name, spec in PLANNERS.items():
-        if name in ("ppnet", "ppnet_astar"):
+        if name in PPNET_PLANNERS:
             if importlib.util.find_spec("ppnet.nn.planner") is None:
                 continue
         elif spec.ompl_class:

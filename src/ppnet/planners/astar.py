@@ -95,12 +95,7 @@ def clearance_field(grid: np.ndarray, world_size: float, n: int) -> np.ndarray:
     Euclidean feature transform of :class:`ppnet.validity.GridChecker`)."""
     from ppnet.validity import GridChecker
 
-    chk = GridChecker(grid, world_size, 0.0)
-    px = world_size / n
-    ctr = (np.arange(n) + 0.5) * px
-    X, Y = np.meshgrid(ctr, ctr)  # X along columns, Y along rows
-    d = chk.point_clearance(np.stack([X.ravel(), Y.ravel()], axis=1))
-    return np.minimum(d, 4.0 * world_size).reshape(n, n)  # inf (empty map) -> finite
+    return GridChecker(grid, world_size, 0.0).centre_clearance(n)
 
 
 def exact_free_mask_grid(grid: np.ndarray, world_size: float, n: int, threshold: float) -> np.ndarray:

@@ -33,18 +33,12 @@ METHODS = ("rrtstar", "informed_rrtstar", "bitstar", "abitstar", "aitstar", "eit
 
 def _format_sample(index: int, problem: Problem, path: np.ndarray, cfg, extra: dict):
     """The EDaGe-PP Sample of a solved problem (label = ``path``)."""
-    from ppnet.edage import Sample
-    from ppnet.render import circles_grid, problem_image, tube_mask, waypoint_mask
+    from ppnet.edage import labelled_sample
+    from ppnet.render import circles_grid
 
-    S, N, c = problem.world_size, cfg.image_size, problem.clearance
-    space = tube_mask(path, c, S, N)
-    grid = circles_grid(problem.circles, S, N)
-    image = problem_image(grid & ~space, problem.start, problem.goal, S, cfg.marker)
-    wp = waypoint_mask(path, S, N)
-    cost = float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
-    p = Problem(int(index), S, problem.start, problem.goal, c, problem.circles,
-                extra={"path": path.tolist(), "cost": cost, **extra})
-    return Sample(int(index), p, image, space, wp, path)
+    grid = circles_grid(problem.circles, problem.world_size, cfg.image_size)
+    return labelled_sample(index, path, grid, problem.clearance, problem.world_size, cfg.marker,
+                           circles=problem.circles, start=problem.start, goal=problem.goal, extra=extra)
 
 
 def generate_planner_dataset(out_dir, count: int, clearance: float = 1.0, seed: int = 0, method: str = "rrtstar",
