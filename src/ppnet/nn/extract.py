@@ -271,7 +271,8 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None, dec
     valid without repair); a decoder that finds no path that way runs again unrestricted.
     ``smooth_px``: the greedy walk runs on M blurred by a Gaussian of this sigma (pixels; 0 =
     off; beyond the paper): pixel-level noise on a flat-topped ridge otherwise turns the walk
-    back on itself (on 150 held-out c = 3 problems: 54 walks arrive unsmoothed, 145 at 1 px).
+    back on itself (150 held-out c = 3 problems: 113 walks arrive unblurred, 143 at 1 px;
+    benchmarks/bench_extraction.py).
     Figures: cost_raw (the decoder's polyline), waypoints_raw, repaired, decoder_used, safe.
     """
     from ppnet.validity import make_checker
