@@ -4,6 +4,8 @@ resolution of the finest feature (the segnet resizes them to the input).
 - :class:`UPerHead`: pyramid pooling (1, 2, 3, 6) on the last stage + FPN over all stages,
   fused at the finest stride (UPerNet).
 - :class:`PUPHead`: SETR's progressive upsampling from the last stage (conv + x2 upsampling).
+- :class:`UNetHead`: U-Net decoder: upsample, concatenate the skip of the same level, 1x1 fuse,
+  depthwise-separable block, down to the finest feature (the real-time presets).
 - :class:`FCNHead`: the auxiliary head (one stage, conv -> classifier).
 """
 
@@ -14,7 +16,7 @@ import math
 import torch
 import torch.nn as nn
 
-from ppnet.nn.layers import ConvBNReLU, resize
+from ppnet.nn.layers import ConvBNReLU, DSConv, resize
 
 
 class PPM(nn.Module):
@@ -74,6 +76,33 @@ class PUPHead(nn.Module):
         return self.cls(self.drop(x))  # (B, K, H*2^n/r, W*2^n/r)
 
 
+class UNetHead(nn.Module):
+    """Top-down over all stages: a 2x2 stride-2 transposed conv to the next finer level, plus
+    that level's skip (1x1-projected when wider than ``channels``), then a depthwise-separable
+    block. Level i has min(C_i, ``channels``) channels; every stage must halve the previous."""
+
+    def __init__(self, feature_info: list[dict], channels: int, num_classes: int, dropout: float = 0.0):
+        super().__init__()
+        cins = [f["channels"] for f in feature_info]
+        reds = [f["reduction"] for f in feature_info]
+        if any(b != 2 * a for a, b in zip(reds, reds[1:])):
+            raise ValueError(f"unet needs stages at successive halvings, got reductions {reds}")
+        outs = [min(c, channels) for c in cins]
+        self.top = ConvBNReLU(cins[-1], outs[-1], 1) if outs[-1] != cins[-1] else nn.Identity()
+        self.lateral = nn.ModuleList([ConvBNReLU(cins[i], outs[i], 1) if outs[i] != cins[i] else nn.Identity()
+                                      for i in range(len(cins) - 1)])
+        self.up = nn.ModuleList([nn.ConvTranspose2d(outs[i + 1], outs[i], 2, stride=2) for i in range(len(cins) - 1)])
+        self.blocks = nn.ModuleList([DSConv(outs[i], outs[i]) for i in range(len(cins) - 1)])
+        self.drop = nn.Dropout2d(dropout)
+        self.cls = nn.Conv2d(outs[0], num_classes, 1)
+
+    def forward(self, feats):
+        x = self.top(feats[-1])  # (B, ch, H/r, W/r)
+        for i in range(len(feats) - 2, -1, -1):
+            x = self.blocks[i](self.up[i](x) + self.lateral[i](feats[i]))  # (B, ch_i, H/r_i, W/r_i)
+        return self.cls(self.drop(x))  # (B, K, H/r_0, W/r_0)
+
+
 class FCNHead(nn.Module):
     """Auxiliary head on one stage: 3x3 conv -> dropout -> classifier."""
 
@@ -88,7 +117,7 @@ class FCNHead(nn.Module):
         return self.cls(self.drop(self.conv(feats[self.stage])))  # (B, K, H/r, W/r)
 
 
-DECODERS = {"uper": UPerHead, "pup": PUPHead}
+DECODERS = {"uper": UPerHead, "pup": PUPHead, "unet": UNetHead}
 
 
 def build_decoder(kind: str, feature_info, channels: int, num_classes: int) -> nn.Module:

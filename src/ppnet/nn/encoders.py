@@ -9,6 +9,8 @@
   block is attention with one of the patterns of ``ppnet.nn.attention`` (NAT, DiNAT, Swin) or
   a depthwise 7x7 conv ("conv", a ConvNeXt-like encoder of the same shape for comparison).
 - :class:`ViTEncoder`: patch-16 isotropic ViT; returns four evenly spaced layers, all at 1/16.
+- :class:`DSConvEncoder`: a full-resolution stem, then stages of depthwise-separable convs at
+  1/2, 1/4, ... (the encoder half of a U-Net; the real-time presets, with the ``unet`` decoder).
 """
 
 from __future__ import annotations
@@ -19,14 +21,15 @@ import torch
 import torch.nn as nn
 
 from ppnet.nn.attention import Attention2d
-from ppnet.nn.layers import ConvTokenizer, DropPath, Downsampler, Mlp, PatchEmbed
+from ppnet.nn.layers import ConvBNReLU, ConvTokenizer, DropPath, Downsampler, DSConv, Mlp, PatchEmbed
 
 MIXERS = ("nat", "dinat", "swin", "global", "conv")
+KINDS = MIXERS + ("vit", "dsconv")
 
 
 @dataclass
 class EncoderConfig:
-    kind: str = "nat"  # token mixer: nat | dinat | swin | global | conv, or "vit" (isotropic)
+    kind: str = "nat"  # token mixer: nat | dinat | swin | global | conv; "vit" (isotropic); "dsconv" (U-Net half)
     embed_dim: int = 128  # channels of stage 1 (doubled by every Downsampler); ViT width
     depths: tuple = (3, 4, 18, 5)  # blocks per stage; ViT: (depth,)
     num_heads: tuple = (4, 8, 16, 32)  # attention heads per stage; ViT: (heads,)
@@ -38,12 +41,19 @@ class EncoderConfig:
     patch: int = 16  # vit patch size
     in_chans: int = 3  # RGB problem image
     attn_backend: str = "auto"  # auto | sdpa | natten (see ppnet.nn.attention)
+    widths: tuple = ()  # dsconv: channels per stage (embed_dim and heads unused)
+    stem_stride: int = 2  # dsconv: stride of the 3x3 stem (stage s at 1/(stem_stride * 2^s))
 
     def __post_init__(self):
         self.depths, self.num_heads, self.dilations = tuple(self.depths), tuple(self.num_heads), tuple(self.dilations)
-        if self.kind not in MIXERS + ("vit",):
-            raise ValueError(f"unknown encoder kind {self.kind!r}; valid: {', '.join(MIXERS + ('vit',))}")
-        if self.kind != "vit" and not (len(self.depths) == len(self.num_heads) == 4):
+        self.widths = tuple(self.widths)
+        if self.kind not in KINDS:
+            raise ValueError(f"unknown encoder kind {self.kind!r}; valid: {', '.join(KINDS)}")
+        if self.kind == "dsconv":
+            if len(self.widths) < 2 or len(self.widths) != len(self.depths) or min(self.depths) < 1:
+                raise ValueError(f"dsconv needs >= 2 stages, one depth >= 1 per width, got {self.widths=}, "
+                                 f"{self.depths=}")
+        elif self.kind != "vit" and not (len(self.depths) == len(self.num_heads) == 4):
             raise ValueError(f"hierarchical encoders need 4 stages, got {self.depths=}, {self.num_heads=}")
 
 
@@ -159,5 +169,33 @@ class ViTEncoder(nn.Module):
         return feats
 
 
+class DSConvEncoder(nn.Module):
+    """Stage 0: a 3x3 conv stem of stride ``stem_stride`` (+ depthwise-separable blocks); stage
+    s > 0: a stride-2 depthwise-separable block then ``depths[s] - 1`` more. Channels-first.
+    Nothing runs at full resolution with the default stride 2 (on this CPU a full-resolution
+    layer of 16 channels costs about as much as a whole 1/4-resolution stage)."""
+
+    def __init__(self, cfg: EncoderConfig):
+        super().__init__()
+        self.cfg = cfg
+        w = cfg.widths
+        stages = []
+        for s, (depth, width) in enumerate(zip(cfg.depths, w)):
+            first = (ConvBNReLU(cfg.in_chans, width, 3, stride=cfg.stem_stride) if s == 0
+                     else DSConv(w[s - 1], width, stride=2))
+            stages.append(nn.Sequential(first, *[DSConv(width, width) for _ in range(depth - 1)]))
+        self.stages = nn.ModuleList(stages)
+        self.feature_info = [{"channels": c, "reduction": cfg.stem_stride * 2 ** s} for s, c in enumerate(w)]
+
+    def forward(self, x):
+        feats = []
+        for stage in self.stages:
+            x = stage(x)  # (B, C_s, H/2^s, W/2^s)
+            feats.append(x)
+        return feats
+
+
 def build_encoder(cfg: EncoderConfig, image_size: int) -> nn.Module:
-    return ViTEncoder(cfg, image_size) if cfg.kind == "vit" else HierarchicalEncoder(cfg)
+    if cfg.kind == "vit":
+        return ViTEncoder(cfg, image_size)
+    return DSConvEncoder(cfg) if cfg.kind == "dsconv" else HierarchicalEncoder(cfg)

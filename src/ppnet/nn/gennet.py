@@ -20,6 +20,7 @@ import torch.nn.functional as F
 
 from ppnet.nn.attention import Attention2d
 from ppnet.nn.encoders import Block
+from ppnet.nn.layers import DSConv, resize
 
 
 @dataclass
@@ -33,6 +34,9 @@ class GenConfig:
     skips: bool = True  # add the encoder feature of the same level after each transposed conv
     loss: str = "mse"  # mse (paper) | bce, on the graded target
     image_size: int = 224  # resolution of the position embedding (interpolated for others)
+    block: str = "conv"  # stride-2 convs: conv (3x3, paper-like) | dsconv (depthwise-separable, real-time)
+    stem_stride: int = 1  # 1: stem at full resolution (paper-like); 2: the net runs at 1/2 .. 1/16 and
+    #                       its logits are resized bilinearly to the input (real-time presets)
 
     def __post_init__(self):
         self.widths = tuple(self.widths)
@@ -40,8 +44,12 @@ class GenConfig:
             raise ValueError(f"need 3 widths with the last divisible by heads, got {self.widths=}, {self.num_heads=}")
         if self.loss not in ("mse", "bce"):
             raise ValueError(f"unknown loss {self.loss!r}; valid: mse, bce")
-        if self.image_size % 8:
-            raise ValueError(f"image_size must be a multiple of 8, got {self.image_size=}")
+        if self.block not in ("conv", "dsconv"):
+            raise ValueError(f"unknown block {self.block!r}; valid: conv, dsconv")
+        if self.stem_stride not in (1, 2):
+            raise ValueError(f"stem_stride must be 1 or 2, got {self.stem_stride=}")
+        if self.image_size % (8 * self.stem_stride):
+            raise ValueError(f"image_size must be a multiple of {8 * self.stem_stride}, got {self.image_size=}")
 
     def to_dict(self) -> dict:
         return asdict(self)
@@ -67,9 +75,10 @@ class WaypointGenNet(nn.Module):
         super().__init__()
         self.cfg = cfg
         w0, (w1, w2, w3) = cfg.stem, cfg.widths
-        self.stem = _conv(cfg.in_chans, w0)
-        self.down = nn.ModuleList([_conv(w0, w1, 2), _conv(w1, w2, 2), _conv(w2, w3, 2)])
-        g = cfg.image_size // 8
+        self.stem = _conv(cfg.in_chans, w0, cfg.stem_stride)
+        down = _conv if cfg.block == "conv" else DSConv
+        self.down = nn.ModuleList([down(w0, w1, 2), down(w1, w2, 2), down(w2, w3, 2)])
+        g = cfg.image_size // (8 * cfg.stem_stride)
         self.pos = nn.Parameter(torch.zeros(1, g, g, w3))
         nn.init.trunc_normal_(self.pos, std=0.02)
         self.blocks = nn.Sequential(*[Block(w3, Attention2d(w3, cfg.num_heads, "global"), cfg.mlp_ratio, 0.0)
@@ -83,7 +92,8 @@ class WaypointGenNet(nn.Module):
 
         Returns (logits (B, H, W), loss); ``logits.sigmoid()`` is the probability map M.
         """
-        assert x.ndim == 4 and x.shape[-1] % 8 == 0 and x.shape[-2] % 8 == 0, f"got {tuple(x.shape)}"
+        r = 8 * self.cfg.stem_stride
+        assert x.ndim == 4 and x.shape[-1] % r == 0 and x.shape[-2] % r == 0, f"got {tuple(x.shape)}, need /{r}"
         s0 = self.stem(x * 2 - 1)  # (B, w0, H, W)
         skips = [s0]
         h = s0
@@ -101,7 +111,7 @@ class WaypointGenNet(nn.Module):
             h = u(h)
             if self.cfg.skips:
                 h = h + skips[2 - i]  # same level of the encoder
-        logits = self.head(h)[:, 0]  # (B, H, W)
+        logits = resize(self.head(h), x.shape[-2:])[:, 0]  # (B, H, W)
         if targets is None:
             return logits, None
         if self.cfg.loss == "mse":
@@ -118,6 +128,9 @@ class WaypointGenNet(nn.Module):
 PRESETS: dict[str, GenConfig] = {
     "paper": GenConfig(),  # the reference WaypointGenNet at 224 px
     "gen-mini": GenConfig(stem=16, widths=(32, 64, 96), image_size=128),  # CPU size at 128 px
+    # real-time presets (issue 9): depthwise-separable downsampling, one attention block at 1/8
+    "gen-rt": GenConfig(stem=16, widths=(32, 64, 128), depth=1, num_heads=2, mlp_ratio=2.0, image_size=96,
+                        block="dsconv", stem_stride=2),
     "gen-micro": GenConfig(stem=8, widths=(16, 16, 24), depth=1, image_size=64),  # tests
 }
 

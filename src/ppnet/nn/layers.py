@@ -92,8 +92,19 @@ class Downsampler(nn.Module):
 class ConvBNReLU(nn.Sequential):
     """k x k conv (no bias) -> BatchNorm -> ReLU, channels-first."""
 
-    def __init__(self, cin: int, cout: int, k: int = 3):
-        super().__init__(nn.Conv2d(cin, cout, k, padding=k // 2, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True))
+    def __init__(self, cin: int, cout: int, k: int = 3, stride: int = 1):
+        super().__init__(nn.Conv2d(cin, cout, k, stride=stride, padding=k // 2, bias=False), nn.BatchNorm2d(cout),
+                         nn.ReLU(inplace=True))
+
+
+class DSConv(nn.Sequential):
+    """Depthwise-separable conv, channels-first: depthwise 3x3 (stride 1 or 2) -> BN -> ReLU ->
+    pointwise 1x1 -> BN -> ReLU. About 9 / cout + 1 / 9 of a full 3x3 conv's multiply-adds."""
+
+    def __init__(self, cin: int, cout: int, stride: int = 1):
+        super().__init__(nn.Conv2d(cin, cin, 3, stride=stride, padding=1, groups=cin, bias=False),
+                         nn.BatchNorm2d(cin), nn.ReLU(inplace=True),
+                         nn.Conv2d(cin, cout, 1, bias=False), nn.BatchNorm2d(cout), nn.ReLU(inplace=True))
 
 
 def resize(x, size):

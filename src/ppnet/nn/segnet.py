@@ -22,7 +22,7 @@ from ppnet.nn.layers import resize
 @dataclass
 class SegConfig:
     encoder: EncoderConfig = field(default_factory=EncoderConfig)  # backbone (default NAT-Base)
-    decoder: str = "uper"  # uper | pup
+    decoder: str = "uper"  # uper | pup | unet
     decoder_channels: int = 64  # UPerHead / PUP width (paper's choice: UPerHead-64)
     aux_stage: int = 2  # stage index of the auxiliary FCN head (stage 3); -1 disables it
     aux_channels: int = 256  # FCN head width
@@ -94,6 +94,11 @@ _CONV_MINI = replace(_NAT_MINI, kind="conv", mlp_ratio=3.0)  # wider MLP: same s
 _NAT_MICRO = EncoderConfig("nat", 16, (1, 1, 2, 1), (1, 2, 4, 8), 2.0, drop_path=0.0)
 _CONV_MICRO = replace(_NAT_MICRO, kind="conv")
 
+# real-time CPU encoders (depthwise-separable U-Net halves, stages at 1/2 .. 1/32; widths are
+# multiples of 16, the AVX-512 block of onnxruntime's NCHWc convolutions)
+_DS_RT = EncoderConfig("dsconv", depths=(1, 2, 2, 2, 2), widths=(16, 48, 96, 192, 256), drop_path=0.0)
+_DS_RT_S = EncoderConfig("dsconv", depths=(1, 1, 2, 2, 1), widths=(16, 32, 64, 128, 160), drop_path=0.0)
+
 _PAPER = SegConfig(_NAT_B, "uper", 64, aux_channels=256)
 PRESETS: dict[str, SegConfig] = {
     # Table II (decoders on NAT-Base); "paper" is the paper's choice, NAT-UPerHead-64 (~91 M)
@@ -110,6 +115,9 @@ PRESETS: dict[str, SegConfig] = {
     # CPU presets (~3 M params at 128 px): NAT and a conv encoder of the same shape
     "nat-mini": SegConfig(_NAT_MINI, "uper", 64, aux_channels=64, dice_weight=1.0, image_size=128),
     "conv-mini": SegConfig(_CONV_MINI, "uper", 64, aux_channels=64, dice_weight=1.0, image_size=128),
+    # real-time presets (issue 9): depthwise-separable U-Net, 96 px (fully convolutional: runs at any size)
+    "ds-rt": SegConfig(_DS_RT, "unet", 256, aux_stage=-1, dice_weight=1.0, image_size=96),
+    "ds-rt-s": SegConfig(_DS_RT_S, "unet", 160, aux_stage=-1, dice_weight=1.0, image_size=96),
     # test-sized
     "nat-micro": SegConfig(_NAT_MICRO, "uper", 16, aux_channels=16, dice_weight=1.0, image_size=64),
     "conv-micro": SegConfig(_CONV_MICRO, "uper", 16, aux_channels=16, dice_weight=1.0, image_size=64),
