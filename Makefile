@@ -20,7 +20,7 @@ venv-ompl17: .venv-ompl17/.installed
 
 .venv-ompl17/.installed:
 	python3 -m venv .venv-ompl17
-	.venv-ompl17/bin/python -m pip install -q ompl==1.7.0 numpy scipy pillow
+	.venv-ompl17/bin/python -m pip install -q ompl==1.7.0 numpy scipy pillow numba
 	touch $@
 
 demo: venv

@@ -6,7 +6,7 @@
 The networks run once per problem; then, on the same maps, (1) the hybrid decoder (greedy,
 then corridor A*; no bridge) without and with safe cells: verified success, repairs,
 extraction time, cost / label, and the same with pull_taut switched off (replaced by the
-identity for that row); (2) greedy walks that reach the goal for Gaussian blurs of M
+``ExtractConfig(taut=False)``); (2) greedy walks that reach the goal for Gaussian blurs of M
 of 0, 0.7, 1, 1.5, 2 px (on safe cells). Timings: this machine, one thread.
 """
 
@@ -18,11 +18,11 @@ import time
 import numpy as np
 from scipy.ndimage import gaussian_filter
 
-import ppnet.nn.extract as ex
-from ppnet.nn.extract import extract_path, greedy_walk, safe_cells, start_goal_rc
+from ppnet.geometry.fields import safe_cells
+from ppnet.nn.decode import ExtractConfig, extract_path, greedy_walk, start_goal_rc
 from ppnet.nn.planner import PPNetPlanner
 from ppnet.problem import read_problems
-from ppnet.validity import check_path, make_checker
+from ppnet.geometry.validity import check_path, make_checker
 
 
 def main() -> None:
@@ -35,17 +35,16 @@ def main() -> None:
     pl = PPNetPlanner(args.model, threads=1)
     items = []
     for p in probs:
-        _, corridor, prob, *_ = pl.maps([p])
-        items.append((p, corridor[0], prob[0]))
+        maps, _, _ = pl.maps([p])
+        items.append((p, maps[0].corridor, maps[0].prob))
     n = len(items)
     print(f"{args.model} on {n} problems of {args.problems}")
-    taut = ex.pull_taut
     for safe, pull in ((False, True), (True, True), (True, False)):
-        ex.pull_taut = taut if pull else (lambda path, checker, **kw: path)
+        cfg = ExtractConfig(decoder="hybrid", safe=safe, taut=pull)
         ts, ok, rep, ratio = [], 0, 0, []
         for p, co, pr in items:
             t = time.perf_counter()
-            path, figs = extract_path(p, co, pr, "hybrid", safe=safe)
+            path, figs = extract_path(p, co, pr, cfg)
             ts.append(time.perf_counter() - t)
             chk = check_path(p, path) if path is not None else None
             ok += bool(chk and chk.valid)
@@ -55,7 +54,6 @@ def main() -> None:
         print(f"  safe cells {'on ' if safe else 'off'}, pull_taut {'on ' if pull else 'off'}: success {ok}/{n}, repaired {rep}, extraction median "
               f"{1e3 * np.median(ts):.2f} ms, p90 {1e3 * np.percentile(ts, 90):.2f} ms, "
               f"cost / label {np.mean(ratio) if ratio else float('nan'):.4f}")
-    ex.pull_taut = taut
     for sigma in (0.0, 0.7, 1.0, 1.5, 2.0):
         arrived = 0
         for p, _, pr in items:

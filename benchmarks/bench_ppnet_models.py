@@ -12,15 +12,14 @@ import time
 
 import torch
 
-from ppnet.commands.nets import count_flops
-from ppnet.nn.checkpoint import build_model
+from ppnet.nn.checkpoint import build_model, count_flops, input_channels
 from ppnet.nn.gennet import PRESETS as GEN
 from ppnet.nn.segnet import PRESETS as SEG
 
 
 def forward_ms(model, reps: int) -> float:
     n = model.cfg.image_size
-    x = torch.rand(1, 3 if hasattr(model, "encoder") else 1, n, n)
+    x = torch.rand(1, input_channels(model), n, n)
     with torch.inference_mode():
         for _ in range(2):
             model(x)

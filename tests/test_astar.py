@@ -5,10 +5,13 @@ import math
 import numpy as np
 import pytest
 
-from ppnet.planners.astar import AStarConfig, AStarPlanner, grid_search, move_margin, shortcut
+from ppnet.geometry.fields import move_margin
+from ppnet.geometry.paths import shortcut_exact as shortcut
+from ppnet.geometry.search import seeded_search as grid_search
+from ppnet.planners.astar import AStarConfig, AStarPlanner
 from ppnet.planners.optimum import optimum
 from ppnet.problem import Problem
-from ppnet.validity import CircleChecker, check_path
+from ppnet.geometry.validity import CircleChecker, check_path
 
 
 def _map_problem(grid, start, goal, c=1.0, S=50.0):

@@ -12,7 +12,7 @@ from scipy.ndimage import label
 from ppnet.dataset import GenerateJob, generate_dataset, merge_datasets, verify_dataset, _run_chunk, CHUNK
 from ppnet.edage import EdageConfig, generate_pieces, generate_sample, tighten_path
 from ppnet.render import tube_mask
-from ppnet.validity import check_path
+from ppnet.geometry.validity import check_path
 
 
 @given(seed=st.integers(0, 2**31 - 1), index=st.integers(0, 10**6), c=st.sampled_from([1.0, 3.0, 0.5]))

@@ -32,7 +32,7 @@ def test_training_maps_are_valid_deterministic_and_verify(tmp_path):
     from ppnet.dataset import GenerateJob, generate_dataset, verify_dataset
     from ppnet.edage import EdageConfig, generate_sample
     from ppnet.mapgen import TRAIN_KINDS, training_map
-    from ppnet.validity import check_path
+    from ppnet.geometry.validity import check_path
 
     cfg = EdageConfig(clearance=1.0, image_size=64, obstacles="maps")
     kinds = set()

@@ -7,11 +7,12 @@ import torch
 from ppnet.nn.checkpoint import save_model
 from ppnet.nn.gennet import PRESETS as GEN
 from ppnet.nn.gennet import WaypointGenNet
-from ppnet.nn.planner import PPNetPlanner, resolve_model
+from ppnet.nn.planner import PPNetPlanner
+from ppnet.nn.zoo import resolve_model
 from ppnet.nn.segnet import PRESETS as SEG
 from ppnet.nn.segnet import SpaceSegNet
 from ppnet.problem import Problem
-from ppnet.validity import check_path
+from ppnet.geometry.validity import check_path
 
 
 @pytest.fixture(scope="module")
@@ -47,11 +48,11 @@ def test_plan_result_follows_contract(model_dir, decoder):
 
 
 def test_any_square_grid_size_is_resampled(model_dir):
-    pl = PPNetPlanner(model=model_dir, decoder="astar", threads=1, keep_maps=True)
+    pl = PPNetPlanner(model=model_dir, decoder="astar", threads=1)
     for n in (50, 200):
         grid = np.zeros((n, n), bool)
-        r = pl.plan(_problem(grid))
-        assert pl.last["space"].shape == (64, 64)
+        r, maps = pl.plan_with_maps(_problem(grid))
+        assert maps.space.shape == (64, 64)
         assert r.extras["model_size"] == 64
 
 
@@ -98,11 +99,11 @@ def test_onnx_backend_agrees_with_torch(model_dir):
     for f in ("seg.pt", "gen.pt"):
         r = export_onnx(model_dir / f)
         assert r["max_abs_diff"] < 1e-4
-    a = PPNetPlanner(model=model_dir, backend="torch", threads=1, keep_maps=True)
-    b = PPNetPlanner(model=model_dir, backend="onnx", threads=1, keep_maps=True)
-    ra, rb = a.plan(_problem()), b.plan(_problem())
-    assert np.mean(a.last["space"] == b.last["space"]) > 0.999
-    assert np.allclose(a.last["prob"], b.last["prob"], atol=1e-4)
+    a = PPNetPlanner(model=model_dir, backend="torch", threads=1)
+    b = PPNetPlanner(model=model_dir, backend="onnx", threads=1)
+    (ra, ma), (rb, mb) = a.plan_with_maps(_problem()), b.plan_with_maps(_problem())
+    assert np.mean(ma.space == mb.space) > 0.999
+    assert np.allclose(ma.prob, mb.prob, atol=1e-4)
 
 
 def test_evaluate_reports_every_decoder(model_dir):
@@ -137,7 +138,7 @@ def test_astar_fallback_only_when_ppnet_fails(model_dir):
 def test_bridge_closes_a_gap_in_the_predicted_space(model_dir):
     """hybrid + bridge: a predicted corridor with a gap is crossed through free space; the
     same corridor without the bridge gives no path."""
-    from ppnet.nn.extract import extract_path
+    from ppnet.nn.decode import ExtractConfig, extract_path
 
     p = Problem(id="gap", world_size=50.0, start=(5.0, 25.0), goal=(45.0, 25.0), clearance=1.0,
                 circles=np.array([[25.0, 5.0, 2.0]]))
@@ -147,8 +148,8 @@ def test_bridge_closes_a_gap_in_the_predicted_space(model_dir):
     space[:, 30:33] = False  # a 3-pixel gap
     walk = np.where(space, 1.0, -np.inf)  # the walk cannot cross the gap either
     soft = space.astype(np.float64)
-    path, figs = extract_path(p, space, walk, "hybrid", space_prob=soft, smooth_px=0)
+    path, figs = extract_path(p, space, walk, ExtractConfig(smooth_px=0), space_prob=soft)
     assert path is not None and check_path(p, path).valid and figs["decoder_used"] == "bridge"
-    assert extract_path(p, space, walk, "hybrid", smooth_px=0)[0] is None
+    assert extract_path(p, space, walk, ExtractConfig(smooth_px=0))[0] is None
     far = np.zeros((n, n))  # nothing predicted: the bridge refuses
-    assert extract_path(p, far > 0, np.full((n, n), -np.inf), "hybrid", space_prob=far, smooth_px=0)[0] is None
+    assert extract_path(p, far > 0, np.full((n, n), -np.inf), ExtractConfig(smooth_px=0), space_prob=far)[0] is None

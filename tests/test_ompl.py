@@ -10,7 +10,7 @@ from ppnet.planners import PLANNERS, ompl17_python, probe_ompl, python_for
 from ppnet.planners.optimum import optimum
 from ppnet.planners.workers import decode_problem, encode_problem, run_isolated
 from ppnet.problem import Problem
-from ppnet.validity import check_path
+from ppnet.geometry.validity import check_path
 
 pytestmark = pytest.mark.ompl
 

@@ -7,7 +7,7 @@ import pytest
 
 from ppnet.planners.optimum import OptimumPlanner, circle_optimum, optimum
 from ppnet.problem import Problem
-from ppnet.validity import check_path
+from ppnet.geometry.validity import check_path
 
 
 def _single_circle_cost(start, goal, centre, R, through):

@@ -4,7 +4,8 @@ import numpy as np
 from hypothesis import given
 from hypothesis import strategies as st
 
-from ppnet.validity import CircleChecker, GridChecker, point_segment_distance
+from ppnet.geometry.distance import point_segment_distance
+from ppnet.geometry.validity import CircleChecker, GridChecker
 
 
 def test_point_segment_distance_known():
@@ -80,7 +81,7 @@ def test_grid_checker_segments():
        st.floats(0.5, 10), st.floats(0.2, 10), st.floats(0, 3.2))
 def test_segment_polygon_distance_matches_dense_sampling(a, b, ctr, w, h, ang):
     from ppnet.render import polygons_grid  # noqa: F401  (same polygon convention)
-    from ppnet.validity import segment_polygon_distance
+    from ppnet.geometry.distance import segment_polygon_distance
 
     u = np.array([np.cos(ang), np.sin(ang)])
     v = np.array([-u[1], u[0]])

@@ -2,7 +2,8 @@
 
 import pytest
 
-from ppnet.nn.zoo import AutoPPNetPlanner, model_for_clearance, shipped_cards
+from ppnet.nn.planner import AutoPPNetPlanner
+from ppnet.nn.zoo import model_for_clearance, shipped_cards
 from ppnet.problem import problem_from_dict
 
 pytestmark = pytest.mark.skipif(not shipped_cards(), reason="no shipped weights in this checkout")
@@ -22,7 +23,7 @@ def _problem(c):
 
 
 def test_auto_planner_plans_a_verified_path():
-    from ppnet.validity import check_path
+    from ppnet.geometry.validity import check_path
 
     p = _problem(1.0)
     res = AutoPPNetPlanner().plan(p)
@@ -32,6 +33,13 @@ def test_auto_planner_plans_a_verified_path():
 
 
 def test_auto_planner_warns_for_other_clearances(capsys):
-    res = AutoPPNetPlanner().plan(_problem(1.2))
+    from ppnet.geometry.validity import check_path
+
+    p = _problem(1.2)
+    res = AutoPPNetPlanner().plan(p)
     assert "no shipped model for clearance 1.2; using ppnet-c1" in capsys.readouterr().err
-    assert res.success or res.reason  # failures are reported with their reason, never hidden
+    assert res.extras["model_size"] > 0  # planned by the c = 1 model, judged at c = 1.2
+    if res.success:
+        assert check_path(p, res.path).valid  # a success keeps the asked clearance, not the model's
+    else:
+        assert res.reason and res.cost == float("inf") and res.extras["solved_by"] is None

@@ -260,7 +260,7 @@ def _verify_record(root: Path, rec: dict, cfg: EdageConfig) -> list[str]:
 
     from ppnet.problem import ProblemError, problem_from_dict
     from ppnet.render import problem_image, tube_mask, waypoint_mask, xy_to_rc
-    from ppnet.validity import check_path
+    from ppnet.geometry.validity import check_path
 
     pid = rec.get("id")
     errs = []

@@ -47,7 +47,7 @@ import numpy as np
 
 from ppnet.problem import Problem
 from ppnet.render import circles_grid, polygons_grid, problem_image, tube_mask, waypoint_mask
-from ppnet.validity import point_segment_distance, segment_polygon_distance
+from ppnet.geometry.distance import point_segment_distance, segment_polygon_distance
 
 GENERATOR_VERSION = "edage-pp/1"
 

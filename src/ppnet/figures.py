@@ -53,3 +53,44 @@ def _save(fig, path) -> None:
     buf = io.BytesIO()
     fig.savefig(buf, format="png", dpi=100)
     atomic_write_bytes(path, buf.getvalue())
+
+
+def ppnet_figure(path, problem, result, maps, title: str = "") -> None:
+    """PPNet's stages side by side: problem, predicted path space, waypoint probability map,
+    path (``maps``: the ``ppnet.nn.planner.PPNetMaps`` the result came from)."""
+    from ppnet.render import problem_image
+
+    plt = _plt()
+    space, prob = maps.space, maps.prob
+
+    n = space.shape[0]
+    S = problem.world_size
+    ext = (0, S, S, 0)
+    img = problem_image(problem.occupancy(n), problem.start, problem.goal, S)
+    fig, ax = plt.subplots(1, 4 if prob is not None else 3, figsize=(16 if prob is not None else 12, 4.2))
+    ax[0].imshow(img, extent=ext)
+    ax[0].set_title("problem")
+    ax[1].imshow(img, extent=ext)
+    ax[1].imshow(np.ma.masked_where(~space, space), extent=ext, cmap="winter", alpha=0.6)
+    ax[1].set_title("predicted path space")
+    k = 2
+    if prob is not None:
+        ax[2].imshow(prob, extent=ext, cmap="magma", vmin=0, vmax=1)
+        ax[2].set_title("waypoint probability map")
+        k = 3
+    ax[k].imshow(img, extent=ext)
+    if result.path:
+        P = np.asarray(result.path)
+        ax[k].plot(P[:, 0], P[:, 1], "-", color="tab:blue" if result.success else "tab:orange", lw=2)
+    status = f"cost {result.cost:.2f}" if result.success else f"FAILED: {result.reason}"
+    ax[k].set_title(f"{status}, {result.time_ms:.1f} ms")
+    for a in ax:
+        a.set_xlim(0, S)
+        a.set_ylim(S, 0)
+        a.set_xticks([])
+        a.set_yticks([])
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)

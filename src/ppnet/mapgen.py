@@ -142,7 +142,7 @@ def map_suite(out: str | os.PathLike, per_kind: int = 20, clearance: float = 1.0
     from ppnet.maps import save_map_png
     from ppnet.planners.astar import AStarPlanner
     from ppnet.problem import Problem, write_problems
-    from ppnet.validity import GridChecker
+    from ppnet.geometry.validity import GridChecker
 
     out = Path(out)
     recs = []
@@ -214,7 +214,7 @@ def map_sample(seed: int, index: int, cfg):
     from ppnet.edage import labelled_sample
     from ppnet.planners.astar import AStarConfig, AStarPlanner
     from ppnet.problem import Problem
-    from ppnet.validity import GridChecker
+    from ppnet.geometry.validity import GridChecker
 
     rng = np.random.default_rng([int(seed), int(index), 7])
     S, c, N = cfg.world_size, cfg.clearance, cfg.image_size

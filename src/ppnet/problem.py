@@ -10,7 +10,7 @@ from a PNG / MovingAI ``.map`` file (``grid[r, c] == True`` means blocked).
 
 A path (polyline of ``xy`` vertices) is *valid* iff it starts at ``start``, ends at
 ``goal``, stays inside the world and every point of it is at distance >= ``clearance``
-from every obstacle (see :mod:`ppnet.validity`).
+from every obstacle (see :mod:`ppnet.geometry.validity`).
 
 ``problems.jsonl`` holds one JSON object per line::
 
@@ -162,7 +162,7 @@ def problem_from_dict(d: Any, base_dir: str | os.PathLike | None = None,
 
 def validate_problem(p: Problem) -> None:
     """Raise ProblemError unless start and goal are inside the world and clear by c."""
-    from ppnet.validity import make_checker
+    from ppnet.geometry.validity import make_checker
 
     checker = make_checker(p)
     for name, pt in (("start", p.start), ("goal", p.goal)):

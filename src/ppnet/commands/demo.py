@@ -42,11 +42,12 @@ def cmd_demo(args) -> int:
     if not cards:
         return _samples_demo(args)
     from ppnet.edage import EdageConfig, generate_sample
-    from ppnet.nn.planner import PPNetPlanner, save_figure
+    from ppnet.figures import ppnet_figure
+    from ppnet.nn.planner import PPNetPlanner
 
     for name, card in sorted(cards.items(), key=lambda kv: kv[1]["clearance"]):
         c = float(card["clearance"])
-        planner = PPNetPlanner(model=name, keep_maps=True)
+        planner = PPNetPlanner(model=name)
         obstacles = card.get("obstacles", "circles").split(",")[0]  # the model's first training family
         probs = [generate_sample(args.seed, i, EdageConfig(clearance=c, obstacles=obstacles)).problem
                  for i in range(args.count)]
@@ -54,10 +55,9 @@ def cmd_demo(args) -> int:
             p.extra = {}
         probs.append(_hand_made_problem(c))
         for p in probs:
-            r = planner.plan(p)
+            r, maps = planner.plan_with_maps(p)
             fig = args.out / f"{name}_{p.id}.png"
-            save_figure(fig, p, r, planner.last["space"], planner.last["prob"],
-                        f"{name}: problem {p.id}, clearance {c:g}")
+            ppnet_figure(fig, p, r, maps, f"{name}: problem {p.id}, clearance {c:g}")
             status = f"cost {r.cost:.2f}" if r.success else f"FAILED ({r.reason})"
             print(f"{name}  {str(p.id):>16}  {status}  {r.time_ms:.1f} ms  "
                   f"(seg {r.extras.get('seg_ms', 0):.1f}, gen {r.extras.get('gen_ms', 0):.1f}, "
@@ -68,7 +68,7 @@ def cmd_demo(args) -> int:
 def _samples_demo(args) -> int:
     from ppnet.edage import EdageConfig, generate_sample
     from ppnet.figures import samples_figure
-    from ppnet.validity import check_path
+    from ppnet.geometry.validity import check_path
 
     print("no trained model is shipped in this installation: drawing EDaGe-PP samples instead")
     for c in (1.0, 3.0):

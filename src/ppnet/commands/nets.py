@@ -10,7 +10,6 @@ import argparse
 import inspect
 import json
 import re
-import shutil
 from dataclasses import MISSING, fields
 from pathlib import Path
 
@@ -100,18 +99,8 @@ def cmd_export(args) -> int:
     return 0
 
 
-def count_flops(model, size: int) -> int:
-    import torch
-    from torch.utils.flop_counter import FlopCounterMode
-
-    c = 3 if hasattr(model, "encoder") else model.cfg.in_chans
-    with FlopCounterMode(display=False) as fc, torch.no_grad():
-        model(torch.zeros(1, c, size, size))
-    return int(fc.get_total_flops())
-
-
 def cmd_info(args) -> int:
-    from ppnet.nn.checkpoint import build_model, load_model
+    from ppnet.nn.checkpoint import build_model, count_flops, load_model
 
     if args.what.endswith(".pt") or Path(args.what).is_file():
         model, meta = load_model(args.what)
@@ -151,25 +140,8 @@ def _model_file(p: Path) -> Path:
 
 
 def cmd_pack(args) -> int:
-    from ppnet.nn.checkpoint import load_model, save_model
+    from ppnet.nn.zoo import pack_model
 
-    args.out.mkdir(parents=True, exist_ok=True)
-    card = {}
-    for kind, src in (("seg", _model_file(args.seg)), ("gen", _model_file(args.gen))):
-        model, meta = load_model(src)
-        got = "seg" if hasattr(model, "encoder") else "gen"
-        if got != kind:
-            raise ValueError(f"{src} is a {got} model, expected {kind}")
-        if args.half:
-            save_model(args.out / f"{kind}.pt", model, meta, half=True)
-        else:
-            shutil.copyfile(src, args.out / f"{kind}.pt")
-            shutil.copyfile(src.with_suffix(".json"), args.out / f"{kind}.json")
-        card[kind] = {"source": str(src), "params": sum(p.numel() for p in model.parameters()),
-                      "iter": meta.get("iter"), "val": meta.get("val"),
-                      "preset": meta.get("train_config", {}).get("preset")}
-    from ppnet.io import atomic_write_text
-
-    atomic_write_text(args.out / "card.json", json.dumps(card, indent=2) + "\n")
+    pack_model(_model_file(args.seg), _model_file(args.gen), args.out, half=args.half)
     print(f"wrote {args.out}: seg.pt, gen.pt, card.json")
     return 0

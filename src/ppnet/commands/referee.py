@@ -156,14 +156,14 @@ def cmd_plan(args) -> int:
 
 def _plan_ppnet_figure(problem, cfg, png, name: str = "ppnet") -> int:
     """PPNet on one problem, drawn with its predicted space and probability map."""
-    from ppnet.nn.planner import save_figure
+    from ppnet.figures import ppnet_figure
     from ppnet.planners import make_planner_local
 
-    planner = make_planner_local(name, keep_maps=True, **cfg.options, **cfg.options_for.get(name, {}))
+    planner = make_planner_local(name, **cfg.options, **cfg.options_for.get(name, {}))
     if hasattr(planner, "planner_for"):
         planner = planner.planner_for(problem.clearance)
-    res = planner.plan(problem)
-    save_figure(png, problem, res, planner.last["space"], planner.last["prob"], f"PPNet, problem {problem.id}")
+    res, maps = planner.plan_with_maps(problem)
+    ppnet_figure(png, problem, res, maps, f"PPNet, problem {problem.id}")
     json.dump({"planner": name, **res.to_dict()}, sys.stdout)
     sys.stdout.write("\n")
     return 0 if res.success else 1

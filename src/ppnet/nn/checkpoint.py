@@ -41,6 +41,20 @@ def model_kind(model) -> str:
     raise ValueError(f"not a ppnet network: {type(model).__name__}")
 
 
+def input_channels(model) -> int:
+    """3 (RGB problem image) for SpaceSegNet, the configured channels for WaypointGenNet."""
+    return 3 if model_kind(model) == "seg" else model.cfg.in_chans
+
+
+def count_flops(model, size: int) -> int:
+    """FLOPs of one forward pass at ``size`` x ``size`` (torch's flop counter; 2 per MAC)."""
+    from torch.utils.flop_counter import FlopCounterMode
+
+    with FlopCounterMode(display=False) as fc, torch.no_grad():
+        model(torch.zeros(1, input_channels(model), size, size))
+    return int(fc.get_total_flops())
+
+
 def build_model(kind: str, config: dict):
     if kind == "seg":
         from ppnet.nn.segnet import SegConfig, SpaceSegNet

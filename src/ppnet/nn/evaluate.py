@@ -23,7 +23,7 @@ def evaluate(model, count: int = 200, seed: int = EVAL_SEED, clearance: float = 
     from ppnet.edage import EdageConfig, generate_sample
     from ppnet.render import resample_grid
 
-    planners = {d: PPNetPlanner(model, backend=backend, decoder=d, threads=threads, keep_maps=True)
+    planners = {d: PPNetPlanner(model, backend=backend, decoder=d, threads=threads)
                 for d in decoders}
     first = decoders[0]
     n = planners[first].size
@@ -39,12 +39,12 @@ def evaluate(model, count: int = 200, seed: int = EVAL_SEED, clearance: float = 
         s = generate_sample(seed, i, cfg)
         ref = float(s.problem.extra.get("cost", np.nan))
         for d, pl in planners.items():
-            r = pl.plan(s.problem)
+            r, maps = pl.plan_with_maps(s.problem)
             rows[d].append((r.success, r.cost / ref if r.success else np.nan, r.time_ms,
                             r.extras.get("cost_raw", np.nan) / ref, r.reason,
                             [r.extras.get(k, np.nan) for k in STAGES]))
             if d == first:
-                sp = pl.last["space"]
+                sp = maps.space
                 inter += np.logical_and(sp, s.space).sum()
                 union += np.logical_or(sp, s.space).sum()
     out = {"count": count, "seed": seed, "clearance": clearance, "model_size": n, "backend": backend,

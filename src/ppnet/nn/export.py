@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from ppnet.nn.checkpoint import load_model
+from ppnet.nn.checkpoint import input_channels, load_model
 
 
 class _LogitsOnly(torch.nn.Module):
@@ -26,7 +26,7 @@ class _LogitsOnly(torch.nn.Module):
 
 def example_input(model, batch: int = 1) -> torch.Tensor:
     n = model.cfg.image_size
-    c = 3 if hasattr(model, "encoder") else model.cfg.in_chans
+    c = input_channels(model)
     g = torch.Generator().manual_seed(0)
     return (torch.rand(batch, c, n, n, generator=g) > 0.5).float() if c == 1 else torch.rand(batch, c, n, n, generator=g)
 

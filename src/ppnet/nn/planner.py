@@ -1,121 +1,50 @@
 """The learned planner behind the one planner contract: ``PPNetPlanner(...).plan(problem)``.
 
-Pipeline: problem -> (N x N) problem image at the model's resolution -> SpaceSegNet -> path
-space Y (arg-max) -> WaypointGenNet -> probability map M -> extraction (the paper's greedy
-arg-max walk; A* inside Y; or "hybrid": the walk, then A* when its path is invalid) -> world path -> repair (push vertices off the obstacles by
-their clearance deficit; undoes pixel snapping) -> shortcutting -> exact re-check (``finish``).
-``time_ms`` is all of it, after a warm-up run at construction; extras give the stages.
-``fallback="astar"`` (planner ``ppnet_astar``; beyond the paper) runs grid A* when PPNet's
-path fails, and says so in ``extras["fallback_used"]``; the raw pipeline is ``ppnet``.
+Pipeline, in the order it runs (each stage timed in ``extras``):
 
-A model is a folder holding ``seg.pt`` and ``gen.pt`` (``ppnet.nn.checkpoint`` files), or the
-name of such a folder shipped in ``ppnet/weights/``; ``seg=``/``gen=`` name the files directly.
-``backend="onnx"`` runs ``seg.onnx``/``gen.onnx`` beside them (``ppnet export --onnx``), or
-exports them once into the user cache when they are missing.
+1. problem image (``ppnet.render.problem_image``) rendered directly at the model's resolution N;
+2. SpaceSegNet -> logits -> the arg-max path space Y, the looser corridor P(space) > 0.3 and
+   P(space) itself (``seg_ms``);
+3. WaypointGenNet(Y) -> the probability map M (``gen_ms``);
+4. decoding and simplification (``ppnet.nn.decode.extract_path``, one ``ExtractConfig``): the
+   paper's greedy walk on M, then (decoder "hybrid", the default) the corridor search in the
+   corridor mask and the bridge over the safe cells; shortcut, repair when invalid, pull-taut
+   (``extract_ms``; ``decoder_used`` and ``safe`` say which stage produced the path);
+5. the exact re-check (``ppnet.planners.base.finish``; ``check_ms``);
+6. only with ``fallback="astar"`` (planner ``ppnet_astar``; beyond the paper): grid A* from
+   scratch when PPNet's path fails, flagged by ``extras["fallback_used"]``.
+
+``time_ms`` is all of it, after a warm-up at construction. ``plan_with_maps`` also returns the
+intermediate maps (:class:`PPNetMaps`); ``plan_batch`` runs the networks on batches and, with
+``workers`` > 1, spreads the problems over worker processes (one inference thread each).
 """
 
 from __future__ import annotations
 
+import sys
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 
-from ppnet.nn.extract import extract_path, pull_taut
-from ppnet.validity import make_checker
+from ppnet.geometry.paths import pull_taut
+from ppnet.geometry.validity import make_checker
+from ppnet.nn.decode import DECODERS, ExtractConfig, extract_path
+from ppnet.nn.runtime import make_net, resolve_backend
+from ppnet.nn.zoo import model_for_clearance, resolve_model
 from ppnet.planners.base import PlanResult, finish
 from ppnet.render import problem_image
 
-DECODERS = ("greedy", "astar", "hybrid")
-BACKENDS = ("auto", "torch", "onnx")
 
+@dataclass
+class PPNetMaps:
+    """One problem's intermediate maps, (N, N) at the model's resolution."""
 
-def onnx_available() -> bool:
-    import importlib.util
-
-    return all(importlib.util.find_spec(m) is not None for m in ("onnxruntime", "onnx", "onnxscript"))
-
-
-def weights_dir() -> Path:
-    return Path(__file__).resolve().parents[1] / "weights"
-
-
-def shipped_models() -> list[str]:
-    d = weights_dir()
-    return sorted(p.name for p in d.iterdir() if (p / "seg.pt").exists()) if d.is_dir() else []
-
-
-def resolve_model(model: str | Path) -> Path:
-    """A model folder from a path or a shipped name; raises ValueError listing shipped names."""
-    p = Path(model)
-    if p.is_dir():
-        return p
-    q = weights_dir() / str(model)
-    if q.is_dir():
-        return q
-    names = shipped_models()
-    raise ValueError(f"no model folder or shipped model named {str(model)!r}; shipped: "
-                     f"{', '.join(names) if names else '(none)'}")
-
-
-def onnx_file(path: Path) -> Path:
-    """``NAME.onnx`` beside ``NAME.pt``; else one exported once into the user cache
-    (``$PPNET_CACHE`` or ~/.cache/ppnet, keyed by the .pt's hash): shipped weights stay small."""
-    import hashlib
-    import os
-
-    beside = path.with_suffix(".onnx")
-    if beside.exists():
-        return beside
-    digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
-    cache = Path(os.environ.get("PPNET_CACHE", Path.home() / ".cache" / "ppnet")) / f"{path.stem}-{digest}.onnx"
-    if not cache.exists():
-        from ppnet.nn.export import export_onnx
-
-        cache.parent.mkdir(parents=True, exist_ok=True)
-        tmp = cache.with_suffix(f".tmp{os.getpid()}.onnx")
-        export_onnx(path, tmp, check=False)
-        os.replace(tmp, cache)
-    return cache
-
-
-class _TorchNet:
-    def __init__(self, path: Path, device: str):
-        import torch
-
-        from ppnet.nn.checkpoint import load_model
-
-        self.torch = torch
-        self.model, self.meta = load_model(path, map_location=device)
-        self.device = device
-        self.size = self.model.cfg.image_size
-
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        with self.torch.inference_mode():
-            out, _ = self.model(self.torch.from_numpy(x).to(self.device))
-            return out.float().cpu().numpy()
-
-
-class _OnnxNet:
-    def __init__(self, path: Path, threads: int | None):
-        import json
-
-        import onnxruntime as ort
-
-        onnx_path = onnx_file(path)
-        so = ort.SessionOptions()
-        # default 1 thread: on this 2-core machine 2 intra-op threads made these small nets slower
-        # (c = 1: 31.6 against 20.9 ms median per problem; README, benchmarks/bench_shipped.sh)
-        so.intra_op_num_threads = threads or 1
-        so.inter_op_num_threads = 1
-        self.sess = ort.InferenceSession(str(onnx_path), so, providers=["CPUExecutionProvider"])
-        self.input = self.sess.get_inputs()[0].name
-        info = json.loads(path.with_suffix(".json").read_text())
-        self.meta = info.get("meta", {})
-        self.size = info["config"]["image_size"]
-
-    def __call__(self, x: np.ndarray) -> np.ndarray:
-        return self.sess.run(None, {self.input: x})[0]
+    space: np.ndarray  # bool: the arg-max path space Y (WaypointGenNet's input)
+    corridor: np.ndarray  # bool: P(space) > corridor_threshold (the corridor search runs in it)
+    prob: np.ndarray | None  # float: the waypoint probability map M (None without a WaypointGenNet)
+    space_prob: np.ndarray  # float: P(space) (the bridge decoder's guide)
 
 
 class PPNetPlanner:
@@ -124,17 +53,19 @@ class PPNetPlanner:
     def __init__(self, model: str | Path | None = None, seg: str | Path | None = None,
                  gen: str | Path | None = None, device: str = "cpu", backend: str = "auto",
                  decoder: str = "hybrid", shortcut: bool = True, repair: bool = True, threads: int | None = None,
-                 goal_radius: float = 1.5, keep_maps: bool = False, corridor_threshold: float = 0.3,
+                 goal_radius: float = 1.5, corridor_threshold: float = 0.3,
                  fallback: str | None = None, bridge: bool = True):
-        if backend not in BACKENDS:
-            raise ValueError(f"unknown backend {backend!r}; valid: {', '.join(BACKENDS)}")
+        self.options = dict(model=model, seg=seg, gen=gen, device=device, backend=backend, decoder=decoder,
+                            shortcut=shortcut, repair=repair, threads=threads, goal_radius=goal_radius,
+                            corridor_threshold=corridor_threshold, fallback=fallback, bridge=bridge)
         auto = backend == "auto"  # onnxruntime when installed (faster here, see the README), else torch
-        if auto:
-            backend = "onnx" if onnx_available() and device == "cpu" else "torch"
+        backend = resolve_backend(backend, device)
         if decoder not in DECODERS:
             raise ValueError(f"unknown decoder {decoder!r}; valid: {', '.join(DECODERS)}")
         if fallback not in (None, "", "astar"):
             raise ValueError(f"unknown fallback {fallback!r}; valid: astar (or none)")
+        if not 0.0 < corridor_threshold < 1.0:
+            raise ValueError(f"corridor_threshold must be in (0, 1), got {corridor_threshold}")
         self.fallback = None
         if fallback:
             from ppnet.planners.astar import AStarPlanner
@@ -152,32 +83,27 @@ class PPNetPlanner:
             import torch
 
             torch.set_num_threads(threads)
-        make = (lambda p: _TorchNet(Path(p), device)) if backend == "torch" else (lambda p: _OnnxNet(Path(p), threads))
         try:
-            self.seg = make(seg)
-            self.gen = make(gen) if gen is not None else None
+            self.seg = make_net(seg, backend, device, threads)
+            self.gen = make_net(gen, backend, device, threads) if gen is not None else None
         except Exception as e:  # noqa: BLE001 - auto: any ONNX export / load problem -> torch
             if not (auto and backend == "onnx"):
                 raise
-            import sys
-
             print(f"ppnet: warning: onnxruntime backend unavailable ({type(e).__name__}: {e}); using torch",
                   file=sys.stderr)
             backend = "torch"
-            self.seg = _TorchNet(Path(seg), device)
-            self.gen = _TorchNet(Path(gen), device) if gen is not None else None
+            self.seg = make_net(seg, backend, device)
+            self.gen = make_net(gen, backend, device) if gen is not None else None
         self.size = self.seg.size
         if self.gen is not None and self.gen.size != self.size:
             raise ValueError(f"seg and gen resolutions differ: {self.size} vs {self.gen.size}")
-        self.backend, self.decoder, self.do_shortcut, self.do_repair = backend, decoder, shortcut, repair
-        self.goal_radius, self.keep_maps, self.bridge = goal_radius, keep_maps, bridge
-        if not 0.0 < corridor_threshold < 1.0:
-            raise ValueError(f"corridor_threshold must be in (0, 1), got {corridor_threshold}")
+        self.backend, self.bridge = backend, bridge
+        self.extract = ExtractConfig(decoder=decoder, repair=repair, shortcut=shortcut, goal_radius=goal_radius)
         self.corridor_logit = float(np.log(corridor_threshold / (1.0 - corridor_threshold)))
-        self.last: dict = {}
+        self._pool = None
         z = np.zeros((1, 3, self.size, self.size), np.float32)  # warm-up: allocations, kernels
         for _ in range(2):
-            s = self.seg(z)
+            self.seg(z)
             if self.gen is not None:
                 self.gen(np.zeros((1, 1, self.size, self.size), np.float32))
         self._warm_extraction()
@@ -201,11 +127,8 @@ class PPNetPlanner:
             pull_taut(np.array([[1.0, 25.0], [25.0, 24.0], [49.0, 25.0]]), chk)
             extract_path(p, space, prob, "hybrid", space_prob=prob)
 
-    def maps(self, problems):
-        """(space, corridor, prob, seg_ms, gen_ms, logit) for a batch: space (B, N, N) bool is the
-        arg-max mask Y (WaypointGenNet's input), corridor the looser P(space) > corridor_threshold
-        mask the corridor search runs in (fewer gaps), prob (B, N, N) the map M or None, logit the
-        logit of P(space) (the bridge decoder's guide)."""
+    def maps(self, problems) -> tuple[list[PPNetMaps], float, float]:
+        """The networks on a batch: (one PPNetMaps per problem, seg_ms, gen_ms) for the batch."""
         n = self.size
         img = np.stack([problem_image(p.occupancy(n), p.start, p.goal, p.world_size) for p in problems])
         x = np.ascontiguousarray(img.transpose(0, 3, 1, 2), dtype=np.float32) / 255.0  # (B, 3, N, N)
@@ -219,94 +142,142 @@ class PPNetPlanner:
             m = self.gen(space[:, None].astype(np.float32))  # (B, N, N) logits
             prob = 1.0 / (1.0 + np.exp(-m))
         t2 = time.perf_counter()
-        return space, corridor, prob, (t1 - t) * 1e3, (t2 - t1) * 1e3, diff
+        space_prob = 1.0 / (1.0 + np.exp(-np.clip(diff, -30.0, 30.0)))
+        out = [PPNetMaps(space[k], corridor[k], None if prob is None else prob[k], space_prob[k])
+               for k in range(len(problems))]
+        return out, (t1 - t) * 1e3, (t2 - t1) * 1e3
 
-    def _extract(self, problem, space, corridor, prob, t0, seg_ms, gen_ms, logit=None) -> PlanResult:
+    def _extract(self, problem, maps: PPNetMaps, t0, seg_ms, gen_ms) -> PlanResult:
         t = time.perf_counter()
-        space_prob = None
-        if self.bridge and logit is not None and self.decoder == "hybrid":
-            space_prob = 1.0 / (1.0 + np.exp(-np.clip(logit, -30.0, 30.0)))
+        bridge = self.bridge and self.extract.decoder == "hybrid"
         chk = make_checker(problem)  # one exact checker for the extraction and the re-check
-        path, figs = extract_path(problem, corridor, prob, self.decoder, self.do_repair, self.do_shortcut,
-                                  self.goal_radius, checker=chk, space_prob=space_prob)
-        extras = {"seg_ms": seg_ms, "gen_ms": gen_ms, "decoder": self.decoder, "backend": self.backend,
+        path, figs = extract_path(problem, maps.corridor, maps.prob, self.extract, checker=chk,
+                                  space_prob=maps.space_prob if bridge else None)
+        extras = {"seg_ms": seg_ms, "gen_ms": gen_ms, "decoder": self.extract.decoder, "backend": self.backend,
                   "model_size": self.size, **figs}
         t_check = time.perf_counter()
         extras["extract_ms"] = (t_check - t) * 1e3
         res = finish(problem, path, t0, extras, reason_if_none="no path extracted", checker=chk)
         res.extras["check_ms"] = (time.perf_counter() - t_check) * 1e3
+        res.extras["solved_by"] = figs.get("decoder_used") if res.success else None
         if self.fallback is not None:
             res.extras["fallback_used"] = False
             if not res.success:  # grid A* from scratch; its own exact re-check decides
                 fb = self.fallback.plan(problem)
                 res = PlanResult(problem.id, fb.success, fb.path, fb.cost, 0.0, fb.reason,
                                  {**res.extras, "fallback_used": True, "ppnet_reason": res.reason,
-                                  "fallback_ms": fb.time_ms})
+                                  "fallback_ms": fb.time_ms, "solved_by": "astar" if fb.success else None})
         res.time_ms = (time.perf_counter() - t0) * 1e3
-        if self.keep_maps:
-            self.last = {"space": space, "corridor": corridor, "prob": prob}
         return res
 
     def plan(self, problem) -> PlanResult:
-        t0 = time.perf_counter()
-        space, corridor, prob, seg_ms, gen_ms, logit = self.maps([problem])
-        return self._extract(problem, space[0], corridor[0], None if prob is None else prob[0], t0, seg_ms, gen_ms,
-                             logit[0])
+        return self.plan_with_maps(problem)[0]
 
-    def plan_batch(self, problems, batch: int = 16) -> list[PlanResult]:
+    def plan_with_maps(self, problem) -> tuple[PlanResult, PPNetMaps]:
+        """The result and the intermediate maps it was extracted from."""
+        t0 = time.perf_counter()
+        maps, seg_ms, gen_ms = self.maps([problem])
+        return self._extract(problem, maps[0], t0, seg_ms, gen_ms), maps[0]
+
+    def plan_batch(self, problems, batch: int = 16, workers: int = 1) -> list[PlanResult]:
         """Networks run ``batch`` problems at a time; each result's time_ms is its share of the
-        batch's network time plus its own extraction and check."""
+        batch's network time plus its own extraction and check. ``workers`` > 1: the problems
+        are split into that many contiguous parts planned by worker processes (started once per
+        planner, one inference thread each); results come back in order."""
+        if workers > 1 and len(problems) > 1:
+            return self._pool_plan(problems, batch, workers)
         out = []
         for a in range(0, len(problems), batch):
             chunk = problems[a:a + batch]
             t0 = time.perf_counter()
-            space, corridor, prob, seg_ms, gen_ms, logit = self.maps(chunk)
+            maps, seg_ms, gen_ms = self.maps(chunk)
             share = (time.perf_counter() - t0) * 1e3 / len(chunk)
-            for k, p in enumerate(chunk):
-                t = time.perf_counter()
-                r = self._extract(p, space[k], corridor[k], None if prob is None else prob[k], t,
-                                  seg_ms / len(chunk), gen_ms / len(chunk), logit[k])
+            for p, m in zip(chunk, maps):
+                r = self._extract(p, m, time.perf_counter(), seg_ms / len(chunk), gen_ms / len(chunk))
                 r.time_ms += share
                 r.extras["batch"] = len(chunk)
                 out.append(r)
         return out
 
+    def _pool_plan(self, problems, batch: int, workers: int) -> list[PlanResult]:
+        import multiprocessing as mp
+        from concurrent.futures import ProcessPoolExecutor
 
-def save_figure(path, problem, result: PlanResult, space, prob, title: str = "") -> None:
-    """Problem, predicted path space, probability map and path, side by side."""
-    import matplotlib
+        if self._pool is None or self._pool[1] != workers:
+            self.close()
+            opts = {**self.options, "threads": 1}
+            self._pool = (ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=_init_worker,
+                                              initargs=(opts,)), workers)
+            list(self._pool[0].map(_worker_ready, range(workers)))  # every worker loaded and warm
+        k = -(-len(problems) // workers)
+        parts = [problems[i:i + k] for i in range(0, len(problems), k)]
+        out = []
+        for res in self._pool[0].map(_worker_plan, parts, [batch] * len(parts)):
+            out.extend(res)
+        return out
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
+    def close(self) -> None:
+        """Stop the worker processes of ``plan_batch(..., workers > 1)``, if any."""
+        if self._pool is not None:
+            self._pool[0].shutdown()
+            self._pool = None
 
-    n = space.shape[0]
-    S = problem.world_size
-    ext = (0, S, S, 0)
-    img = problem_image(problem.occupancy(n), problem.start, problem.goal, S)
-    fig, ax = plt.subplots(1, 4 if prob is not None else 3, figsize=(16 if prob is not None else 12, 4.2))
-    ax[0].imshow(img, extent=ext)
-    ax[0].set_title("problem")
-    ax[1].imshow(img, extent=ext)
-    ax[1].imshow(np.ma.masked_where(~space, space), extent=ext, cmap="winter", alpha=0.6)
-    ax[1].set_title("predicted path space")
-    k = 2
-    if prob is not None:
-        ax[2].imshow(prob, extent=ext, cmap="magma", vmin=0, vmax=1)
-        ax[2].set_title("waypoint probability map")
-        k = 3
-    ax[k].imshow(img, extent=ext)
-    if result.path:
-        P = np.asarray(result.path)
-        ax[k].plot(P[:, 0], P[:, 1], "-", color="tab:blue" if result.success else "tab:orange", lw=2)
-    status = f"cost {result.cost:.2f}" if result.success else f"FAILED: {result.reason}"
-    ax[k].set_title(f"{status}, {result.time_ms:.1f} ms")
-    for a in ax:
-        a.set_xlim(0, S)
-        a.set_ylim(S, 0)
-        a.set_xticks([])
-        a.set_yticks([])
-    if title:
-        fig.suptitle(title)
-    fig.tight_layout()
-    fig.savefig(path, dpi=80)
-    plt.close(fig)
+    def __del__(self):
+        try:
+            self.close()
+        except Exception:  # noqa: BLE001 - interpreter shutdown
+            pass
+
+
+_WORKER: dict = {}
+
+
+def _init_worker(options: dict) -> None:  # pragma: no cover - runs in the worker process
+    _WORKER["planner"] = PPNetPlanner(**options)
+
+
+def _worker_ready(_) -> bool:  # pragma: no cover - runs in the worker process
+    return "planner" in _WORKER
+
+
+def _worker_plan(problems, batch) -> list[PlanResult]:  # pragma: no cover - runs in the worker process
+    return _WORKER["planner"].plan_batch(problems, batch)
+
+
+class AutoPPNetPlanner:
+    """PPNet with the shipped model chosen per problem by its clearance."""
+
+    name = "ppnet"
+
+    def __init__(self, **options):
+        self.options = options  # passed to every PPNetPlanner (backend, decoder, ...)
+        self._planners: dict[str, PPNetPlanner] = {}
+        self._warned: set = set()
+
+    def planner_for(self, clearance: float) -> PPNetPlanner:
+        name, c = model_for_clearance(clearance)
+        if abs(c - clearance) > 1e-9 and clearance not in self._warned:
+            print(f"ppnet: warning: no shipped model for clearance {clearance:g}; using {name} "
+                  f"(trained for clearance {c:g})", file=sys.stderr)
+            self._warned.add(clearance)
+        if name not in self._planners:
+            self._planners[name] = PPNetPlanner(model=name, **self.options)
+        return self._planners[name]
+
+    def plan(self, problem):
+        return self.planner_for(problem.clearance).plan(problem)
+
+    def plan_batch(self, problems, batch: int = 16, workers: int = 1):
+        out = [None] * len(problems)
+        groups: dict[str, list[int]] = {}
+        for i, p in enumerate(problems):
+            groups.setdefault(model_for_clearance(p.clearance)[0], []).append(i)
+        for name, idx in groups.items():
+            pl = self.planner_for(problems[idx[0]].clearance)
+            for i, r in zip(idx, pl.plan_batch([problems[i] for i in idx], batch, workers)):
+                out[i] = r
+        return out
+
+    def close(self) -> None:
+        for pl in self._planners.values():
+            pl.close()

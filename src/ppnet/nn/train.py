@@ -131,8 +131,8 @@ def validate(task: str, model, seg_model, samples, device, batch: int = 16) -> d
     """Held-out figures. seg: IoU (pooled and mean) + corridor-A* success on the predicted space;
     gen: greedy-walk success on ground-truth spaces (and on predicted ones when a seg model is given)."""
     from ppnet.nn.data import to_item
-    from ppnet.nn.extract import extract_path
-    from ppnet.validity import check_path
+    from ppnet.nn.decode import extract_path
+    from ppnet.geometry.validity import check_path
 
     was_training = model.training
     model.eval()

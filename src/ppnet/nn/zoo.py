@@ -1,16 +1,38 @@
 """Shipped models: ``ppnet/weights/<name>/`` with ``seg.pt``, ``gen.pt`` and ``model_card.json``.
 
-The card's ``"clearance"`` says which problems a model was trained for. ``AutoPPNetPlanner``
-plans each problem with the shipped model of the nearest clearance (warning once when it is
-not an exact match), loading each model once.
+The card's ``"clearance"`` says which problems a model was trained for;
+:func:`model_for_clearance` picks the nearest (``ppnet.nn.planner.AutoPPNetPlanner`` plans
+with it). A model is a folder holding ``seg.pt`` and ``gen.pt`` (``ppnet.nn.checkpoint``
+files), or the name of such a folder shipped in ``ppnet/weights/``.
 """
 
 from __future__ import annotations
 
 import json
-import sys
+import shutil
+from pathlib import Path
 
-from ppnet.nn.planner import PPNetPlanner, shipped_models, weights_dir
+
+def weights_dir() -> Path:
+    return Path(__file__).resolve().parents[1] / "weights"
+
+
+def shipped_models() -> list[str]:
+    d = weights_dir()
+    return sorted(p.name for p in d.iterdir() if (p / "seg.pt").exists()) if d.is_dir() else []
+
+
+def resolve_model(model: str | Path) -> Path:
+    """A model folder from a path or a shipped name; raises ValueError listing shipped names."""
+    p = Path(model)
+    if p.is_dir():
+        return p
+    q = weights_dir() / str(model)
+    if q.is_dir():
+        return q
+    names = shipped_models()
+    raise ValueError(f"no model folder or shipped model named {str(model)!r}; shipped: "
+                     f"{', '.join(names) if names else '(none)'}")
 
 
 def shipped_cards() -> dict[str, dict]:
@@ -33,47 +55,10 @@ def model_for_clearance(clearance: float) -> tuple[str, float]:
     return name, float(cards[name]["clearance"])
 
 
-class AutoPPNetPlanner:
-    """PPNet with the shipped model chosen per problem by its clearance."""
-
-    name = "ppnet"
-
-    def __init__(self, **options):
-        self.options = options  # passed to every PPNetPlanner (backend, decoder, ...)
-        self._planners: dict[str, PPNetPlanner] = {}
-        self._warned: set = set()
-
-    def planner_for(self, clearance: float) -> PPNetPlanner:
-        name, c = model_for_clearance(clearance)
-        if abs(c - clearance) > 1e-9 and clearance not in self._warned:
-            print(f"ppnet: warning: no shipped model for clearance {clearance:g}; using {name} "
-                  f"(trained for clearance {c:g})", file=sys.stderr)
-            self._warned.add(clearance)
-        if name not in self._planners:
-            self._planners[name] = PPNetPlanner(model=name, **self.options)
-        return self._planners[name]
-
-    def plan(self, problem):
-        return self.planner_for(problem.clearance).plan(problem)
-
-    def plan_batch(self, problems, batch: int = 16):
-        out = [None] * len(problems)
-        groups: dict[str, list[int]] = {}
-        for i, p in enumerate(problems):
-            groups.setdefault(model_for_clearance(p.clearance)[0], []).append(i)
-        for name, idx in groups.items():
-            pl = self.planner_for(problems[idx[0]].clearance)
-            for i, r in zip(idx, pl.plan_batch([problems[i] for i in idx], batch)):
-                out[i] = r
-        return out
-
-
 def write_model_card(folder, clearance: float, **fields) -> dict:
     """``model_card.json`` of a packed model folder: the pack's ``card.json`` (presets,
     parameter counts, iterations, validation) plus ``clearance`` and whatever is given
     (training data, wall time, hardware, held-out figures)."""
-    from pathlib import Path
-
     from ppnet.io import atomic_write_text
 
     folder = Path(folder)
@@ -82,4 +67,30 @@ def write_model_card(folder, clearance: float, **fields) -> dict:
     card.update(fields)
     card["clearance"] = float(clearance)
     atomic_write_text(folder / "model_card.json", json.dumps(card, indent=2, sort_keys=True) + "\n")
+    return card
+
+
+def pack_model(seg, gen, out, half: bool = False) -> dict:
+    """Write a model folder ``out`` (``seg.pt``, ``gen.pt``, ``card.json``) from two model
+    files; ``half`` stores float16 weights. Returns the card."""
+    from ppnet.io import atomic_write_text
+    from ppnet.nn.checkpoint import load_model, model_kind, save_model
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    card = {}
+    for kind, src in (("seg", Path(seg)), ("gen", Path(gen))):
+        model, meta = load_model(src)
+        got = model_kind(model)
+        if got != kind:
+            raise ValueError(f"{src} is a {got} model, expected {kind}")
+        if half:
+            save_model(out / f"{kind}.pt", model, meta, half=True)
+        else:
+            shutil.copyfile(src, out / f"{kind}.pt")
+            shutil.copyfile(src.with_suffix(".json"), out / f"{kind}.json")
+        card[kind] = {"source": str(src), "params": sum(p.numel() for p in model.parameters()),
+                      "iter": meta.get("iter"), "val": meta.get("val"),
+                      "preset": meta.get("train_config", {}).get("preset")}
+    atomic_write_text(out / "card.json", json.dumps(card, indent=2) + "\n")
     return card

@@ -9,7 +9,7 @@ Python environment runs it:
   only there; its interpreter aborts at exit, so it always runs in worker processes).
   Its interpreter is ``$PPNET_OMPL17_PYTHON``, else ``.venv-ompl17/bin/python`` in the
   current folder or in the source checkout. Create it with ``make venv-ompl17``, i.e.
-  ``python3.11 -m venv .venv-ompl17 && .venv-ompl17/bin/pip install ompl==1.7.0 numpy scipy pillow``.
+  ``python3.11 -m venv .venv-ompl17 && .venv-ompl17/bin/pip install ompl==1.7.0 numpy scipy pillow numba``.
 """
 
 from __future__ import annotations
@@ -64,7 +64,7 @@ def _ppnet(**kw):
     """PPNet with ``model=FOLDER_OR_NAME`` (or seg=/gen= files); without one, the shipped
     model of the nearest clearance, chosen per problem (``ppnet.nn.zoo``)."""
     if kw.get("model") is None and kw.get("seg") is None:
-        from ppnet.nn.zoo import AutoPPNetPlanner
+        from ppnet.nn.planner import AutoPPNetPlanner
 
         kw.pop("model", None)
         return AutoPPNetPlanner(**kw)

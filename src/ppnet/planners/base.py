@@ -2,7 +2,7 @@
 
 Every planner, classical or learned, returns a :class:`PlanResult`. A success is only
 reported after :func:`finish` has re-checked the path with the exact validity checker of
-the problem (``ppnet.validity``); an invalid path becomes a failure with its reason.
+the problem (``ppnet.geometry.validity``); an invalid path becomes a failure with its reason.
 """
 
 from __future__ import annotations
@@ -14,7 +14,7 @@ from typing import Any, Protocol
 import numpy as np
 
 from ppnet.problem import Problem
-from ppnet.validity import check_path
+from ppnet.geometry.validity import check_path
 
 
 @dataclass

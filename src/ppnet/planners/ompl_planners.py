@@ -44,6 +44,7 @@ from ompl import base as ob
 from ompl import geometric as og
 from ompl import util as ou
 
+from ppnet.geometry.distance import segment_clear_of_circles
 from ppnet.planners.base import PlanResult, finish
 from ppnet.problem import Problem
 
@@ -112,8 +113,10 @@ class OmplConfig:
 
 
 def _circle_callbacks(circles: np.ndarray, clearance: float):
-    """Pure-Python closures: exact point and segment tests against inflated circles."""
-    C = np.asarray(circles, dtype=np.float64).reshape(-1, 3)
+    """Closures: exact point and segment tests against inflated circles (the segment test is
+    the compiled one of :mod:`ppnet.geometry.distance`)."""
+    C = np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3)
+    clearance = float(clearance)
     cx = C[:, 0].tolist()
     cy = C[:, 1].tolist()
     R = (C[:, 2] + clearance).tolist()
@@ -129,32 +132,13 @@ def _circle_callbacks(circles: np.ndarray, clearance: float):
         return True
 
     def segment_ok(ax: float, ay: float, bx: float, by: float) -> bool:
-        ux = bx - ax
-        uy = by - ay
-        L2 = ux * ux + uy * uy
-        lox, hix = (ax, bx) if ax < bx else (bx, ax)
-        loy, hiy = (ay, by) if ay < by else (by, ay)
-        for px, py, r, r2 in data:
-            if px + r < lox or px - r > hix or py + r < loy or py - r > hiy:
-                continue  # bounding boxes apart
-            wx = px - ax
-            wy = py - ay
-            t = (wx * ux + wy * uy) / L2 if L2 > 0 else 0.0
-            if t < 0.0:
-                t = 0.0
-            elif t > 1.0:
-                t = 1.0
-            dx = wx - t * ux
-            dy = wy - t * uy
-            if dx * dx + dy * dy < r2:
-                return False
-        return True
+        return segment_clear_of_circles(ax, ay, bx, by, C, clearance)
 
     return point_ok, segment_ok
 
 
 def _grid_callbacks(problem: Problem, clearance: float):
-    from ppnet.validity import make_checker
+    from ppnet.geometry.validity import make_checker
 
     chk = make_checker(problem, clearance)
 

@@ -127,7 +127,7 @@ def _tangent_graph(centres: np.ndarray, radii: np.ndarray, start, goal, S: float
     inside = np.all((A >= -TOL) & (A <= S + TOL) & (B >= -TOL) & (B <= S + TOL), axis=1)
     A, B, IA, IB, NA, NB = A[inside], B[inside], IA[inside], IB[inside], NA[inside], NB[inside]
     if n:
-        from ppnet.validity import point_segment_distance
+        from ppnet.geometry.distance import point_segment_distance
 
         dist = point_segment_distance(centres, A, B) - radii[None, :]  # (M, n)
         free = np.all(dist >= -TOL, axis=1)
@@ -290,15 +290,17 @@ def circle_optimum(circles, start, goal, clearance: float, world_size: float,
 
 def map_optimum(problem: Problem, upsample: int = MAP_UPSAMPLE) -> Optimum:
     """Approximate optimum on an occupancy grid (16-connected fine grid + shortcut)."""
-    from ppnet.planners.astar import clearance_field, grid_search, move_margin, shortcut_field
-    from ppnet.validity import make_checker
+    from ppnet.geometry.fields import move_margin
+    from ppnet.geometry.paths import shortcut_field
+    from ppnet.geometry.search import seeded_search
+    from ppnet.geometry.validity import make_checker
 
     n = problem.grid.shape[0] * upsample
     h = problem.world_size / n
     c = problem.clearance
     checker = make_checker(problem)
-    D = clearance_field(problem.grid, problem.world_size, n)
-    cells = grid_search(D >= c + move_margin(h, 16, c), problem.start, problem.goal, problem.world_size, 16, checker)
+    D = checker.centre_clearance(n)
+    cells = seeded_search(D >= c + move_margin(h, 16, c), problem.start, problem.goal, problem.world_size, 16, checker)
     if cells is None:
         return Optimum(float("inf"), None, False, {"grid": n})
     path = shortcut_field(cells, D, problem.world_size, c)

@@ -3,9 +3,10 @@
 import numpy as np
 import pytest
 
-from ppnet.nn.extract import corridor_astar, greedy_walk, rc_path_to_xy, shortcut
+from ppnet.geometry.paths import shortcut
+from ppnet.nn.decode import corridor_astar, greedy_walk, rc_path_to_xy
 from ppnet.problem import Problem
-from ppnet.validity import make_checker
+from ppnet.geometry.validity import make_checker
 
 
 def ridge(n, cells, sigma=1.0):
@@ -107,7 +108,7 @@ def test_rc_to_world_uses_exact_endpoints():
 
 
 def test_repair_pushes_path_off_obstacle_and_keeps_endpoints():
-    from ppnet.nn.extract import repair
+    from ppnet.geometry.paths import repair
 
     p = Problem(id=2, world_size=10.0, start=(1.0, 5.0), goal=(9.0, 5.0), clearance=1.0,
                 circles=np.array([[5.0, 6.9, 1.0]]))  # the straight line is 0.9 from the circle
@@ -122,8 +123,8 @@ def test_repair_pushes_path_off_obstacle_and_keeps_endpoints():
 def test_extract_path_both_decoders_on_ground_truth():
     from ppnet.edage import EdageConfig, generate_sample
     from ppnet.nn.data import graded_target
-    from ppnet.nn.extract import extract_path
-    from ppnet.validity import check_path
+    from ppnet.nn.decode import extract_path
+    from ppnet.geometry.validity import check_path
 
     s = generate_sample(5, 0, EdageConfig(image_size=128))
     prob = graded_target(s.waypoints, 1.28)
@@ -138,8 +139,10 @@ def test_safe_cells_make_raw_paths_valid_and_pull_taut_shortens():
     circle and map problems; pull_taut keeps validity and never lengthens."""
     from ppnet.edage import EdageConfig, generate_sample
     from ppnet.nn.data import graded_target
-    from ppnet.nn.extract import extract_path, pull_taut, safe_cells
-    from ppnet.validity import check_path
+    from ppnet.geometry.fields import safe_cells
+    from ppnet.geometry.paths import pull_taut
+    from ppnet.nn.decode import extract_path
+    from ppnet.geometry.validity import check_path
 
     repaired = 0
     for fam in ("circles", "maps"):

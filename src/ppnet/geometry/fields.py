@@ -1,0 +1,149 @@
+"""Obstacle-distance fields on pixel grids, move margins, safe cells and line of sight.
+
+Every planner and decoder that works on a grid of cell centres uses these: grid A*
+(:mod:`ppnet.planners.astar`), PPNet's decoders (:mod:`ppnet.nn.decode`), the map-kind data
+generator. A field is an (n, n) array over the world square, cell (r, c) judged at its centre
+((c + 0.5) px, (r + 0.5) px), px = S / n.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numba
+import numpy as np
+
+from ppnet.geometry.validity import GridChecker
+
+SQRT2 = math.sqrt(2.0)
+
+
+def move_margin(px: float, connectivity: int, clearance: float) -> float:
+    """Extra clearance of free centres that keeps every move between them at ``clearance``.
+
+    If both ends of a segment of length L are at distance >= c + m from every obstacle
+    point q, the segment passes q at >= sqrt((c + m)^2 - L^2 / 4); that is >= c for
+    m = sqrt(c^2 + L^2 / 4) - c (any obstacle shape: the argument is per obstacle point).
+    """
+    L = px * (SQRT2 if connectivity == 8 else math.sqrt(5.0))
+    return math.sqrt(clearance * clearance + L * L / 4) - clearance
+
+
+# ----------------------------------------------------------------------------- free masks
+
+
+@numba.njit(cache=True)
+def _circle_free_mask(circles, clearance, n, px):  # pragma: no cover - compiled
+    free = np.ones((n, n), dtype=np.bool_)
+    for k in range(circles.shape[0]):
+        cx, cy, r = circles[k, 0], circles[k, 1], circles[k, 2]
+        R = r + clearance
+        R2 = R * R
+        c0 = max(int(math.floor((cx - R) / px - 0.5)), 0)
+        c1 = min(int(math.ceil((cx + R) / px - 0.5)), n - 1)
+        r0 = max(int(math.floor((cy - R) / px - 0.5)), 0)
+        r1 = min(int(math.ceil((cy + R) / px - 0.5)), n - 1)
+        for row in range(r0, r1 + 1):
+            y = (row + 0.5) * px - cy
+            for col in range(c0, c1 + 1):
+                x = (col + 0.5) * px - cx
+                if x * x + y * y < R2:
+                    free[row, col] = False
+    return free
+
+
+def circle_free_mask(circles, world_size: float, n: int, threshold: float) -> np.ndarray:
+    """(n, n) bool: cell centre at distance >= ``threshold`` from every circle."""
+    C = np.ascontiguousarray(np.asarray(circles, dtype=np.float64).reshape(-1, 3))
+    return _circle_free_mask(C, float(threshold), int(n), float(world_size) / n)
+
+
+def clearance_field(grid: np.ndarray, world_size: float, n: int) -> np.ndarray:
+    """(n, n) float for a map: distance of each cell centre to the blocked squares (the
+    Euclidean feature transform of :class:`ppnet.geometry.validity.GridChecker`)."""
+    return GridChecker(grid, world_size, 0.0).centre_clearance(n)
+
+
+def exact_free_mask_grid(grid: np.ndarray, world_size: float, n: int, threshold: float) -> np.ndarray:
+    """(n, n) bool for a map: cell centre at distance >= ``threshold`` from the blocked squares."""
+    return clearance_field(grid, world_size, n) >= threshold
+
+
+def free_mask(problem, n: int, margin: float) -> np.ndarray:
+    """(n, n) bool: cell centres at least clearance + ``margin`` from the obstacles of a problem
+    (circles: closed form; maps: the feature-transform distance)."""
+    if problem.circles is not None:
+        return circle_free_mask(problem.circles, problem.world_size, n, problem.clearance + margin)
+    return exact_free_mask_grid(problem.grid, problem.world_size, n, problem.clearance + margin)
+
+
+def safe_cells(problem, n: int, checker) -> np.ndarray:
+    """(n, n) bool: pixel centres whose distance to the obstacles is at least the clearance
+    plus the margin that keeps every 8-neighbour move between two of them valid
+    (:func:`move_margin`). A decoder that only steps on these cells yields a
+    polyline whose every inner segment is valid, so shortcutting keeps it valid."""
+    px = problem.world_size / n
+    need = problem.clearance + move_margin(px, 8, problem.clearance)
+    if problem.circles is not None:
+        return circle_free_mask(problem.circles, problem.world_size, n, need)
+    return checker.centre_clearance(n) >= need
+
+
+# ----------------------------------------------------------------------------- line of sight
+
+
+@numba.njit(cache=True)
+def los_field(D, px, ax, ay, bx, by, need):  # pragma: no cover - compiled
+    """Conservative line of sight on a clearance field: every sample (a quarter cell apart)
+    must keep ``need`` after the Lipschitz correction for its distance to its cell centre."""
+    n = D.shape[0]
+    L = math.hypot(bx - ax, by - ay)
+    k = max(int(math.ceil(L / (0.25 * px))), 1)
+    for s in range(k + 1):
+        t = s / k
+        x = ax + t * (bx - ax)
+        y = ay + t * (by - ay)
+        c = min(max(int(x / px), 0), n - 1)
+        r = min(max(int(y / px), 0), n - 1)
+        if D[r, c] - math.hypot(x - (c + 0.5) * px, y - (r + 0.5) * px) < need:
+            return False
+    return True
+
+
+@numba.njit(cache=True)
+def _los_field_many(D, px, A, B, need):  # pragma: no cover - compiled
+    out = np.empty(A.shape[0], dtype=np.bool_)
+    for i in range(A.shape[0]):
+        out[i] = los_field(D, px, A[i, 0], A[i, 1], B[i, 0], B[i, 1], need)
+    return out
+
+
+def field_need(world_size: float, n: int, clearance: float) -> float:
+    """The clearance a quarter-cell-sampled line of sight must keep at its samples."""
+    step = 0.25 * world_size / n
+    return clearance + (math.sqrt(clearance * clearance + step * step / 4) - clearance)
+
+
+def los_field_many(D: np.ndarray, world_size: float, clearance: float, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """(m,) bool: conservative line of sight of segments A -> B on the clearance field D."""
+    need = field_need(world_size, D.shape[0], clearance)
+    return _los_field_many(D, world_size / D.shape[0], np.ascontiguousarray(A, dtype=np.float64).reshape(-1, 2),
+                           np.ascontiguousarray(B, dtype=np.float64).reshape(-1, 2), need)
+
+
+def centre_clearance(checker) -> np.ndarray | None:
+    """A map checker's obstacle distance at its own pixel centres, or None for circle worlds
+    and empty maps."""
+    if not isinstance(checker, GridChecker) or checker.empty:
+        return None
+    return checker.centre_clearance(checker.n)
+
+
+def visible(checker, A: np.ndarray, B: np.ndarray) -> np.ndarray:
+    """(m,) bool: segments A -> B keep the clearance. Circle worlds: exact. Maps: the
+    conservative compiled line of sight on :func:`centre_clearance` (early exit: long winding
+    maze paths need thousands of these)."""
+    D = centre_clearance(checker)
+    if D is None:
+        return checker.segments_valid(A, B)
+    return los_field_many(D, checker.world_size, checker.clearance, A, B)

@@ -1,0 +1,82 @@
+"""Grid A* between two points of a world: free cell centres at a resolution, one seeded search,
+an unpadded retry, line-of-sight shortcut. The planner ``astar`` (:mod:`ppnet.planners.astar`)
+and the map-kind data labels both run :func:`grid_astar`.
+
+The world is cut into ``resolution`` x ``resolution`` cells (224, the model's input size,
+by default). A cell is free when its centre's exact distance to the obstacles is at least
+``clearance + margin`` with ``margin = sqrt(c^2 + L^2/4) - c`` for the longest move L
+(``px sqrt 2`` for the 8-connected grid, ``px sqrt 5`` for 16): then every move between free
+centres keeps the clearance (proof in :func:`ppnet.geometry.fields.move_margin`; 0.012 world units for c = 1 at
+224 cells on a 50 world). Distances come from the obstacle model itself: closed form for circles, the
+Euclidean feature transform of :class:`ppnet.geometry.validity.GridChecker` for maps (a distance
+transform). Start and goal join the grid through the nearby free centres they see.
+
+The search is :func:`ppnet.geometry.search.seeded_search` (the one compiled grid search) with
+an octile (8) or Euclidean (16) heuristic (numba, ``cache=True``: the first call in a fresh
+environment compiles for a few seconds, later processes load the cache). The cell path is then
+shortcut greedily (from each vertex, jump to the farthest vertex in line of sight: the exact
+checker on circle worlds; on maps a compiled conservative test on the clearance field, see
+:func:`ppnet.geometry.paths.shortcut_field`) and left to the caller to re-check (the planner does so through
+:func:`ppnet.planners.base.finish`).
+"""
+
+from __future__ import annotations
+
+import time
+from dataclasses import dataclass
+
+from ppnet.geometry.fields import free_mask, move_margin
+from ppnet.geometry.paths import shortcut_exact, shortcut_field
+from ppnet.geometry.search import seeded_search
+from ppnet.geometry.validity import make_checker
+
+
+@dataclass
+class AStarConfig:
+    resolution: int = 224  # cells per side (the model's input size)
+    connectivity: int = 8  # 8 (king moves) or 16 (adds knight moves)
+    shortcut: bool = True  # greedy line-of-sight shortcut of the cell path
+    seed_radius: float = 2.5  # cells: how far start/goal look for grid centres to join
+    retry_unpadded: bool = True  # no path? search again with margin 0 and twice the seed radius
+    #                              (moves then unproven; the exact re-check decides)
+
+    def __post_init__(self):
+        if self.connectivity not in (8, 16):
+            raise ValueError(f"connectivity must be 8 or 16, got {self.connectivity!r}")
+        if not isinstance(self.resolution, int) or self.resolution < 4:
+            raise ValueError(f"resolution must be an int >= 4, got {self.resolution!r}")
+
+
+def grid_astar(problem, cfg: AStarConfig | None = None, checker=None) -> tuple:
+    """(path or None, stats) for a problem (start, goal, clearance, circles or grid, world_size).
+    ``checker``: the problem's exact checker if built already (maps: its feature transform is
+    reused for the cell field). stats: grid, unpadded, expanded, mask_ms, search_ms, shortcut_ms."""
+    cfg = cfg or AStarConfig()
+    t0 = time.perf_counter()
+    n = cfg.resolution
+    px = problem.world_size / n
+    checker = checker if checker is not None else make_checker(problem)
+    margin = move_margin(px, cfg.connectivity, problem.clearance)
+    D = None
+    if problem.circles is not None:
+        free = free_mask(problem, n, margin)
+    else:
+        D = checker.centre_clearance(n)  # the re-check's own feature transform, at the grid's n
+        free = D >= problem.clearance + margin
+    t1 = time.perf_counter()
+    stats: dict = {}
+    path = seeded_search(free, problem.start, problem.goal, problem.world_size, cfg.connectivity,
+                         checker, cfg.seed_radius, stats)
+    if path is None and cfg.retry_unpadded:
+        free = free_mask(problem, n, 0.0) if D is None else D >= problem.clearance
+        path = seeded_search(free, problem.start, problem.goal, problem.world_size, cfg.connectivity,
+                             checker, 2 * cfg.seed_radius, stats)
+        stats["unpadded"] = True
+    t2 = time.perf_counter()
+    out = {"grid": n, "unpadded": stats.get("unpadded", False), "expanded": stats.get("expanded", 0),
+           "mask_ms": (t1 - t0) * 1e3, "search_ms": (t2 - t1) * 1e3}
+    if path is not None and cfg.shortcut:
+        path = (shortcut_exact(path, checker) if D is None
+                else shortcut_field(path, D, problem.world_size, problem.clearance))
+        out["shortcut_ms"] = (time.perf_counter() - t2) * 1e3
+    return path, out

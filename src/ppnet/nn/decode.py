@@ -1,0 +1,261 @@
+"""From PPNet's maps to a world path: the decoders (the paper's greedy walk on M, the corridor
+search in the path space, the bridge over the safe cells) as configurations of one
+:class:`ExtractConfig`, then simplification (:mod:`ppnet.geometry.paths`).
+
+All maps are (N, N) arrays indexed by ``rc`` (row, col) over the problem's world square;
+``ppnet.render.xy_to_rc`` / ``rc_to_xy`` convert. Functions return ``None`` when no path comes
+out, never a partial path. The searches are :mod:`ppnet.geometry.search`'s one compiled grid
+search; safe cells and line of sight come from :mod:`ppnet.geometry.fields`.
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass, fields
+
+import numba
+import numpy as np
+
+from ppnet.geometry.fields import safe_cells
+from ppnet.geometry.paths import pull_taut, repair, shortcut
+from ppnet.geometry.search import corridor_search
+from ppnet.geometry.validity import make_checker, path_length
+from ppnet.render import rc_to_xy, xy_to_rc
+
+# 8-neighbourhood offsets (dr, dc) and their lengths
+NBRS = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)], dtype=np.int64)
+
+
+@numba.njit(cache=True)
+def _walk(vals, w, cur, gr, gc, r2, max_steps, exclude_trail, offs):  # pragma: no cover - compiled
+    """The greedy walk on the padded flat map ``vals`` (visited / border = -inf, edited in
+    place): flat indices of the path, or an empty array when it fails."""
+    path = np.empty(max_steps + 1, dtype=np.int64)
+    path[0] = cur
+    k_path = 1
+    vals[cur] = -np.inf
+    for _ in range(max_steps):
+        r, c = cur // w, cur % w
+        if (r - 1 - gr) ** 2 + (c - 1 - gc) ** 2 <= r2:
+            return path[:k_path]
+        best, bk, bd = -np.inf, -1, np.inf
+        for o in offs:
+            k = cur + o
+            v = vals[k]
+            if v > best or (v == best and v > -np.inf):
+                kr, kc = k // w, k % w
+                d = (kr - 1 - gr) ** 2 + (kc - 1 - gc) ** 2
+                if v > best or d < bd:
+                    best, bk, bd = v, k, d
+        if bk < 0:
+            return path[:0]  # boxed in by visited cells and the border
+        if exclude_trail:
+            for o in offs:
+                if cur + o != bk:
+                    vals[cur + o] = -np.inf
+        cur = bk
+        vals[cur] = -np.inf
+        path[k_path] = cur
+        k_path += 1
+    return path[:0]
+
+
+def greedy_walk(prob: np.ndarray, start_rc, goal_rc, goal_radius: float = 1.5,
+                max_steps: int | None = None, exclude_trail: bool = True) -> np.ndarray | None:
+    """The paper's rule: step to the unvisited 8-neighbour of highest probability.
+
+    Ties go to the neighbour nearer the goal. Stops once within ``goal_radius`` pixels of the
+    goal (the goal is appended) and fails (None) when boxed in or after ``max_steps`` (default
+    4 N) steps. Returns the (k, 2) int rc path from start to goal. Cells of ``prob`` set to
+    -inf are never entered (a free-space mask). Compiled with numba.
+
+    ``exclude_trail``: on leaving a cell, also exclude its 8 neighbours, not just the cell. On
+    a ridge a few pixels wide the plain rule (False) can turn round and walk back along a
+    parallel lane of unvisited cells, doubling the path.
+    """
+    prob = np.asarray(prob, dtype=np.float64)
+    n0, n1 = prob.shape
+    w = n1 + 2  # padded width: the border is -inf, never chosen
+    max_steps = max_steps if max_steps is not None else 4 * max(n0, n1)
+    P = np.full((n0 + 2, w), -np.inf)
+    P[1:-1, 1:-1] = prob
+    offs = (NBRS[:, 0] * w + NBRS[:, 1]).astype(np.int64)
+    gr, gc = int(goal_rc[0]), int(goal_rc[1])
+    cur = (int(start_rc[0]) + 1) * w + int(start_rc[1]) + 1
+    flat = _walk(P.ravel(), w, cur, gr, gc, float(goal_radius) ** 2, int(max_steps), bool(exclude_trail), offs)
+    if len(flat) == 0:
+        return None
+    out = np.stack([flat // w, flat % w], axis=1) - 1
+    if (out[-1] != (gr, gc)).any():
+        out = np.vstack([out, [[gr, gc]]])
+    return out.astype(np.int64)
+
+
+def corridor_astar(mask: np.ndarray, start_rc, goal_rc, prob: np.ndarray | None = None,
+                   centre_weight: float = 0.0, edge_px: float = 0.0) -> np.ndarray | None:
+    """8-connected cheapest path restricted to ``mask`` cells (start and goal always allowed).
+
+    Step cost = length x penalty. With ``prob``: penalty 1 + centre_weight x (1 - prob). With
+    ``edge_px`` > 0 instead: 1 + centre_weight x max(0, edge_px - d) / edge_px, d = pixel distance
+    to the corridor's edge, so the path keeps to the middle of a corridor of half-width
+    ``edge_px`` (the shortest path inside a clearance tube hugs its edge, i.e. the obstacles).
+    """
+    mask = np.asarray(mask, dtype=bool).copy()
+    s = tuple(int(v) for v in start_rc)
+    g = tuple(int(v) for v in goal_rc)
+    mask[s] = mask[g] = True
+    pen = None
+    if prob is not None and centre_weight > 0:
+        pen = 1.0 + centre_weight * (1.0 - np.clip(prob, 0.0, 1.0))
+    elif edge_px > 0 and centre_weight > 0:
+        from scipy.ndimage import distance_transform_edt
+
+        d = distance_transform_edt(np.pad(mask, 1))[1:-1, 1:-1]
+        pen = 1.0 + centre_weight * np.clip(edge_px - d, 0.0, None) / edge_px
+    return corridor_search(mask, s, g, pen)
+
+
+def rc_path_to_xy(rc: np.ndarray, start_xy, goal_xy, world_size: float, n: int) -> np.ndarray:
+    """Pixel centres in world xy, with the exact start and goal as first and last vertex."""
+    xy = rc_to_xy(rc, world_size, n)
+    xy[0] = start_xy
+    xy[-1] = goal_xy
+    return xy
+
+
+def start_goal_rc(problem, n: int) -> tuple[np.ndarray, np.ndarray]:
+    """Pixels of the start and goal on an n x n map of the problem's world."""
+    s = xy_to_rc(np.asarray(problem.start), problem.world_size, n)[0]
+    g = xy_to_rc(np.asarray(problem.goal), problem.world_size, n)[0]
+    return s, g
+
+
+DECODERS = ("greedy", "astar", "hybrid", "bridge")
+BRIDGE_WEIGHT = 10.0  # bridge decoder: a step outside the predicted space costs 11x one inside
+BRIDGE_MIN_INSIDE = 0.5  # ... and its path must have at least this fraction of cells inside it
+
+
+@dataclass(frozen=True)
+class ExtractConfig:
+    decoder: str = "hybrid"  # greedy (the paper's walk on M) | astar (corridor search in the space) |
+    #                          hybrid (greedy, then astar, then bridge when given P(space)) | bridge
+    repair: bool = True  # push vertices of an invalid raw path off the obstacles (undoes pixel snapping)
+    shortcut: bool = True  # line-of-sight shortcut of the raw path
+    taut: bool = True  # pull-taut after the shortcut (beyond the paper; needs shortcut)
+    goal_radius: float = 1.5  # pixels: the walk stops this close to the goal pixel
+    centre_weight: float = 4.0  # corridor search: extra cost of a step at the corridor's edge
+    safe: bool = True  # decoders step only on safe cells first (beyond the paper; see safe_cells)
+    smooth_px: float = 1.0  # the walk runs on M blurred by a Gaussian of this sigma (0 = off; beyond the paper)
+
+    def __post_init__(self):
+        if self.decoder not in DECODERS:
+            raise ValueError(f"unknown decoder {self.decoder!r}; valid: {', '.join(DECODERS)}")
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "ExtractConfig":
+        unknown = set(d) - {f.name for f in fields(cls)}
+        if unknown:
+            raise ValueError(f"unknown ExtractConfig keys: {sorted(unknown)}")
+        return cls(**d)
+
+
+def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None,
+                 config: ExtractConfig | str | None = None, checker=None,
+                 space_prob: np.ndarray | None = None) -> tuple[np.ndarray | None, dict]:
+    """Decoder + world coordinates + repair + simplification: (xy path or None, figures).
+
+    ``config``: an :class:`ExtractConfig`, or a decoder name with the other defaults. With
+    ``safe``, a decoder that finds no path on the safe cells runs again unrestricted. "hybrid"
+    tries greedy, then astar, then (when ``space_prob`` = P(space) is given) the bridge, and
+    keeps the first valid path. ``smooth_px``: pixel-level noise on a flat-topped ridge
+    otherwise turns the walk back on itself (150 held-out c = 3 problems: 113 walks arrive
+    unblurred, 143 at 1 px; benchmarks/bench_extraction.py).
+    Figures: cost_raw (the decoder's polyline), waypoints_raw, repaired, decoder_used, safe.
+    """
+    cfg = ExtractConfig(decoder=config) if isinstance(config, str) else (config or ExtractConfig())
+    chk = checker or make_checker(problem)
+    if prob is not None and cfg.smooth_px > 0 and cfg.decoder in ("greedy", "hybrid"):
+        from scipy.ndimage import gaussian_filter
+
+        prob = gaussian_filter(np.asarray(prob, dtype=np.float64), cfg.smooth_px, mode="nearest")
+    free = None
+    if cfg.safe:
+        m = space if space is not None else prob
+        free = safe_cells(problem, m.shape[0], chk)
+    maps = (space, prob, space_prob)
+    if cfg.decoder != "hybrid":
+        return _extract_safe(problem, maps, cfg.decoder, cfg, chk, free)[:2]
+    path, figs, valid = _extract_safe(problem, maps, "greedy", cfg, chk, free)
+    if valid:
+        return path, figs
+    path, figs, valid = _extract_safe(problem, maps, "astar", cfg, chk, free)
+    if space_prob is None or valid:
+        return path, figs
+    bridged, bfigs, bvalid = _extract_one(problem, maps, "bridge", cfg, chk, free)
+    if bvalid:
+        return bridged, {**bfigs, "safe": free is not None}
+    return path, figs
+
+
+def _extract_safe(problem, maps, decoder, cfg, chk, free):
+    """(path, figs, valid): on the safe cells first, unrestricted when that finds no path."""
+    if free is not None:
+        path, figs, valid = _extract_one(problem, maps, decoder, cfg, chk, free)
+        if path is not None:
+            return path, {**figs, "safe": True}, valid
+    path, figs, valid = _extract_one(problem, maps, decoder, cfg, chk)
+    return path, {**figs, "safe": False}, valid
+
+
+def _decode(problem, maps, decoder, cfg, free):
+    """The decoder's cell path (k, 2) rc, or (None, figures of the refusal)."""
+    space, prob, space_prob = maps
+    n = (space if space is not None else prob).shape[0]
+    s_rc, g_rc = start_goal_rc(problem, n)
+    if free is not None:  # start and goal pixels stay allowed
+        free = free.copy()
+        free[tuple(s_rc)] = free[tuple(g_rc)] = True
+    if decoder == "greedy":
+        if prob is None:
+            raise ValueError("the greedy decoder needs a probability map")
+        return greedy_walk(prob if free is None else np.where(free, prob, -np.inf), s_rc, g_rc,
+                           goal_radius=cfg.goal_radius), {}
+    if decoder == "astar":
+        return corridor_astar(space if free is None else space & free, s_rc, g_rc, centre_weight=cfg.centre_weight,
+                              edge_px=problem.clearance * n / problem.world_size), {}
+    if space_prob is None:
+        raise ValueError("the bridge decoder needs P(space)")
+    rc = corridor_astar(np.ones((n, n), dtype=bool) if free is None else free, s_rc, g_rc, prob=space_prob,
+                        centre_weight=BRIDGE_WEIGHT)
+    if rc is not None:
+        inside = float(np.mean(space_prob[rc[:, 0], rc[:, 1]] > 0.5))
+        if inside < BRIDGE_MIN_INSIDE:  # mostly outside the prediction: that is A*, not PPNet
+            return None, {"bridge_inside": inside}
+    return rc, {}
+
+
+def _extract_one(problem, maps, decoder, cfg, chk, free=None):
+    rc, refusal = _decode(problem, maps, decoder, cfg, free)
+    if rc is None:
+        return None, {"decoder_used": decoder, **refusal}, False
+    n = (maps[0] if maps[0] is not None else maps[1]).shape[0]
+    path = rc_path_to_xy(rc, problem.start, problem.goal, problem.world_size, n)
+    figs = {"cost_raw": path_length(path), "waypoints_raw": len(path), "decoder_used": decoder, "repaired": False}
+    raw = path
+    if cfg.shortcut:
+        path = shortcut(raw, chk)
+    valid = chk.check_path(path).valid
+    if cfg.repair and not valid:  # repair only what needs it
+        step = 0.5 * problem.world_size / n
+        fixed = repair(raw, chk, step)
+        figs["repaired"] = True
+        path = shortcut(fixed, chk) if cfg.shortcut else fixed
+        if not chk.check_path(path).valid and cfg.shortcut:
+            path = shortcut(repair(path, chk, step), chk)  # once more on the result
+        valid = chk.check_path(path).valid
+    if cfg.shortcut and cfg.taut and len(path) > 2 and valid:
+        path = pull_taut(path, chk)
+        valid = chk.check_path(path).valid  # maps: pull_taut judges sight on the centre field
+    return path, figs, valid
