@@ -27,9 +27,9 @@ def main() -> int:
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--time-limit", type=float, default=5.0)
     a = ap.parse_args()
-    from ppnet.dataset import GenerateJob, generate_dataset
-    from ppnet.edage import EdageConfig
-    from ppnet.planners.datagen import generate_planner_dataset
+    from ppnet.data.dataset import GenerateJob, generate_dataset
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.planned import generate_planner_dataset
 
     rows = []
     with tempfile.TemporaryDirectory() as tmp:

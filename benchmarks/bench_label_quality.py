@@ -63,7 +63,8 @@ def main() -> int:
             ratios.append(float(rec["cost"]) / optimum(p, with_path=False).cost)
         report(str(a.dataset), ratios)
         return 0
-    from ppnet.edage import EdageConfig, generate_sample
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.registry import generate_sample
 
     cfg = EdageConfig(clearance=a.clearance, tighten=not a.no_tighten)
     ratios = []

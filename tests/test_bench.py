@@ -101,9 +101,9 @@ def test_cli_bad_input_is_one_line_and_nonzero(tmp_path, capsys, argv, message):
 
 @pytest.mark.ompl
 def test_planner_dataset_has_the_edage_format_and_verifies(tmp_path):
-    from ppnet.dataset import verify_dataset
+    from ppnet.data.dataset import verify_dataset
     from ppnet.planners import probe_ompl
-    from ppnet.planners.datagen import generate_planner_dataset
+    from ppnet.data.planned import generate_planner_dataset
     import sys
 
     if "rrtstar" not in probe_ompl(sys.executable).get("planners", []):

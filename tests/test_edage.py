@@ -9,8 +9,8 @@ from hypothesis import given
 from hypothesis import strategies as st
 from scipy.ndimage import label
 
-from ppnet.dataset import GenerateJob, generate_dataset, merge_datasets, verify_dataset, _run_chunk, CHUNK
-from ppnet.edage import EdageConfig, generate_pieces, generate_sample, tighten_path
+from ppnet.data.dataset import GenerateJob, generate_dataset, merge_datasets, verify_dataset, _run_chunk, CHUNK
+from ppnet.data.edage import EdageConfig, edage_sample as generate_sample, generate_pieces, tighten_path
 from ppnet.render import tube_mask
 from ppnet.validity import check_path
 

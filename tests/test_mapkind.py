@@ -2,7 +2,7 @@
 
 import numpy as np
 
-from ppnet.mapgen import KINDS, hand_made_walls, map_suite
+from ppnet.data.mapkind import KINDS, hand_made_walls, map_suite
 from ppnet.planners.astar import AStarPlanner
 from ppnet.problem import read_problems
 
@@ -29,9 +29,10 @@ def test_hand_made_map_matches_shipped_asset():
 def test_training_maps_are_valid_deterministic_and_verify(tmp_path):
     """obstacles="maps": A*-labelled training maps; labels re-check, same seed same bytes,
     ``verify`` passes, and the bug-trap start hint follows the rotation."""
-    from ppnet.dataset import GenerateJob, generate_dataset, verify_dataset
-    from ppnet.edage import EdageConfig, generate_sample
-    from ppnet.mapgen import TRAIN_KINDS, training_map
+    from ppnet.data.dataset import GenerateJob, generate_dataset, verify_dataset
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.registry import generate_sample
+    from ppnet.data.mapkind import TRAIN_KINDS, training_map
     from ppnet.validity import check_path
 
     cfg = EdageConfig(clearance=1.0, image_size=64, obstacles="maps")

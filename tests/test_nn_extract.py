@@ -120,7 +120,8 @@ def test_repair_pushes_path_off_obstacle_and_keeps_endpoints():
 
 
 def test_extract_path_both_decoders_on_ground_truth():
-    from ppnet.edage import EdageConfig, generate_sample
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.registry import generate_sample
     from ppnet.nn.data import graded_target
     from ppnet.nn.extract import extract_path
     from ppnet.validity import check_path
@@ -136,7 +137,8 @@ def test_extract_path_both_decoders_on_ground_truth():
 def test_safe_cells_make_raw_paths_valid_and_pull_taut_shortens():
     """Stepping only on safe cells gives valid raw polylines (no repair) on ground-truth maps of
     circle and map problems; pull_taut keeps validity and never lengthens."""
-    from ppnet.edage import EdageConfig, generate_sample
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.registry import generate_sample
     from ppnet.nn.data import graded_target
     from ppnet.nn.extract import extract_path, pull_taut, safe_cells
     from ppnet.validity import check_path

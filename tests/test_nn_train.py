@@ -91,8 +91,8 @@ def test_torchrun_ddp_two_cpu_ranks(tmp_path):
 def test_warm_start_and_two_dataset_folders(tmp_path):
     """--init starts a new run from a model's weights; --data "a,b" concatenates folders;
     validation splits over the --val-obstacles families."""
-    from ppnet.dataset import GenerateJob, generate_dataset
-    from ppnet.edage import EdageConfig
+    from ppnet.data.dataset import GenerateJob, generate_dataset
+    from ppnet.data.edage import EdageConfig
     from ppnet.nn.data import DataConfig, make_dataset, validation_samples
 
     roots = []

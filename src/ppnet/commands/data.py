@@ -6,10 +6,11 @@ import argparse
 import sys
 from pathlib import Path
 
-PLANNER_METHODS = ("rrtstar", "informed_rrtstar", "bitstar", "abitstar", "aitstar", "eitstar", "aorrtc")
-
 
 def register(sub) -> None:
+    from ppnet.data.edage import OBSTACLES
+    from ppnet.data.registry import METHODS
+
     p = sub.add_parser("generate", help="generate a dataset with EDaGe-PP (or a classical planner)",
                        description="Generate a training dataset. Multiprocess, resumable (re-run the same "
                                    "command after an interruption), shardable with --shard K/N.")
@@ -21,10 +22,11 @@ def register(sub) -> None:
     p.add_argument("--image-size", type=int, default=224, help="N: images are N x N pixels")
     p.add_argument("--world-size", type=float, default=50.0, help="S: the world is [0, S]^2")
     p.add_argument("--shard", default=None, help="K/N: generate only the K-th (0-based) of N index ranges")
-    p.add_argument("--method", default="edage", choices=("edage",) + PLANNER_METHODS,
-                   help="edage (EDaGe-PP, default) or a classical planner (the paper's Table III)")
+    p.add_argument("--method", default="edage", choices=METHODS,
+                   help="edage (default: no planner; EDaGe-PP, or the map-kind generator for --obstacles "
+                        "maps) or a classical planner labelling EDaGe-PP circle problems (the paper's Table III)")
     p.add_argument("--no-tighten", action="store_true", help="keep the paper's untightened label paths")
-    p.add_argument("--obstacles", default="circles", choices=("circles", "mixed", "maps"),
+    p.add_argument("--obstacles", default="circles", choices=OBSTACLES,
                    help="circles (the paper); mixed: circles + rectangles + walls (map problems); maps: "
                         "mazes, bug traps, rooms, rectangles, walls labelled by grid A* (not EDaGe-PP)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -61,15 +63,16 @@ def register(sub) -> None:
 
 
 def cmd_generate(args) -> int:
-    from ppnet.dataset import GenerateJob, generate_dataset, parse_shard
-    from ppnet.edage import EdageConfig
+    from ppnet.data.dataset import GenerateJob, generate_dataset, parse_shard
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.registry import generator_for
 
     if args.count < 1:
         raise ValueError(f"--count must be >= 1, got {args.count}")
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
-    if args.method != "edage":
-        from ppnet.planners.datagen import generate_planner_dataset
+    if generator_for(args.method, args.obstacles).sample is None:  # planner-labelled: one whole dataset
+        from ppnet.data.planned import generate_planner_dataset
 
         summary = generate_planner_dataset(
             out_dir=args.out, count=args.count, clearance=args.clearance, seed=args.seed,
@@ -90,7 +93,7 @@ def cmd_generate(args) -> int:
 
 
 def cmd_map_suite(args) -> int:
-    from ppnet.mapgen import map_suite
+    from ppnet.data.mapkind import map_suite
 
     if args.per_kind < 1 or not args.clearance > 0:
         raise ValueError(f"--per-kind must be >= 1 and --clearance > 0, got {args.per_kind}, {args.clearance}")
@@ -100,7 +103,7 @@ def cmd_map_suite(args) -> int:
 
 
 def cmd_merge(args) -> int:
-    from ppnet.dataset import merge_datasets
+    from ppnet.data.dataset import merge_datasets
 
     s = merge_datasets(args.out, args.shards, link=not args.copy)
     print(f"{s['out']}: merged {s['shards']} shards, {s['count']} samples")
@@ -108,7 +111,7 @@ def cmd_merge(args) -> int:
 
 
 def cmd_verify(args) -> int:
-    from ppnet.dataset import verify_dataset
+    from ppnet.data.dataset import verify_dataset
 
     n, errs = verify_dataset(args.dir, progress=not args.quiet)
     for e in errs:
@@ -124,7 +127,8 @@ def cmd_show(args) -> int:
     from ppnet.figures import samples_figure
 
     if args.dir is None:
-        from ppnet.edage import EdageConfig, generate_sample
+        from ppnet.data.edage import EdageConfig
+        from ppnet.data.registry import generate_sample
 
         cfg = EdageConfig(clearance=args.clearance)
         samples = [generate_sample(args.seed, i, cfg) for i in range(args.count)]
@@ -140,8 +144,8 @@ def cmd_show(args) -> int:
 def _load_samples(root: Path, count: int):
     import numpy as np
 
-    from ppnet.dataset import load_sample_arrays, read_records
-    from ppnet.edage import Sample
+    from ppnet.data.dataset import read_records
+    from ppnet.data.sample import Sample, load_sample_arrays
     from ppnet.problem import problem_from_dict
 
     out = []

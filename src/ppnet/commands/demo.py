@@ -41,7 +41,8 @@ def cmd_demo(args) -> int:
     cards = shipped_cards()
     if not cards:
         return _samples_demo(args)
-    from ppnet.edage import EdageConfig, generate_sample
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.registry import generate_sample
     from ppnet.nn.planner import PPNetPlanner, save_figure
 
     for name, card in sorted(cards.items(), key=lambda kv: kv[1]["clearance"]):
@@ -66,7 +67,8 @@ def cmd_demo(args) -> int:
 
 
 def _samples_demo(args) -> int:
-    from ppnet.edage import EdageConfig, generate_sample
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.registry import generate_sample
     from ppnet.figures import samples_figure
     from ppnet.validity import check_path
 

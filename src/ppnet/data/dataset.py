@@ -1,20 +1,22 @@
-"""EDaGe-PP datasets on disk: generation (multiprocess, resumable, shardable), merge, verify.
+"""Dataset folders of per-sample generators: generation (multiprocess, resumable,
+shardable), merge, verify, reading.
 
 Layout of a dataset folder::
 
-    manifest.json            generator version, all settings, seed, count, index range
+    manifest.json            generator (its version in ppnet.data.registry), all settings,
+                             seed, count, index range
     problems.jsonl           one record per sample, in index order (written last)
-    samples/0000/0000042_problem.png     I_Prob, RGB (palette PNG: white, black, red)
-    samples/0000/0000042_space.png       I_S, 1-bit
-    samples/0000/0000042_waypoints.png   I_P, 1-bit
+    samples/0000/0000042_*.png           the sample's images (ppnet.data.sample)
     .chunks/                 per-chunk records while a run is in progress
 
-A record is the problem (schema of :mod:`ppnet.problem`) plus ``path``, ``cost`` and
-``files`` (paths relative to the dataset folder). Samples are generated in chunks of
-``CHUNK`` indices; a chunk's record file is written (atomically) only after its images,
-so a run killed at any moment and re-run with the same arguments redoes at most the
-chunks in flight and ends with the same bytes. Sample i depends only on (seed, i,
-settings), so any worker count, any shard split and any machine give the same dataset.
+A record is :func:`ppnet.data.sample.sample_record`: the problem (schema of
+:mod:`ppnet.problem`) plus ``path``, ``cost`` and ``files`` (paths relative to the dataset
+folder). Samples are generated in chunks of ``CHUNK`` indices; a chunk's record file is
+written (atomically) only after its images, so a run killed at any moment and re-run with
+the same arguments redoes at most the chunks in flight and ends with the same bytes. Sample
+i depends only on (seed, i, settings), so any worker count, any shard split and any machine
+give the same dataset. Planner-labelled datasets (:mod:`ppnet.data.planned`) use the same
+layout and records (plus the planner's keys) and verify the same way.
 """
 
 from __future__ import annotations
@@ -28,66 +30,17 @@ from pathlib import Path
 
 import numpy as np
 
-from ppnet.edage import GENERATOR_VERSION, EdageConfig, Sample, generate_sample
-from ppnet.io import atomic_write_bytes, atomic_write_text, load_png, png_bytes
+from ppnet.data.edage import EdageConfig
+from ppnet.data.registry import SAMPLED, generate_sample, generator_for
+from ppnet.data.sample import sample_files, write_sample
+from ppnet.io import atomic_write_text, load_png
 from ppnet.problem import dumps_record
 
 CHUNK = 100  # samples per resumable unit
-PALETTE = [255, 255, 255, 0, 0, 0, 255, 0, 0]  # white free, black obstacle, red marker
 
 
 class DatasetError(ValueError):
     """A dataset folder that does not match what was asked, or is damaged."""
-
-
-def sample_files(index: int, with_map: bool = False) -> dict[str, str]:
-    d = f"samples/{index // 1000:04d}"
-    keys = ("problem", "space", "waypoints") + (("map",) if with_map else ())
-    return {k: f"{d}/{index:07d}_{k}.png" for k in keys}
-
-
-def problem_png(img: np.ndarray) -> bytes:
-    """The RGB problem image as a lossless 3-colour palette PNG (decodes to the same RGB)."""
-    from PIL import Image
-    import io
-
-    idx = np.zeros(img.shape[:2], dtype=np.uint8)
-    idx[(img[..., 0] == 0)] = 1
-    idx[(img[..., 0] == 255) & (img[..., 1] == 0)] = 2
-    im = Image.fromarray(idx, mode="P")
-    im.putpalette(PALETTE)
-    buf = io.BytesIO()
-    im.save(buf, format="PNG", compress_level=1)
-    return buf.getvalue()
-
-
-def sample_record(s: Sample) -> dict:
-    """The problems.jsonl record of a sample. Mixed-obstacle samples are map problems whose
-    map is the sample's own obstacle PNG (``files["map"]``)."""
-    files = sample_files(s.index, with_map=s.problem.circles is None)
-    d = s.problem.to_dict()
-    if "map" in files:
-        d["map"] = files["map"]  # replaces the null map path, keeping the key order
-    d["files"] = files
-    return d
-
-
-def write_sample(root: str | os.PathLike, s: Sample, atomic: bool = True) -> dict:
-    """Write the three PNGs of a sample and return its record. ``atomic=False`` writes in
-    place: for chunked generation, where the chunk record written last (atomically) is
-    what marks the images complete."""
-    root = Path(root)
-    files = sample_files(s.index, with_map=s.problem.circles is None)
-    data = {"problem": problem_png(s.image), "space": png_bytes(s.space), "waypoints": png_bytes(s.waypoints)}
-    if "map" in files:
-        data["map"] = png_bytes(~s.problem.grid)
-    for k, b in data.items():
-        if atomic:
-            atomic_write_bytes(root / files[k], b)
-        else:
-            with open(root / files[k], "wb") as f:
-                f.write(b)
-    return sample_record(s)
 
 
 @dataclass
@@ -107,8 +60,8 @@ class GenerateJob:
 
     def manifest(self) -> dict:
         lo, hi = self.index_range
-        return {"generator": GENERATOR_VERSION, "seed": int(self.seed), "count": int(self.count),
-                "shard": list(self.shard) if self.shard else None, "index_range": [lo, hi],
+        return {"generator": generator_for(SAMPLED, self.cfg.obstacles).version, "seed": int(self.seed),
+                "count": int(self.count), "shard": list(self.shard) if self.shard else None, "index_range": [lo, hi],
                 "config": self.cfg.to_dict()}
 
     def chunks(self) -> list[tuple[int, int]]:
@@ -324,11 +277,3 @@ def verify_dataset(root: str | os.PathLike, progress: bool = True) -> tuple[int,
     for rec in tqdm(recs, unit="sample", desc="verify", disable=not progress):
         errs.extend(_verify_record(root, rec, cfg))
     return len(recs), errs
-
-
-def load_sample_arrays(root: str | os.PathLike, rec: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(image RGB uint8, space bool, waypoints bool) of one record of a dataset."""
-    root = Path(root)
-    f = rec["files"]
-    return (load_png(root / f["problem"]), load_png(root / f["space"]).astype(bool),
-            load_png(root / f["waypoints"]).astype(bool))

@@ -1,7 +1,8 @@
 """EDaGe-PP: the paper's data generator (Alg. 1-4), pure and seeded.
 
-``generate_sample(seed, index, cfg)`` returns one training sample: a circle world in which
-a generated path is a near-optimal solution, rendered as
+``edage_sample(seed, index, cfg)`` returns one training sample: a circle world (or, with
+``obstacles="mixed"``, circles + rectangles + walls as a map problem) in which a generated
+path is a near-optimal solution, rendered (:func:`ppnet.data.sample.labelled_sample`) as
 
 * ``image``     I_Prob, (N, N, 3) uint8 RGB: white free, black obstacles, red start/goal squares;
 * ``space``     I_S, (N, N) bool: pixels whose centre is within ``clearance`` of the path
@@ -29,30 +30,32 @@ Steps (paper Section III):
    I_Prob is the obstacle map with the tube forced free (the paper's I_Prob ⊙ I_S).
 
 Beyond the paper (``tighten=True``, default): the label is pulled taut against the final
-obstacles (greedy shortcutting of the waypoint polyline with exact clearance checks), and
-the space/waypoint masks are drawn around the tightened path. This removes the slack that
-the pocket obstacles leave (see docs/generator.md for the measured effect on label cost
-over the exact optimum). Every stored path is valid under the exact checker.
+obstacles (:func:`tighten_path`: the shortest chain of chords between waypoints, found by
+dynamic programming over the waypoints in path order, every chord checked exactly for
+clearance), and the space/waypoint masks are drawn around the tightened path. This removes
+the slack that the pocket obstacles leave (see docs/generator.md for the measured effect on
+label cost over the exact optimum). Every stored path is valid under the exact checker.
 
 All randomness comes from ``numpy.random.default_rng([seed, index])`` and the arithmetic
 avoids LAPACK (closed-form 2 x 2 solves), so sample i of seed s is the same bytes on any
 machine and for any worker count.
+
+``EdageConfig`` is the settings of every generator of :mod:`ppnet.data.registry`;
+``obstacles="maps"`` selects the map-kind generator (:mod:`ppnet.data.mapkind`), which is
+not EDaGe-PP: ``ppnet.data.registry.generate_sample`` picks the generator of a config.
 """
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, field, replace
+from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
-from ppnet.problem import Problem
-from ppnet.render import circles_grid, polygons_grid, problem_image, tube_mask, waypoint_mask
+from ppnet.data.sample import Sample, labelled_sample
+from ppnet.render import circles_grid, polygons_grid
 from ppnet.validity import point_segment_distance, segment_polygon_distance
 
-GENERATOR_VERSION = "edage-pp/1"
-
-
-OBSTACLES = ("circles", "mixed", "maps")
+OBSTACLES = ("circles", "mixed", "maps")  # obstacle families; ppnet.data.registry maps each to its generator
 
 
 @dataclass
@@ -77,7 +80,7 @@ class EdageConfig:
     max_random_circles: int = 50  # random circles drawn per problem (0..this)
     random_radius: tuple[float, float] = (0.2, 5.0)  # radius range of random circles
     placement_retries: int = 50  # rotations tried before the path is redrawn
-    obstacles: str = "circles"  # "circles" (the paper), "mixed" (+ rectangles, walls) or "maps" (A*-labelled)
+    obstacles: str = "circles"  # "circles" (the paper), "mixed" (+ rectangles, walls) or "maps" (map-kind, A*-labelled)
     max_random_boxes: int = 8  # mixed: random rectangles drawn per problem (0..this)
     box_size: tuple[float, float] = (1.5, 10.0)  # mixed: side range of rectangles
     max_random_walls: int = 8  # mixed: random walls (thin rectangles) per problem (0..this)
@@ -117,17 +120,6 @@ class EdageConfig:
         if unknown:
             raise ValueError(f"unknown generator settings {sorted(unknown)}; valid: {sorted(known)}")
         return cls(**d)
-
-
-@dataclass
-class Sample:
-    index: int
-    problem: Problem  # circle world (or grid for "mixed"); extra = {"path": ..., "cost": ...}
-    image: np.ndarray  # (N, N, 3) uint8 RGB, I_Prob
-    space: np.ndarray  # (N, N) bool, I_S
-    waypoints: np.ndarray  # (N, N) bool, I_P
-    path: np.ndarray  # (k, 2) float64 xy, the label path
-    stats: dict = field(default_factory=dict)  # generation diagnostics
 
 
 # ---------------------------------------------------------------- 1. GeneratePath
@@ -362,11 +354,16 @@ def _chords_clear(A, B, circles, polys, clearance) -> np.ndarray:
 
 def tighten_path(P: np.ndarray, circles: np.ndarray, clearance: float, stride: int = 3,
                  polys: np.ndarray | None = None) -> np.ndarray:
-    """Shortest polyline through a subset of the waypoints of a valid path P (every
-    ``stride``-th waypoint and both ends are candidates; an edge i -> j, i < j, exists when
-    the straight segment keeps ``clearance`` from every circle, exactly, with a 1e-6 margin).
-    Dynamic programming over the DAG; the original edges are always valid, so the result
-    is never longer than P and stays in P's homotopy class."""
+    """Shortest polyline through a subset of the waypoints of a valid path P, in P's order.
+
+    Candidates are every ``stride``-th waypoint and both ends; a chord i -> j, i < j, is an
+    edge when the straight segment keeps ``clearance`` from every circle and polygon, exactly,
+    with a 1e-6 margin. Dynamic programming over this DAG (relaxed in order of j) gives the
+    shortest chain of edges from the first to the last candidate. Each chord is no longer
+    than the stretch of P it replaces, so the result is never longer than P. When the sparse
+    candidates admit no chain (a chord would cut a corner) it reruns on all waypoints, where
+    P's own edges are always allowed. A chord may pass an obstacle on the other side from P
+    (one lying between P and the chord), so the result need not be homotopic to P."""
     idx = np.unique(np.r_[np.arange(0, len(P), stride), len(P) - 1])
     V = P[idx]
     n = len(V)
@@ -412,13 +409,13 @@ def tighten_path(P: np.ndarray, circles: np.ndarray, clearance: float, stride: i
 
 # ---------------------------------------------------------------- Alg. 1
 
-def generate_sample(seed: int, index: int, cfg: EdageConfig | None = None) -> Sample:
-    """Sample ``index`` of dataset ``seed``: pure function of (seed, index, cfg)."""
+def edage_sample(seed: int, index: int, cfg: EdageConfig | None = None) -> Sample:
+    """EDaGe-PP sample ``index`` of dataset ``seed`` (circles or mixed obstacles): pure
+    function of (seed, index, cfg)."""
     cfg = cfg or EdageConfig()
-    if cfg.obstacles == "maps":  # not EDaGe-PP: procedural maps labelled by grid A* (ppnet.mapgen)
-        from ppnet.mapgen import map_sample
-
-        return map_sample(seed, index, cfg)
+    if cfg.obstacles not in ("circles", "mixed"):
+        raise ValueError(f"EDaGe-PP makes circles or mixed obstacles, got {cfg.obstacles!r} "
+                         "(ppnet.data.registry.generate_sample picks the generator of a config)")
     rng = np.random.default_rng([int(seed), int(index)])
     S, c, N = cfg.world_size, cfg.clearance, cfg.image_size
     mixed = cfg.obstacles == "mixed"
@@ -451,25 +448,3 @@ def generate_sample(seed: int, index: int, cfg: EdageConfig | None = None) -> Sa
              "polygons": len(polys), "smooth_cost": float(np.sum(np.hypot(*np.diff(P, axis=0).T)))}
     return labelled_sample(index, path, grid, c, S, cfg.marker, circles=None if mixed else circles, stats=stats)
 
-
-def labelled_sample(index: int, path: np.ndarray, grid: np.ndarray, clearance: float, world_size: float,
-                    marker: int, circles: np.ndarray | None = None, start=None, goal=None,
-                    extra: dict | None = None, stats: dict | None = None) -> Sample:
-    """The Sample of a labelled problem: ``grid`` (N x N, True = blocked) is the obstacle raster
-    at the image resolution, ``path`` the label. I_S is the label's clearance tube, I_P its
-    pixel line, I_Prob the obstacles outside the tube with start / goal markers (start / goal
-    default to the path's ends). Circle worlds keep ``circles``; otherwise the problem is a
-    map whose grid is the raster outside the tube. extra = {"path", "cost", **extra}."""
-    S, c, N = world_size, clearance, grid.shape[0]
-    start = path[0] if start is None else start
-    goal = path[-1] if goal is None else goal
-    space = tube_mask(path, c, S, N)
-    image = problem_image(grid & ~space, start, goal, S, marker)
-    wp = waypoint_mask(path, S, N)
-    cost = float(np.sum(np.hypot(*np.diff(path, axis=0).T)))
-    problem = Problem(
-        id=int(index), world_size=S, start=(float(start[0]), float(start[1])),
-        goal=(float(goal[0]), float(goal[1])), clearance=c, circles=circles,
-        grid=grid & ~space if circles is None else None,
-        extra={"path": path.tolist(), "cost": cost, **(extra or {})})
-    return Sample(int(index), problem, image, space, wp, path, stats or {})

@@ -1,9 +1,16 @@
-"""Non-circle test maps: mazes, bug traps, rooms with doors, rectangles, walls.
+"""Map kinds: mazes, bug traps, rooms with doors, rectangles, walls (occupancy grids).
 
-These are *not* training data: they are a held-out suite of the kinds of maps users bring
-(occupancy images), for measuring how a planner trained on EDaGe-PP circle worlds
-generalises. ``map_suite`` writes them as a ``problems.jsonl`` of map problems whose start
-and goal are reachable with the clearance (checked with grid A*). Seeded and pure.
+The kinds of maps users bring, drawn by seeded makers (``MAKERS``), for two uses:
+
+* the held-out **map suite** (``map_suite``, ``ppnet map-suite``): a ``problems.jsonl`` of map
+  problems whose start and goal are reachable with the clearance (checked with grid A*), for
+  measuring how a planner generalises beyond the worlds it was trained on;
+* **training data** (``map_sample``, ``ppnet generate --obstacles maps``): wider parameter
+  ranges plus a random rotation / mirror (``training_map``), a start and goal, and the grid-A*
+  path (+ shortcut) as the label. This is not EDaGe-PP: the obstacles come first and a
+  planner makes the label; the manifest names it ``map-kind-astar/1``.
+
+Both are pure functions of their seed (and index).
 """
 
 from __future__ import annotations
@@ -12,6 +19,8 @@ import os
 from pathlib import Path
 
 import numpy as np
+
+from ppnet.data.sample import Sample, labelled_sample
 
 KINDS = ("maze", "bugtrap", "rooms", "rectangles", "walls")
 
@@ -206,12 +215,14 @@ def training_map(rng, n: int, clearance: float, world_size: float) -> tuple[str,
     return kind, np.ascontiguousarray(grid), hint
 
 
-def map_sample(seed: int, index: int, cfg):
-    """Sample ``index`` of a "maps" dataset: a random training map (maze, bug trap, rooms,
-    rectangles, walls), a start and goal at least 35 % of the side apart (in a bug trap the
-    start or the goal is inside it), labelled with grid A* at twice the image resolution +
-    shortcut (re-checked by the exact grid checker). Pure function of (seed, index, cfg)."""
-    from ppnet.edage import labelled_sample
+def map_sample(seed: int, index: int, cfg) -> Sample:
+    """Sample ``index`` of a "maps" dataset (``cfg``: an ``EdageConfig`` with
+    ``obstacles="maps"``; its world size, clearance, image size, marker and ``max_restarts``
+    are used): a random training map (maze, bug trap, rooms, rectangles, walls), a start and
+    goal at least 35 % of the side apart (with a bug trap, 80 % of the time the start or the
+    goal is the point nearest the trap's centre), labelled with grid A* at twice the image
+    resolution + its shortcut (the A* planner's result passes its exact grid re-check).
+    Pure function of (seed, index, cfg)."""
     from ppnet.planners.astar import AStarConfig, AStarPlanner
     from ppnet.problem import Problem
     from ppnet.validity import GridChecker

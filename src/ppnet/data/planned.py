@@ -1,11 +1,14 @@
-"""Planner-generated datasets (the paper's Table III): the EDaGe-PP format, labels by a planner.
+"""Planner-labelled datasets (the paper's Table III): the dataset format, labels by a planner.
 
 For dataset index k the problem (circles, start, goal, clearance) is EDaGe-PP sample i of
 the same seed (i = k unless earlier problems failed); the planner runs until its cost is
 <= ``ratio`` (1.05, as in the paper) x the EDaGe-PP label cost, or ``time_limit``. A
-solved problem becomes sample k with the planner's path as label: the same files, record
-and manifest as :mod:`ppnet.dataset` (``ppnet verify`` checks it the same way). Unsolved
-problems are skipped (and counted); the next EDaGe-PP problems fill their places.
+solved problem becomes sample k with the planner's path as label: the same files and
+record as :mod:`ppnet.data.dataset` (``ppnet verify`` checks it the same way), a manifest
+whose generator is ``planner-labelled/1`` (:mod:`ppnet.data.registry`) and whose ``labels``
+say which planner, with what budget and at what cost in time. Unsolved problems are
+skipped (and counted); the next EDaGe-PP problems fill their places. Written in one go
+into a new folder: not resumable, not shardable.
 
 Times are kept apart, per sample: ``problem`` (drawing the problem: EDaGe-PP's own
 generation, which also makes its label, so this overstates what a planner method needs),
@@ -13,8 +16,14 @@ generation, which also makes its label, so this overstates what a planner method
 waypoint masks, problem image, PNG files). ``solve + format`` is what a planner method
 costs beyond a problem generator; EDaGe-PP costs ``problem + its own format``.
 
-Seeding: the problems are pure functions of (seed, index); OMPL's sampling is seeded per
-worker process, so labels are reproducible for a given worker count.
+Seeding: the problems are pure functions of (seed, index); the planners get ``seed`` (OMPL
+seeds its sampling per worker process), so paths are reproducible for a given worker
+count, while the recorded times (``solve_ms``, ``threshold_ms``, the manifest's timing) are
+measurements and differ from run to run.
+
+The planners run in isolated worker processes (:mod:`ppnet.planners.workers`): this is
+the one module of ``ppnet.data`` that reaches up into the planner layer, and it does so only
+inside :func:`generate_planner_dataset`.
 """
 
 from __future__ import annotations
@@ -25,17 +34,16 @@ from pathlib import Path
 
 import numpy as np
 
+from ppnet.data.edage import EdageConfig
+from ppnet.data.registry import LABEL_PLANNERS, generate_sample, generator_for
+from ppnet.data.sample import Sample, labelled_sample, sample_files, write_sample
 from ppnet.io import atomic_write_text
 from ppnet.problem import Problem, dumps_record
+from ppnet.render import circles_grid
 
-METHODS = ("rrtstar", "informed_rrtstar", "bitstar", "abitstar", "aitstar", "eitstar", "aorrtc")
 
-
-def _format_sample(index: int, problem: Problem, path: np.ndarray, cfg, extra: dict):
-    """The EDaGe-PP Sample of a solved problem (label = ``path``)."""
-    from ppnet.edage import labelled_sample
-    from ppnet.render import circles_grid
-
+def _format_sample(index: int, problem: Problem, path: np.ndarray, cfg: EdageConfig, extra: dict) -> Sample:
+    """The Sample of a solved circle problem (label = ``path``)."""
     grid = circles_grid(problem.circles, problem.world_size, cfg.image_size)
     return labelled_sample(index, path, grid, problem.clearance, problem.world_size, cfg.marker,
                            circles=problem.circles, start=problem.start, goal=problem.goal, extra=extra)
@@ -46,13 +54,11 @@ def generate_planner_dataset(out_dir, count: int, clearance: float = 1.0, seed: 
                              ratio: float = 1.05, time_limit: float = 5.0, max_rounds: int = 5,
                              progress: bool = True) -> dict:
     """Write a dataset of ``count`` planner-labelled samples to ``out_dir``; returns a summary."""
-    from ppnet.dataset import GENERATOR_VERSION, sample_files, write_sample
-    from ppnet.edage import EdageConfig, generate_sample
     from ppnet.planners import python_for
     from ppnet.planners.workers import run_isolated
 
-    if method not in METHODS:
-        raise ValueError(f"unknown planner method {method!r}; valid: {', '.join(METHODS)}")
+    if method not in LABEL_PLANNERS:
+        raise ValueError(f"unknown planner method {method!r}; valid: {', '.join(LABEL_PLANNERS)}")
     if not (isinstance(count, int) and count >= 1):
         raise ValueError(f"count must be an integer >= 1, got {count!r}")
     if not ratio >= 1.0:
@@ -115,7 +121,7 @@ def generate_planner_dataset(out_dir, count: int, clearance: float = 1.0, seed: 
               "planner_method_s": t_solve + t_format,
               "per_sample_ms": {"problem": 1e3 * t_problem / max(attempts, 1), "solve": 1e3 * t_solve / max(n, 1),
                                 "format": 1e3 * t_format / max(n, 1)}}
-    manifest = {"generator": GENERATOR_VERSION, "seed": int(seed), "count": n, "shard": None,
+    manifest = {"generator": generator_for(method, cfg.obstacles).version, "seed": int(seed), "count": n, "shard": None,
                 "index_range": [0, n], "config": cfg.to_dict(),
                 "labels": {"method": method, "ratio": ratio, "time_limit": time_limit, "attempts": attempts,
                            "failures": failures, "requested": count, "timing": timing}}

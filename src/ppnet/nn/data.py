@@ -17,7 +17,8 @@ import numpy as np
 import torch
 from scipy.ndimage import distance_transform_edt
 
-from ppnet.edage import EdageConfig, generate_sample
+from ppnet.data.edage import EdageConfig
+from ppnet.data.registry import generate_sample
 
 ONLINE = "online"
 VAL_SEED = 900_001  # default seed of validation problems; training uses 0 by default
@@ -93,7 +94,7 @@ class DirSamples(torch.utils.data.Dataset):
     """Records of a dataset folder (``problems.jsonl`` + PNGs), resampled to the model size."""
 
     def __init__(self, cfg: DataConfig):
-        from ppnet.dataset import read_records
+        from ppnet.data.dataset import read_records
 
         self.root = Path(cfg.source)
         self.records = read_records(self.root)
@@ -105,7 +106,7 @@ class DirSamples(torch.utils.data.Dataset):
         return len(self.records)
 
     def __getitem__(self, i):
-        from ppnet.dataset import load_sample_arrays
+        from ppnet.data.sample import load_sample_arrays
 
         img, space, wp = load_sample_arrays(self.root, self.records[i])
         if img.ndim == 2:

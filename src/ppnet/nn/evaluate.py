@@ -20,7 +20,8 @@ def evaluate(model, count: int = 200, seed: int = EVAL_SEED, clearance: float = 
              backend: str = "torch", threads: int | None = None, progress: bool = False,
              decoders=("greedy", "astar", "hybrid")) -> dict:
     """Figures for both decoders on ``count`` fresh problems; ``model`` is a folder or name."""
-    from ppnet.edage import EdageConfig, generate_sample
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.registry import generate_sample
     from ppnet.render import resample_grid
 
     planners = {d: PPNetPlanner(model, backend=backend, decoder=d, threads=threads, keep_maps=True)
