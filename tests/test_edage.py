@@ -1,6 +1,7 @@
 """EDaGe-PP: every label valid, C2 paths, deterministic across workers, resumable, shardable, verifiable."""
 
 import json
+import math
 import shutil
 
 import numpy as np
@@ -153,3 +154,104 @@ def test_mixed_dataset_verifies(tmp_path):
     rec = json.loads((root / "problems.jsonl").read_text().splitlines()[0])
     assert rec["map"] == rec["files"]["map"]
     assert verify_dataset(root, progress=False) == (5, [])
+
+
+# ---------------------------------------------------------------- tighten_path against brute force
+
+def _point_seg(p, a, b):
+    """Distance from point p to segment ab (plain floats: a reference independent of ppnet.validity)."""
+    abx, aby, apx, apy = b[0] - a[0], b[1] - a[1], p[0] - a[0], p[1] - a[1]
+    L2 = abx * abx + aby * aby
+    t = 0.0 if L2 == 0 else min(max((apx * abx + apy * aby) / L2, 0.0), 1.0)
+    return math.hypot(apx - t * abx, apy - t * aby)
+
+
+def _cross(o, a, b):
+    return (a[0] - o[0]) * (b[1] - o[1]) - (a[1] - o[1]) * (b[0] - o[0])
+
+
+def _seg_quad(a, b, quad):
+    """Distance from segment ab to a convex quadrilateral (0 when they meet)."""
+    def inside(p):
+        s = [_cross(quad[k], quad[(k + 1) % 4], p) for k in range(4)]
+        return min(s) >= 0 or max(s) <= 0
+
+    if inside(a) or inside(b):
+        return 0.0
+    d = math.inf
+    for k in range(4):
+        c, e = quad[k], quad[(k + 1) % 4]
+        if _cross(a, b, c) * _cross(a, b, e) < 0 and _cross(c, e, a) * _cross(c, e, b) < 0:
+            return 0.0  # proper crossing
+        d = min(d, _point_seg(a, c, e), _point_seg(b, c, e), _point_seg(c, a, b), _point_seg(e, a, b))
+    return d
+
+
+def _chord_ok(a, b, circles, quads, c):
+    """The DP's edge rule, written out: the chord keeps c (+ the 1e-6 margin) from everything."""
+    return (all(_point_seg(o[:2], a, b) - o[2] >= c + 1e-6 for o in circles)
+            and all(_seg_quad(a, b, q) >= c + 1e-6 for q in quads))
+
+
+def _brute_force(V, circles, quads, c, own_edges):
+    """Shortest chain V[0] -> V[-1] through any subset of V (in order): every subset enumerated."""
+    V, circles, quads = V.tolist(), circles.tolist(), quads.tolist()
+    n, best, best_chain = len(V), math.inf, None
+    ok = {(i, j): (own_edges and j == i + 1) or _chord_ok(V[i], V[j], circles, quads, c)
+          for i in range(n) for j in range(i + 1, n)}
+    length = {e: math.dist(V[e[0]], V[e[1]]) for e in ok}
+    for mask in range(2 ** max(n - 2, 0)):
+        chain = [0] + [k + 1 for k in range(n - 2) if mask >> k & 1] + [n - 1]
+        edges = list(zip(chain[:-1], chain[1:]))
+        if all(ok[e] for e in edges):
+            cost = sum(length[e] for e in edges)
+            if cost < best:
+                best, best_chain = cost, chain
+    return best, best_chain
+
+
+def _small_case(rng, c):
+    """A random polyline (6-11 waypoints) and circles / squares kept only where they leave it
+    c + margin free, as EDaGe-PP keeps its random obstacles: the polyline is valid."""
+    k = int(rng.integers(6, 12))
+    steps = rng.normal(0.0, 1.0, (k - 1, 2)) * 2.0 + np.array([2.0, 0.0])
+    P = np.vstack([[0.0, 0.0], np.cumsum(steps, axis=0)])
+    circles = np.column_stack([rng.uniform(P.min(0) - 2, P.max(0) + 2, (12, 2)), rng.uniform(0.2, 1.5, 12)])
+    circles = circles[[all(_point_seg(o[:2], P[i], P[i + 1]) - o[2] >= c + 1e-3 for i in range(k - 1))
+                       for o in circles]]
+    quads = np.zeros((0, 4, 2))
+    if rng.random() < 0.5:
+        ctr = rng.uniform(P.min(0), P.max(0), (4, 2))
+        h = rng.uniform(0.2, 1.0, (4, 1, 1))
+        quads = ctr[:, None, :] + h * np.array([[-1, -1], [1, -1], [1, 1], [-1, 1]], dtype=np.float64)
+        quads = quads[[all(_seg_quad(P[i], P[i + 1], q) >= c + 1e-3 for i in range(k - 1)) for q in quads]]
+    return P, circles, quads
+
+
+def test_tighten_path_dp_equals_brute_force():
+    rng = np.random.default_rng(20240611)
+    c = 0.5
+    blocked = fallback = 0
+    for case in range(120):
+        P, circles, quads = _small_case(rng, c)
+        for stride in (1, 2, 3):
+            T = tighten_path(P, circles, c, stride=stride, polys=quads)
+            idx = np.unique(np.r_[np.arange(0, len(P), stride), len(P) - 1])
+            best, chain = _brute_force(P[idx], circles, quads, c, own_edges=stride == 1)
+            if chain is None:  # no chain through the sparse candidates: the DP reruns on all waypoints
+                fallback += 1
+                idx = np.arange(len(P))
+                best, chain = _brute_force(P, circles, quads, c, own_edges=True)
+            # the result is a chain of candidate waypoints, in order, from P[0] to P[-1]
+            hits = [int(np.nonzero((P[idx] == t).all(axis=1))[0][0]) for t in T]
+            assert hits[0] == 0 and hits[-1] == len(idx) - 1 and hits == sorted(set(hits)), (case, stride)
+            # valid: every chord of the result is an edge of the reference rule (or one of P's own)
+            for i, j in zip(hits[:-1], hits[1:]):
+                assert (idx[j] == idx[i] + 1) or _chord_ok(P[idx[i]].tolist(), P[idx[j]].tolist(), circles.tolist(),
+                                                           quads.tolist(), c), (case, stride)
+            cost = float(np.sum(np.hypot(*np.diff(T, axis=0).T)))
+            assert cost <= best + 1e-9, (case, stride, cost, best)  # no longer than the optimum
+            assert cost <= float(np.sum(np.hypot(*np.diff(P, axis=0).T))) + 1e-9  # never longer than P
+        blocked += not _chord_ok(P[0].tolist(), P[-1].tolist(), circles.tolist(), quads.tolist(), c)
+    assert blocked >= 30  # the straight start-goal chord is blocked in many cases: real shortcut choices
+    assert fallback >= 1  # and the stride-1 rerun is reached

@@ -100,6 +100,11 @@ def test_malformed_json_line(tmp_path):
 def test_cli_bad_input_is_one_line(tmp_path, capsys):
     f = tmp_path / "p.jsonl"
     f.write_text("{oops\n")
+    rc = main(["plan", "--planner", "astar", "--problems", str(f), "--out", str(tmp_path / "r.jsonl")])
+    err = capsys.readouterr().err
+    assert rc == 2
+    assert err.count("\n") == 1 and f"{f}:1: malformed JSON" in err
+    assert not (tmp_path / "r.jsonl").exists()
     (tmp_path / "ds").mkdir()
     (tmp_path / "ds" / "x").write_text("")
     rc = main(["generate", "--out", str(tmp_path / "ds"), "--count", "3"])

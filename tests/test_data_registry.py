@@ -1,0 +1,59 @@
+"""The generator registry: one entry per generator, every obstacle family and label planner
+covered once, the manifest names the generator that ran, contradictory requests fail."""
+
+import pytest
+
+from ppnet.data.dataset import GenerateJob
+from ppnet.data.edage import OBSTACLES, EdageConfig, edage_sample
+from ppnet.data.registry import GENERATORS, LABEL_PLANNERS, METHODS, SAMPLED, generate_sample, generator_for
+
+
+def test_every_obstacle_family_has_one_per_sample_generator():
+    for obstacles in OBSTACLES:
+        makers = [g for g in GENERATORS.values() if g.method == SAMPLED and obstacles in g.obstacles]
+        assert len(makers) == 1 and makers[0].sample is not None, obstacles
+    assert METHODS == (SAMPLED,) + LABEL_PLANNERS
+
+
+def test_label_planners_are_planners_and_write_whole_datasets():
+    from ppnet.planners import PLANNERS
+
+    for m in LABEL_PLANNERS:
+        g = generator_for(m, "circles")
+        assert m in PLANNERS and g.sample is None and g.version == "planner-labelled/1"
+
+
+def test_manifest_names_the_generator_that_ran(tmp_path):
+    names = {o: GenerateJob(tmp_path, EdageConfig(obstacles=o), seed=0, count=1).manifest()["generator"]
+             for o in OBSTACLES}
+    assert names == {"circles": "edage-pp/1", "mixed": "edage-pp/1", "maps": "map-kind-astar/1"}
+
+
+def test_generate_sample_picks_the_generator_of_the_config():
+    cfg = EdageConfig(image_size=64, obstacles="maps")
+    s = generate_sample(3, 1, cfg)
+    assert s.problem.kind == "map" and "map_kind" in s.problem.extra
+    with pytest.raises(ValueError, match="EDaGe-PP makes circles or mixed"):
+        edage_sample(3, 1, cfg)
+    c = EdageConfig(image_size=64)
+    assert generate_sample(3, 1, c).problem.to_dict() == edage_sample(3, 1, c).problem.to_dict()
+
+
+@pytest.mark.parametrize("method, obstacles, message", [
+    ("bogus", "circles", "unknown generation method 'bogus'"),
+    (SAMPLED, "lava", "unknown obstacles 'lava'"),
+    ("rrtstar", "maps", "makes obstacles circles only"),
+])
+def test_bad_requests_name_what_is_valid(method, obstacles, message):
+    with pytest.raises(ValueError, match=message):
+        generator_for(method, obstacles)
+
+
+def test_cli_refuses_a_planner_on_map_obstacles(tmp_path, capsys):
+    from ppnet.cli import main
+
+    rc = main(["generate", "--out", str(tmp_path / "d"), "--count", "2", "--method", "rrtstar",
+               "--obstacles", "maps", "--quiet"])
+    err = capsys.readouterr().err
+    assert rc == 2 and err.count("\n") == 1 and "circles only" in err
+    assert not (tmp_path / "d").exists()
