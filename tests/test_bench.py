@@ -1,4 +1,5 @@
-"""Bench files, worker isolation (crash / hang -> failure result), referee CLI errors."""
+"""Bench files, typed rows, summaries, worker isolation (crash / hang -> failure result),
+batch planning, referee CLI errors."""
 
 import json
 import os
@@ -8,10 +9,11 @@ from pathlib import Path
 import numpy as np
 import pytest
 
+from ppnet.bench.report import run_bench
+from ppnet.bench.run import BenchRow, RunConfig, read_rows, run_isolated, run_planner, write_rows
+from ppnet.bench.stats import summarize
 from ppnet.cli import main
 from ppnet.planners.base import finish
-from ppnet.planners.bench import RunConfig, run_bench, summarize
-from ppnet.planners.workers import run_isolated
 from ppnet.problem import Problem, write_problems
 
 HERE = Path(__file__).resolve().parent
@@ -29,6 +31,21 @@ class ScriptedPlanner:
         if problem.id == "hang":
             time.sleep(600)
         return finish(problem, [problem.start, problem.goal], t0)
+
+
+class BatchPlanner:
+    """Straight lines, with a plan_batch that records the batches it was given."""
+
+    name = "batch"
+    batches: list = []
+
+    def plan(self, problem):
+        return finish(problem, [problem.start, problem.goal], time.perf_counter(), {"batch": 0})
+
+    def plan_batch(self, problems, batch):
+        BatchPlanner.batches.append(len(problems))
+        t0 = time.perf_counter()
+        return [finish(p, [p.start, p.goal], t0, {"batch": len(problems)}) for p in problems]
 
 
 def _free(pid):
@@ -61,14 +78,73 @@ def test_bench_writes_its_files(tmp_path):
 
 
 def test_summary_counts_unreached_targets_as_infinite():
-    rows = [{"success": True, "cost": 1.0, "cost_ratio": 1.0, "time_ms": 5.0, "threshold_reached": True,
-             "threshold_ms": 4.0},
-            {"success": False, "cost": None, "cost_ratio": None, "time_ms": 9.0, "threshold_reached": False,
-             "threshold_ms": None, "reason": "no exact solution within the time limit"}]
+    rows = [BenchRow.from_dict(d) for d in (
+        {"id": 1, "success": True, "cost": 1.0, "cost_ratio": 1.0, "time_ms": 5.0, "threshold_reached": True,
+         "threshold_ms": 4.0},
+        {"id": 2, "success": False, "cost": None, "cost_ratio": None, "time_ms": 9.0, "threshold_reached": False,
+         "threshold_ms": None, "reason": "no exact solution within the time limit"})]
     s = summarize(rows)
     assert s["success_rate"] == 0.5 and s["target"]["reached"] == 1
     assert s["target"]["time_ms_p90"] == float("inf")
     assert s["failures"] == {"no exact solution within the time limit": 1}
+
+
+def test_row_round_trips_through_a_results_line(tmp_path):
+    line = {"planner": "bitstar", "id": "p7", "success": True, "path": [[1.0, 2.0], [3.0, 4.0]], "cost": 2.83,
+            "time_ms": 11.5, "reason": "", "status": "Exact solution", "threshold_ms": 9.0,
+            "threshold_reached": True, "improvements": [[3.0, 3.1], [9.0, 2.83]], "optimal_cost": 2.8,
+            "cost_ratio": 1.0107}
+    row = BenchRow.from_dict(line)
+    assert (row.id, row.planner, row.success, row.cost, row.cost_ratio) == ("p7", "bitstar", True, 2.83, 1.0107)
+    assert row.extras == {"status": "Exact solution", "threshold_ms": 9.0, "threshold_reached": True,
+                          "improvements": [[3.0, 3.1], [9.0, 2.83]]}
+    write_rows(tmp_path / "r.jsonl", [row, row])
+    text = (tmp_path / "r.jsonl").read_text()
+    assert text.splitlines()[0] == json.dumps(line)  # same keys, same order: old files read the same
+    assert read_rows(tmp_path / "r.jsonl") == [row, row]
+    plan_line = {k: v for k, v in line.items() if k not in ("optimal_cost", "cost_ratio")}  # a ppnet plan row
+    assert BenchRow.from_dict(plan_line).to_dict(ratios=False) == plan_line
+    failed = BenchRow.from_dict({"id": 3, "success": False, "cost": None, "time_ms": float("nan"),
+                                 "reason": "worker crashed (killed by SIGABRT)", "crashed": True})
+    assert failed.path == [] and failed.extras == {"crashed": True} and failed.planner == ""
+
+
+def test_summary_groups_by_problem_family_and_reported_stage():
+    def row(pid, ok, stage=None):
+        return BenchRow(pid, "p", ok, [], 1.0 if ok else None, 1.0, "" if ok else "no path found",
+                        extras={} if stage is None else {"solved_by": stage})
+
+    rows = [row("maze_000", True, "greedy"), row("maze_001", False), row("x", True, "fallback astar"),
+            row("walls_0", True)]
+    s = summarize(rows, ["maze", "maze", "rooms", None])
+    assert s["by_kind"] == {"maze": {"successes": 1, "problems": 2}, "rooms": {"successes": 1, "problems": 1}}
+    assert s["solved_by"] == {"greedy": 1, "fallback astar": 1}
+    plain = summarize(rows)  # ids are not read: no families named, no groups
+    assert "by_kind" not in plain and plain["failures"] == {"no path found": 1}
+
+
+def test_bench_groups_map_problems_by_their_family(tmp_path):
+    grid = np.zeros((32, 32), dtype=bool)
+    grid[8:24, 14:18] = True
+    probs = [Problem(f"p{i}", 50.0, (5.0, 25.0), (45.0, 25.0), 1.0, None, None, grid,
+                     {"map_kind": kind, "optimal_cost": 41.0}) for i, kind in enumerate(["walls", "rooms", "walls"])]
+    summary = run_bench(probs, ["astar"], RunConfig(), tmp_path, progress=False)
+    assert summary["planners"]["astar"]["by_kind"] == {"walls": {"successes": 2, "problems": 2},
+                                                      "rooms": {"successes": 1, "problems": 1}}
+    assert "Success by map kind: astar: walls 2/2, rooms 1/1" in (tmp_path / "summary.md").read_text()
+
+
+def test_batch_planning_uses_plan_batch_and_rechecks():
+    BatchPlanner.batches.clear()
+    probs = [_free(f"b{i}") for i in range(5)] + [Problem("blocked", 10.0, (1.0, 5.0), (9.0, 5.0), 0.5,
+                                                          np.array([[5.0, 5.0, 2.0]]))]
+    rows = run_planner("test_bench:BatchPlanner", probs, RunConfig(batch=4), progress=False)
+    assert BatchPlanner.batches == [4, 2]
+    assert [r.extras["batch"] for r in rows] == [4, 4, 4, 4, 2, 2]
+    assert [r.success for r in rows] == [True] * 5 + [False]  # the straight line through the disc
+    assert rows[-1].reason.startswith("path invalid")
+    one = run_planner("test_bench:BatchPlanner", probs, RunConfig(), progress=False)
+    assert BatchPlanner.batches == [4, 2] and [r.extras["batch"] for r in one] == [0] * 6
 
 
 def test_cli_plan_file_and_single_problem(tmp_path, capsys):
@@ -77,7 +153,10 @@ def test_cli_plan_file_and_single_problem(tmp_path, capsys):
     out = tmp_path / "r.jsonl"
     assert main(["plan", "--problems", str(p), "--planner", "astar", "--out", str(out), "--quiet"]) == 0
     row = json.loads(out.read_text())
-    assert row["success"] and row["planner"] == "astar"
+    assert row["success"] and row["planner"] == "astar" and "cost_ratio" not in row
+    assert main(["plan", "--problems", str(p), "--planner", "test_bench:BatchPlanner", "--batch", "3",
+                 "--out", str(out), "--quiet"]) == 0
+    assert json.loads(out.read_text())["batch"] == 1  # the one problem went through plan_batch
     capsys.readouterr()
     assert main(["plan", "--problem", str(p), "--planner", "optimum", "--png", str(tmp_path / "a.png")]) == 0
     res = json.loads(capsys.readouterr().out)
@@ -101,8 +180,8 @@ def test_cli_bad_input_is_one_line_and_nonzero(tmp_path, capsys, argv, message):
 
 @pytest.mark.ompl
 def test_planner_dataset_has_the_edage_format_and_verifies(tmp_path):
+    from ppnet.bench.run import probe_ompl
     from ppnet.dataset import verify_dataset
-    from ppnet.planners import probe_ompl
     from ppnet.planners.datagen import generate_planner_dataset
     import sys
 
@@ -117,7 +196,7 @@ def test_planner_dataset_has_the_edage_format_and_verifies(tmp_path):
 
 
 def test_attach_targets_keeps_solved_problems_only(tmp_path):
-    from ppnet.planners.bench import attach_targets
+    from ppnet.bench.run import attach_targets
 
     probs = [_free("a"), _free("b"), _free("c")]
     res = tmp_path / "r.jsonl"

@@ -6,10 +6,10 @@ import sys
 import numpy as np
 import pytest
 
-from ppnet.planners import PLANNERS, ompl17_python, probe_ompl, python_for
+from ppnet.bench.run import _wire, ompl17_python, probe_ompl, python_for, run_isolated
+from ppnet.planners import PLANNERS
 from ppnet.planners.optimum import optimum
-from ppnet.planners.workers import decode_problem, encode_problem, run_isolated
-from ppnet.problem import Problem
+from ppnet.problem import Problem, problem_from_dict
 from ppnet.validity import check_path
 
 pytestmark = pytest.mark.ompl
@@ -69,6 +69,8 @@ def test_same_seed_same_result_in_fresh_workers():
 def test_problem_encoding_round_trips_maps():
     grid = np.zeros((7, 7), bool)
     grid[2:4, 3] = True
-    p = Problem("m", 10.0, (1.0, 1.0), (9.0, 9.0), 0.5, None, "a.png", grid, {"optimal_cost": 12.0})
-    q = decode_problem(encode_problem(p))
+    p = Problem("m", 10.0, (1.0, 1.0), (9.0, 9.0), 0.5, None, "a.png", grid,
+                {"optimal_cost": 12.0, "path": [[1.0, 1.0], [9.0, 9.0]]})
+    q = problem_from_dict(_wire(p), check=False)  # what a worker process receives: no label path
     assert np.array_equal(q.grid, grid) and q.extra == {"optimal_cost": 12.0} and q.start == p.start
+    assert q.map_path == "a.png"

@@ -65,6 +65,24 @@ def test_map_problems(tmp_path):
         read_problems(tmp_path / "q.jsonl")
 
 
+def test_inline_grid_round_trip_and_bad_fields():
+    from ppnet.problem import Problem
+
+    grid = np.zeros((13, 13), dtype=bool)  # 169 cells: not a multiple of 8 bits
+    grid[2:7, 5] = True
+    p = Problem("g", 10.0, (1.0, 1.0), (9.0, 1.0), 0.4, None, "maps/g.png", grid, {"map_kind": "walls"})
+    rec = p.to_dict(inline_grid=True)
+    assert rec["map"] == "maps/g.png" and rec["grid_shape"] == [13, 13]
+    q = problem_from_dict(json.loads(json.dumps(rec)))  # no file is read
+    assert np.array_equal(q.grid, grid) and q.map_path == "maps/g.png" and q.family == "walls"
+    assert q.to_dict() == p.to_dict() and "grid_bits" not in q.to_dict()
+    for change, field in (({"grid_shape": [13]}, "grid_shape"), ({"grid_bits": "!!"}, "grid_bits"),
+                          ({"grid_shape": [130, 13]}, "grid_bits"), ({"circles": []}, "circles/map")):
+        with pytest.raises(ProblemError) as e:
+            problem_from_dict(dict(rec, **change))
+        assert e.value.field_name == field
+
+
 def test_non_square_and_movingai(tmp_path):
     from PIL import Image
 

@@ -166,7 +166,7 @@ def map_suite(out: str | os.PathLike, per_kind: int = 20, clearance: float = 1.0
                 g = pts[np.nonzero(far)[0][0]]
                 pid = f"{kind}_{i:03d}"
                 p = Problem(pid, world_size, tuple(map(float, s)), tuple(map(float, g)), clearance,
-                            grid=grid, map_path=f"maps/{pid}.png")
+                            grid=grid, map_path=f"maps/{pid}.png", extra={"map_kind": kind})
                 if AStarPlanner().plan(p).success:
                     save_map_png(out / p.map_path, grid)
                     recs.append(p.to_dict())

@@ -17,13 +17,20 @@ from every obstacle (see :mod:`ppnet.validity`).
     {"id": "...", "world_size": 50.0, "start": [x, y], "goal": [x, y],
      "clearance": 1.0, "circles": [[x, y, r], ...]}
 
-or ``"map": "maps/foo.png"`` (relative to the .jsonl file) instead of ``"circles"``.
+or ``"map": "maps/foo.png"`` (relative to the .jsonl file) instead of ``"circles"``, or the
+grid inline (``"grid_shape": [H, W], "grid_bits": base64 of np.packbits``; ``"map"`` is then
+only a name): :meth:`Problem.to_dict` with ``inline_grid=True``, the form worker processes
+receive, with no file to read.
 Any other keys (``path``, ``cost``, ``files``, ``optimal_cost`` ...) are kept in
-``Problem.extra`` and written back unchanged.
+``Problem.extra`` and written back unchanged. One of them has a meaning for benchmarks:
+``map_kind``, the family a problem was drawn from (maze, bugtrap, ...; written by the map
+suite and the "maps" datasets), read as :attr:`Problem.family`; summaries report success
+per family.
 """
 
 from __future__ import annotations
 
+import base64
 import json
 import math
 import os
@@ -37,6 +44,8 @@ from ppnet.io import atomic_write_text
 
 REQUIRED = ("id", "world_size", "start", "goal", "clearance")
 OBSTACLE_KEYS = ("circles", "map")
+INLINE_GRID_KEYS = ("grid_shape", "grid_bits")  # a map's grid carried in the record itself
+FAMILY_KEY = "map_kind"  # extra key naming the family a problem was drawn from
 
 
 class ProblemError(ValueError):
@@ -66,7 +75,15 @@ class Problem:
     def kind(self) -> str:
         return "circles" if self.circles is not None else "map"
 
-    def to_dict(self) -> dict:
+    @property
+    def family(self) -> str | None:
+        """The family the problem was drawn from (``extra["map_kind"]``), None when unnamed."""
+        v = self.extra.get(FAMILY_KEY)
+        return None if v is None else str(v)
+
+    def to_dict(self, inline_grid: bool = False) -> dict:
+        """The problems.jsonl record. ``inline_grid``: a map problem carries its grid in the
+        record (``grid_shape``, ``grid_bits``) instead of relying on its file."""
         d: dict[str, Any] = {
             "id": self.id,
             "world_size": float(self.world_size),
@@ -78,6 +95,10 @@ class Problem:
             d["circles"] = [[float(v) for v in row] for row in self.circles]
         else:
             d["map"] = self.map_path
+            if inline_grid:
+                g = np.asarray(self.grid, dtype=bool)
+                d["grid_shape"] = [int(v) for v in g.shape]
+                d["grid_bits"] = base64.b64encode(np.packbits(g.ravel()).tobytes()).decode()
         for k, v in self.extra.items():
             d[k] = v
         return d
@@ -125,7 +146,8 @@ def problem_from_dict(d: Any, base_dir: str | os.PathLike | None = None,
         raise ProblemError(pid, "clearance", f"must be > 0, got {c}")
     start = _point(pid, "start", d["start"])
     goal = _point(pid, "goal", d["goal"])
-    has = [k for k in OBSTACLE_KEYS if k in d]
+    inline = "grid_bits" in d  # the grid in the record ("map", if any, is then only its name)
+    has = [k for k in ("circles", "grid_bits" if inline else "map") if k in d]
     if len(has) != 1:
         raise ProblemError(pid, "circles/map", f"exactly one of 'circles' or 'map' required, got {has}")
     circles = map_path = grid = None
@@ -142,6 +164,9 @@ def problem_from_dict(d: Any, base_dir: str | os.PathLike | None = None,
                 raise ProblemError(pid, f"circles[{i}]", f"radius must be >= 0, got {r}")
             rows.append((x, y, r))
         circles = np.array(rows, dtype=np.float64).reshape(-1, 3)
+    elif inline:
+        grid = _inline_grid(pid, d)
+        map_path = d.get("map")
     else:
         map_path = d["map"]
         if not isinstance(map_path, str) or not map_path:
@@ -153,11 +178,26 @@ def problem_from_dict(d: Any, base_dir: str | os.PathLike | None = None,
             grid = load_map(full)
         except MapError as e:
             raise ProblemError(pid, "map", str(e)) from None
-    extra = {k: v for k, v in d.items() if k not in REQUIRED and k not in OBSTACLE_KEYS}
+    extra = {k: v for k, v in d.items() if k not in REQUIRED + OBSTACLE_KEYS + INLINE_GRID_KEYS}
     p = Problem(pid, S, start, goal, c, circles, map_path, grid, extra)
     if check:
         validate_problem(p)
     return p
+
+
+def _inline_grid(pid, d: dict) -> np.ndarray:
+    shape = d.get("grid_shape")
+    if (not isinstance(shape, list) or len(shape) != 2
+            or not all(isinstance(v, int) and not isinstance(v, bool) and v > 0 for v in shape)):
+        raise ProblemError(pid, "grid_shape", f"expected [rows, cols] > 0, got {shape!r}")
+    try:
+        bits = np.frombuffer(base64.b64decode(d["grid_bits"], validate=True), dtype=np.uint8)
+    except (TypeError, ValueError) as e:
+        raise ProblemError(pid, "grid_bits", f"not base64: {e}") from None
+    h, w = shape
+    if len(bits) * 8 < h * w:
+        raise ProblemError(pid, "grid_bits", f"{len(bits) * 8} bits for a {h} x {w} grid")
+    return np.unpackbits(bits)[: h * w].astype(bool).reshape(h, w)
 
 
 def validate_problem(p: Problem) -> None:
@@ -192,6 +232,32 @@ def read_problems(path: str | os.PathLike, check: bool = True) -> list[Problem]:
             raise ProblemError(None, "<json>", f"{path}:{lineno}: malformed JSON ({e.msg})") from None
         out.append(problem_from_dict(d, base_dir=path.parent, check=check))
     return out
+
+
+def read_problem(path: str | os.PathLike) -> Problem:
+    """One problem: a .json record, or a .jsonl file holding a single line (map paths
+    relative to its folder)."""
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except OSError as e:
+        raise ValueError(f"cannot read {path}: {e.strerror}") from None
+    lines = [ln for ln in text.splitlines() if ln.strip()]
+    try:
+        rec = json.loads(text) if len(lines) != 1 else json.loads(lines[0])
+    except json.JSONDecodeError as e:
+        raise ValueError(f"{path}: not a JSON problem record ({e.msg}); "
+                         f"for a file of problems use --problems") from None
+    return problem_from_dict(rec, base_dir=path.parent)
+
+
+def map_problem(map_file: str | os.PathLike, start, goal, clearance: float, world_size: float = 50.0) -> Problem:
+    """One problem on a map file (image or MovingAI .map) covering [0, world_size]^2; its id
+    is the file's stem."""
+    map_file = Path(map_file)
+    rec = {"id": map_file.stem, "world_size": world_size, "start": list(start), "goal": list(goal),
+           "clearance": clearance, "map": str(map_file.resolve())}
+    return problem_from_dict(rec)
 
 
 def iter_records(path: str | os.PathLike) -> Iterable[dict]:

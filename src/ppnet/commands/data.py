@@ -6,7 +6,7 @@ import argparse
 import sys
 from pathlib import Path
 
-PLANNER_METHODS = ("rrtstar", "informed_rrtstar", "bitstar", "abitstar", "aitstar", "eitstar", "aorrtc")
+from ppnet.planners import OMPL_METHODS as PLANNER_METHODS
 
 
 def register(sub) -> None:

@@ -1,6 +1,7 @@
 """Referee commands: ``plan`` (one problem or a problem file) and ``bench`` (planners side by side).
 
-Thin: parse, build a :class:`ppnet.planners.bench.RunConfig`, call the library.
+Thin: parse, build a :class:`ppnet.bench.run.RunConfig`, call the library (:mod:`ppnet.bench`,
+:mod:`ppnet.problem`).
 """
 
 from __future__ import annotations
@@ -44,6 +45,9 @@ def register(sub) -> None:
     p.add_argument("--png", type=Path, help="one problem: draw map, path, start and goal to this PNG")
     p.add_argument("--target-ratio", type=float, default=None,
                    help="OMPL: stop once cost <= RATIO x optimum (e.g. 1.05); default: use the whole budget")
+    p.add_argument("--batch", type=int, default=1,
+                   help="with --problems: B problems per plan_batch call for planners that have one (ppnet), "
+                        "in-process runs only; default 1: one by one")
     _run_args(p)
     p.set_defaults(func=cmd_plan)
 
@@ -77,118 +81,74 @@ def _options(items: list[str]) -> dict:
 
 
 def _config(args):
+    from ppnet.bench.run import RunConfig
     from ppnet.planners import PPNET_PLANNERS
-    from ppnet.planners.bench import RunConfig
 
     options_for = {k: {"model": args.model} for k in PPNET_PLANNERS} if args.model is not None else {}
     return RunConfig(time_limit=args.time_limit, until=args.target_ratio, seed=args.seed, workers=args.workers,
-                     timeout_s=args.timeout, options=_options(args.option), options_for=options_for)
+                     timeout_s=args.timeout, batch=getattr(args, "batch", 1),
+                     reference="target_cost" if getattr(args, "targets", None) is not None else "optimal_cost",
+                     options=_options(args.option), options_for=options_for)
 
 
 def _single_problem(args):
-    from ppnet.problem import ProblemError, problem_from_dict
+    from ppnet.problem import map_problem, read_problem
 
     if args.problem is not None:
         if any(v is not None for v in (args.map, args.start, args.goal, args.clearance)):
             raise ValueError("give either --problem or --map/--start/--goal/--clearance, not both")
-        try:
-            text = args.problem.read_text()
-        except OSError as e:
-            raise ValueError(f"cannot read {args.problem}: {e.strerror}") from None
-        lines = [ln for ln in text.splitlines() if ln.strip()]
-        try:
-            rec = json.loads(text) if len(lines) != 1 else json.loads(lines[0])
-        except json.JSONDecodeError as e:
-            raise ValueError(f"{args.problem}: not a JSON problem record ({e.msg}); "
-                             f"for a file of problems use --problems") from None
-        return problem_from_dict(rec, base_dir=args.problem.parent)
+        return read_problem(args.problem)
     missing = [n for n, v in (("--map", args.map), ("--start", args.start), ("--goal", args.goal),
                               ("--clearance", args.clearance)) if v is None]
     if missing:
         raise ValueError(f"one problem needs --problem FILE or --map --start --goal --clearance (missing {', '.join(missing)})")
-    rec = {"id": args.map.stem, "world_size": args.world_size, "start": list(args.start), "goal": list(args.goal),
-           "clearance": args.clearance, "map": str(args.map.resolve())}
-    try:
-        return problem_from_dict(rec)
-    except ProblemError:
-        raise
+    return map_problem(args.map, args.start, args.goal, args.clearance, args.world_size)
 
 
 def cmd_plan(args) -> int:
-    from ppnet.planners import available_planners
+    from ppnet.bench.run import available_planners, run_planner
 
     if args.list_planners:
         for name, doc in available_planners().items():
             print(f"{name:18s} {doc}")
         return 0
-    from ppnet.planners.bench import run_planner
-
     cfg = _config(args)
     if args.problems is not None:
-        from ppnet.io import atomic_write_text
-        from ppnet.problem import dumps_record, read_problems
+        from ppnet.bench.run import write_rows
+        from ppnet.problem import read_problems
 
         if args.out is None:
             raise ValueError("--problems needs --out R.jsonl")
         if args.png is not None:
             raise ValueError("--png draws one problem; use --problem or --map")
-        problems = read_problems(args.problems)
-        rows = run_planner(args.planner, problems, cfg, progress=not args.quiet)
-        atomic_write_text(args.out, "".join(dumps_record({"planner": args.planner, **r}) + "\n" for r in rows))
-        ok = sum(1 for r in rows if r.get("success"))
-        print(f"{args.out}: {ok}/{len(rows)} solved by {args.planner}")
+        rows = run_planner(args.planner, read_problems(args.problems), cfg, progress=not args.quiet)
+        write_rows(args.out, rows, ratios=False)
+        print(f"{args.out}: {sum(r.success for r in rows)}/{len(rows)} solved by {args.planner}")
         return 0
     problem = _single_problem(args)
-    from ppnet.planners import PPNET_PLANNERS
-
-    if args.planner in PPNET_PLANNERS and args.png is not None:
-        return _plan_ppnet_figure(problem, cfg, args.png, args.planner)
-    [res] = run_planner(args.planner, [problem], cfg, progress=False)
-    res = {"planner": args.planner, **res}
     if args.png is not None:
-        from ppnet.planners.bench import draw_result
+        from ppnet.bench.report import plan_and_draw
 
-        draw_result(problem, res, args.png)
-    json.dump(res, sys.stdout)
+        row = plan_and_draw(args.planner, problem, cfg, args.png)
+    else:
+        [row] = run_planner(args.planner, [problem], cfg, progress=False)
+    json.dump(row.to_dict(ratios=False), sys.stdout)
     sys.stdout.write("\n")
-    return 0 if res.get("success") else 1
-
-
-def _plan_ppnet_figure(problem, cfg, png, name: str = "ppnet") -> int:
-    """PPNet on one problem, drawn with its predicted space and probability map."""
-    from ppnet.nn.planner import save_figure
-    from ppnet.planners import make_planner_local
-
-    planner = make_planner_local(name, keep_maps=True, **cfg.options, **cfg.options_for.get(name, {}))
-    if hasattr(planner, "planner_for"):
-        planner = planner.planner_for(problem.clearance)
-    res = planner.plan(problem)
-    save_figure(png, problem, res, planner.last["space"], planner.last["prob"], f"PPNet, problem {problem.id}")
-    json.dump({"planner": name, **res.to_dict()}, sys.stdout)
-    sys.stdout.write("\n")
-    return 0 if res.success else 1
+    return 0 if row.success else 1
 
 
 def cmd_bench(args) -> int:
-    from ppnet.planners.bench import run_bench
-    from ppnet.problem import read_problems
+    from ppnet.bench.report import run_bench
+    from ppnet.bench.run import bench_problems
 
     names = [n.strip() for n in args.planners.split(",") if n.strip()]
     if not names:
         raise ValueError(f"--planners needs at least one name, got {args.planners!r}")
-    if args.limit is not None and args.limit < 1:
-        raise ValueError(f"--limit must be >= 1, got {args.limit}")
-    problems = read_problems(args.problems)[: args.limit]
     cfg = _config(args)
-    meta = {"problems_file": str(args.problems)}
+    problems, meta = bench_problems(args.problems, args.limit, args.targets)
     if args.targets is not None:
-        from ppnet.planners.bench import attach_targets
-
-        problems, left_out = attach_targets(problems, args.targets)
-        cfg.reference = "target_cost"
-        meta.update(targets=str(args.targets), left_out_without_target=left_out)
-        print(f"targets from {args.targets}: {len(problems)} problems, {left_out} left out (unsolved there)",
-              file=sys.stderr)
+        print(f"targets from {args.targets}: {len(problems)} problems, {meta['left_out_without_target']} left out "
+              f"(unsolved there)", file=sys.stderr)
     run_bench(problems, names, cfg, args.out, meta=meta, progress=not args.quiet)
     print((args.out / "summary.md").read_text(), end="")
     return 0

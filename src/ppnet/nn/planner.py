@@ -242,6 +242,9 @@ class PPNetPlanner:
                 res = PlanResult(problem.id, fb.success, fb.path, fb.cost, 0.0, fb.reason,
                                  {**res.extras, "fallback_used": True, "ppnet_reason": res.reason,
                                   "fallback_ms": fb.time_ms})
+        stage = "fallback astar" if res.extras.get("fallback_used") else figs.get("decoder_used")
+        if res.success and stage:  # the stage that produced the path (benchmark summaries count them)
+            res.extras["solved_by"] = stage
         res.time_ms = (time.perf_counter() - t0) * 1e3
         if self.keep_maps:
             self.last = {"space": space, "corridor": corridor, "prob": prob}

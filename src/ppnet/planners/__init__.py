@@ -7,20 +7,16 @@ Python environment runs it:
 * ``"main"``: this interpreter (in-process, or in worker processes for isolation);
 * ``"ompl17"``: the separate venv holding ``ompl==1.7.0`` (ABIT*, AIT*, EIT* are bound
   only there; its interpreter aborts at exit, so it always runs in worker processes).
-  Its interpreter is ``$PPNET_OMPL17_PYTHON``, else ``.venv-ompl17/bin/python`` in the
-  current folder or in the source checkout. Create it with ``make venv-ompl17``, i.e.
-  ``python3.11 -m venv .venv-ompl17 && .venv-ompl17/bin/pip install ompl==1.7.0 numpy scipy pillow``.
+  Finding that interpreter and running planners in worker processes is
+  :mod:`ppnet.bench.run`'s job; this module only names the planners.
+
+The lists of planners that other modules need (learned ones, OMPL algorithms) are read
+from this dict, not written again elsewhere.
 """
 
 from __future__ import annotations
 
-import json
-import os
-import subprocess
-import sys
 from dataclasses import dataclass
-from functools import lru_cache
-from pathlib import Path
 from typing import Callable
 
 OMPL_OPTIONS = ("time_limit", "until", "reference", "seed", "range")
@@ -33,6 +29,7 @@ class PlannerSpec:
     options: tuple | None  # option names the factory accepts (None: the factory checks them)
     doc: str  # one line for --list-planners
     ompl_class: str | None = None  # our OMPL name (ompl_planners.OMPL_CLASSES) for OMPL planners
+    learned: bool = False  # a learned planner: takes a model (--model), draws its predicted maps (--png)
 
 
 def _astar(**kw):
@@ -73,8 +70,6 @@ def _ppnet(**kw):
     return PPNetPlanner(**kw)
 
 
-PPNET_PLANNERS = ("ppnet", "ppnet_astar")  # the learned planners: model options, figures with maps
-
 PLANNERS: dict[str, PlannerSpec] = {
     "astar": PlannerSpec(_astar, "main", ("resolution", "connectivity", "shortcut", "seed_radius", "retry_unpadded"),
                          "8-connected grid A* at 224^2 + line-of-sight shortcut (numba)"),
@@ -89,10 +84,16 @@ PLANNERS: dict[str, PlannerSpec] = {
     "bitstar_ompl17": PlannerSpec(_ompl("bitstar_ompl17", "bitstar"), "ompl17", OMPL_OPTIONS,
                                   "OMPL 1.7 BIT*: calibrates the 1.7 binding overhead against bitstar", "bitstar"),
     "ppnet": PlannerSpec(_ppnet, "main", None,
-                         "PPNet (learned): shipped model of the nearest clearance, or --option model=DIR"),
+                         "PPNet (learned): shipped model of the nearest clearance, or --option model=DIR",
+                         learned=True),
     "ppnet_astar": PlannerSpec(lambda **kw: _ppnet(**{"fallback": "astar", **kw}), "main", None,
-                               "PPNet, then grid A* when PPNet's path fails (extras: fallback_used)"),
+                               "PPNet, then grid A* when PPNet's path fails (extras: fallback_used)", learned=True),
 }
+
+PPNET_PLANNERS = tuple(n for n, s in PLANNERS.items() if s.learned)  # model options, figures with maps
+# every OMPL algorithm once, under its own name (bitstar_ompl17 is BIT* again, for calibration):
+# the planners that label planner datasets (ppnet generate --method)
+OMPL_METHODS = tuple(n for n, s in PLANNERS.items() if s.ompl_class == n)
 
 
 def get_spec(name: str) -> PlannerSpec:
@@ -129,72 +130,3 @@ def make_planner_local(name: str, **options):
     spec = get_spec(name)
     check_options(name, options)
     return spec.factory(**options)
-
-
-def ompl17_python() -> str | None:
-    """Interpreter of the ompl 1.7.0 venv, or None if there is none."""
-    env = os.environ.get("PPNET_OMPL17_PYTHON")
-    if env:
-        return env if Path(env).exists() else None
-    here = Path(__file__).resolve()
-    for root in (Path.cwd(), here.parents[3] if len(here.parents) > 3 else Path.cwd()):
-        p = root / ".venv-ompl17" / "bin" / "python"
-        if p.exists():
-            return str(p)
-    return None
-
-
-def python_for(name: str) -> str:
-    """The interpreter that runs planner ``name`` (ValueError if its environment is missing)."""
-    if ":" in name:
-        return sys.executable
-    spec = get_spec(name)
-    if spec.env == "main":
-        return sys.executable
-    py = ompl17_python()
-    if py is None:
-        raise ValueError(f"planner {name!r} needs the ompl 1.7.0 venv: run `make venv-ompl17` "
-                         f"or set PPNET_OMPL17_PYTHON")
-    return py
-
-
-_PROBE = ("import json, os, sys\n"
-          "try:\n"
-          "    from ppnet.planners.ompl_planners import bound_planners, ompl_version\n"
-          "    r = {'planners': bound_planners(), 'version': ompl_version()}\n"
-          "except Exception as e:\n"
-          "    r = {'planners': [], 'error': repr(e)}\n"
-          "sys.stdout.write(json.dumps(r)); sys.stdout.flush(); os._exit(0)\n")
-
-
-@lru_cache(maxsize=None)
-def probe_ompl(python: str) -> dict:
-    """Which OMPL planners an interpreter binds (run in a child: ompl stays out of this one)."""
-    from ppnet.planners.workers import _package_root
-
-    env = dict(os.environ, PYTHONPATH=_package_root())
-    try:
-        out = subprocess.run([python, "-c", _PROBE], capture_output=True, text=True, timeout=120, env=env)
-        return json.loads(out.stdout or "{}") or {"planners": []}
-    except (OSError, subprocess.TimeoutExpired, json.JSONDecodeError) as e:
-        return {"planners": [], "error": repr(e)}
-
-
-def available_planners() -> dict[str, str]:
-    """name -> description, for the planners that can actually run here."""
-    import importlib.util
-
-    out = {}
-    bound = {"main": None, "ompl17": None}
-    for name, spec in PLANNERS.items():
-        if name in PPNET_PLANNERS:
-            if importlib.util.find_spec("ppnet.nn.planner") is None:
-                continue
-        elif spec.ompl_class:
-            if bound[spec.env] is None:
-                py = sys.executable if spec.env == "main" else ompl17_python()
-                bound[spec.env] = probe_ompl(py) if py else {"planners": []}
-            if spec.ompl_class not in bound[spec.env].get("planners", []):
-                continue
-        out[name] = spec.doc
-    return out

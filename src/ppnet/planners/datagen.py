@@ -28,7 +28,7 @@ import numpy as np
 from ppnet.io import atomic_write_text
 from ppnet.problem import Problem, dumps_record
 
-METHODS = ("rrtstar", "informed_rrtstar", "bitstar", "abitstar", "aitstar", "eitstar", "aorrtc")
+from ppnet.planners import OMPL_METHODS as METHODS  # the planners that can label (from PLANNERS)
 
 
 def _format_sample(index: int, problem: Problem, path: np.ndarray, cfg, extra: dict):
@@ -48,8 +48,7 @@ def generate_planner_dataset(out_dir, count: int, clearance: float = 1.0, seed: 
     """Write a dataset of ``count`` planner-labelled samples to ``out_dir``; returns a summary."""
     from ppnet.dataset import GENERATOR_VERSION, sample_files, write_sample
     from ppnet.edage import EdageConfig, generate_sample
-    from ppnet.planners import python_for
-    from ppnet.planners.workers import run_isolated
+    from ppnet.bench.run import python_for, run_isolated
 
     if method not in METHODS:
         raise ValueError(f"unknown planner method {method!r}; valid: {', '.join(METHODS)}")

@@ -7,7 +7,7 @@ the names used here):
 * ``ompl`` 2.0.x (nanobind): RRTstar, InformedRRTstar, BITstar, AORRTC;
 * ``ompl`` 1.7.0 (Py++/boost.python): the above but AORRTC, plus ABITstar, AITstar,
   EITstar. Its interpreter aborts at exit (double free), so it only ever runs inside the
-  worker processes of :mod:`ppnet.planners.workers`, in its own venv.
+  worker processes of :mod:`ppnet.bench.run`, in its own venv.
 
 The setting (OMPL's vocabulary): a 2D real-vector state space with bounds [0, S]^2; a
 state is valid when its distance to every obstacle is >= c; motions are checked exactly on

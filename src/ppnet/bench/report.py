@@ -1,0 +1,171 @@
+"""Benchmark files and figures: run planners on a problem set, one row per (planner,
+problem), and write what a reader looks at.
+
+Files written by :func:`run_bench`: ``DIR/<planner>.jsonl`` (rows, :class:`ppnet.bench.run.BenchRow`),
+``summary.json`` (:func:`ppnet.bench.stats.summarize` per planner), ``summary.md`` (success
+rate, cost mean +- std, cost ratio mean / median / p95, time mean +- std / median / p95, and
+for until-mode runs the time at which the target was reached) and ``time_vs_ratio.png``.
+The cost ratio is cost / optimum: the problem's ``optimal_cost`` when present, else
+:func:`ppnet.planners.optimum.optimum` (exact on circle worlds, the documented fine-grid
+estimate on maps). Single results: :func:`draw_result`, :func:`plan_and_draw`.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from ppnet.bench.run import BenchRow, RunConfig, planner_options, run_planner, write_rows
+from ppnet.bench.stats import add_ratios, optimal_costs, summarize
+from ppnet.io import atomic_write_text
+from ppnet.planners import PLANNERS, PPNET_PLANNERS, make_planner_local
+from ppnet.problem import Problem
+
+
+def _fmt(x, nd=3):
+    if x is None:
+        return "–"
+    if isinstance(x, float) and math.isinf(x):
+        return "∞"
+    return f"{x:.{nd}f}"
+
+
+def summary_markdown(summary: dict, meta: dict) -> str:
+    """summary.md: one table row per planner, then failures, stages and families."""
+    lines = [f"# Benchmark: {meta.get('problems_file', '')}", "",
+             f"{meta.get('problems')} problems; time limit {meta.get('time_limit')} s; "
+             f"target ratio {meta.get('until')}; workers {meta.get('workers')}; seed {meta.get('seed')}.", "",
+             "| planner | success | cost mean ± std | ratio mean | ratio median | ratio p95 "
+             "| time ms mean ± std | median | p95 | to target median / p90 ms |",
+             "|---|---|---|---|---|---|---|---|---|---|"]
+    for name, s in summary["planners"].items():
+        c, r, t = s["cost"], s["cost_ratio"], s["time_ms"]
+        tgt = s.get("target")
+        tg = f"{_fmt(tgt['time_ms_median'], 1)} / {_fmt(tgt['time_ms_p90'], 1)} ({tgt['reached']} reached)" if tgt else "–"
+        lines.append(f"| {name} | {s['successes']}/{s['problems']} ({100 * (s['success_rate'] or 0):.1f} %) "
+                     f"| {_fmt(c['mean'], 2)} ± {_fmt(c['std'], 2)} | {_fmt(r['mean'], 4)} | {_fmt(r['median'], 4)} "
+                     f"| {_fmt(r['p95'], 4)} | {_fmt(t['mean'], 2)} ± {_fmt(t['std'], 2)} | {_fmt(t['median'], 2)} "
+                     f"| {_fmt(t['p95'], 2)} | {tg} |")
+    lines += ["", "Cost ratio = cost / optimum (exact tangent-graph optimum on circle worlds). Time = the "
+              "planner's wall time per problem, validity re-check included; 'to target' = time at which an "
+              "OMPL planner's cost first reached the target ratio (unreached counts as ∞)."]
+    fails = {n: s["failures"] for n, s in summary["planners"].items() if s["failures"]}
+    if fails:
+        lines += ["", "Failures: " + "; ".join(f"{n}: {f}" for n, f in fails.items())]
+    solved = {n: s["solved_by"] for n, s in summary["planners"].items() if s.get("solved_by")}
+    if solved:
+        lines += ["", "Successes by stage: " + "; ".join(f"{n}: {f}" for n, f in solved.items())]
+    kinds = {n: s["by_kind"] for n, s in summary["planners"].items() if s.get("by_kind")}
+    if kinds:
+        lines += ["", "Success by map kind: " + "; ".join(
+            f"{n}: " + ", ".join(f"{k} {v['successes']}/{v['problems']}" for k, v in f.items())
+            for n, f in kinds.items())]
+    return "\n".join(lines) + "\n"
+
+
+def figure(rows_by_planner: dict[str, list[BenchRow]], path: Path) -> None:
+    """Time vs cost ratio, one colour per planner, medians marked."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    fig, ax = plt.subplots(figsize=(7, 4.5), dpi=120)
+    for name, rows in rows_by_planner.items():
+        pts = np.array([(r.time_ms, r.cost_ratio) for r in rows if r.success and r.cost_ratio is not None])
+        if len(pts) == 0:
+            continue
+        sc = ax.scatter(pts[:, 0], pts[:, 1], s=6, alpha=0.35, label=name)
+        ax.scatter([np.median(pts[:, 0])], [np.median(pts[:, 1])], s=80, marker="X",
+                   color=sc.get_facecolor()[0][:3], edgecolor="k", zorder=5)
+    ax.set_xscale("log")
+    ax.set_xlabel("time per problem (ms, log)")
+    ax.set_ylabel("cost / optimum")
+    ax.set_title("time vs cost ratio (X = medians)")
+    ax.grid(True, alpha=0.3)
+    ax.legend(fontsize=8)
+    fig.tight_layout()
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def run_bench(problems: list[Problem], planners: list[str], cfg: RunConfig, out_dir, meta: dict | None = None,
+              progress: bool = True) -> dict:
+    """Run every planner on every problem and write the files; returns summary.json's content."""
+    for name in planners:
+        if ":" not in name and name not in PLANNERS:
+            raise ValueError(f"unknown planner {name!r}; known: {', '.join(PLANNERS)}")
+        planner_options(name, cfg)  # bad options fail before any work
+    if not problems:
+        raise ValueError("no problems to benchmark")
+    out_dir = Path(out_dir)
+    optima = optimal_costs(problems)
+    families = [p.family for p in problems]
+    rows_by = {}
+    for name in planners:
+        rows = add_ratios(run_planner(name, problems, cfg, progress), optima)
+        rows_by[name] = rows
+        safe = name.replace(":", "_").replace("/", "_")
+        write_rows(out_dir / f"{safe}.jsonl", rows)
+    meta = dict(meta or {})
+    meta.update(problems=len(problems), time_limit=cfg.time_limit, until=cfg.until, workers=cfg.workers,
+                seed=cfg.seed, timeout_s=cfg.hard_timeout())
+    summary = {"meta": meta, "planners": {n: summarize(r, families) for n, r in rows_by.items()}}
+    atomic_write_text(out_dir / "summary.json", json.dumps(summary, indent=2) + "\n")
+    atomic_write_text(out_dir / "summary.md", summary_markdown(summary, meta))
+    figure(rows_by, out_dir / "time_vs_ratio.png")
+    return summary
+
+
+def draw_result(problem: Problem, result: BenchRow, path) -> None:
+    """PNG of one problem: obstacles, inflated outlines (circles), path, start and goal."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+    from matplotlib.patches import Circle
+
+    S = problem.world_size
+    fig, ax = plt.subplots(figsize=(5, 5), dpi=120)
+    if problem.circles is not None:
+        for x, y, r in problem.circles:
+            ax.add_patch(Circle((x, y), r, color="0.15"))
+            ax.add_patch(Circle((x, y), r + problem.clearance, fill=False, ls=":", lw=0.6, color="0.4"))
+    else:
+        ax.imshow(~problem.grid, cmap="gray", extent=(0, S, S, 0), vmin=0, vmax=1, interpolation="nearest")
+    P = np.asarray(result.path or [], dtype=np.float64).reshape(-1, 2)
+    if len(P):
+        ax.plot(P[:, 0], P[:, 1], "-", color="tab:blue" if result.success else "tab:orange", lw=1.5)
+    ax.plot(*problem.start, "o", color="tab:green", ms=7, label="start")
+    ax.plot(*problem.goal, "*", color="tab:red", ms=11, label="goal")
+    ax.set_xlim(0, S)
+    ax.set_ylim(S, 0)  # y runs down, as in the map image
+    ax.set_aspect("equal")
+    cost = result.cost
+    status = f"cost {cost:.3f}" if result.success and cost is not None else f"failed: {result.reason}"
+    ax.set_title(f"{result.planner}: {status}, {result.time_ms:.1f} ms", fontsize=9)
+    fig.tight_layout()
+    Path(path).parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path)
+    plt.close(fig)
+
+
+def plan_and_draw(name: str, problem: Problem, cfg: RunConfig, png) -> BenchRow:
+    """Solve one problem and draw it to ``png``: a learned planner with its predicted space
+    and probability map, any other with :func:`draw_result`."""
+    if name not in PPNET_PLANNERS:
+        [row] = run_planner(name, [problem], cfg, progress=False)
+        draw_result(problem, row, png)
+        return row
+    from ppnet.nn.planner import save_figure
+
+    planner = make_planner_local(name, keep_maps=True, **planner_options(name, cfg))
+    if hasattr(planner, "planner_for"):
+        planner = planner.planner_for(problem.clearance)
+    res = planner.plan(problem)
+    save_figure(png, problem, res, planner.last["space"], planner.last["prob"], f"PPNet, problem {problem.id}")
+    return BenchRow.from_result(name, res)

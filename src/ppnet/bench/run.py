@@ -1,0 +1,598 @@
+"""Running planners over problems: in this process or in isolated worker processes, one
+typed row per (planner, problem).
+
+* :class:`BenchRow`, the row: the planner contract's result (:mod:`ppnet.planners.base`) plus
+  the planner's name and, in benchmarks, the ratio to the optimum; one line of a results
+  ``.jsonl`` (:func:`read_rows`, :func:`write_rows`);
+* :class:`RunConfig` (time limits, workers, options) and :func:`run_planner`;
+* the interpreters: this one, or the ``ompl`` 1.7.0 venv (:func:`ompl17_python`);
+* worker processes (:func:`run_isolated`): a native crash or a hang becomes a failure
+  result, never a lost one.
+
+Worker processes. The parent starts ``workers`` processes ``python -m ppnet.bench.run``
+with the interpreter the planner needs (the main venv, or the ``ompl`` 1.7.0 venv for
+ABIT*/AIT*/EIT*), feeds them one problem at a time and waits for each answer at most
+``timeout_s``. A worker that exceeds it is killed and replaced; a worker that dies
+(segfault, abort, OOM kill) is replaced; in both cases the problem gets a failure result
+with the reason. Results come back in problem order. The child imports only the standard
+library, numpy and ppnet's problem and planner modules (the ompl 1.7.0 venv has no more).
+
+Protocol (JSON lines). Parent -> worker stdin: first ``{"planner": name, "options": {...}}``,
+then ``{"i": k, "problem": <Problem.to_dict(inline_grid=True)>}`` per job. Worker -> parent,
+on a private copy of the original stdout (fd 1 is pointed at stderr so that native code
+printing to stdout cannot corrupt the channel): ``{"ready": true}`` (or ``{"error": "..."}``),
+then ``{"i": k, "result": PlanResult.to_dict()}`` per job. The worker warms its planner up on
+a tiny problem before ``ready`` (numba compilation, first OMPL set-up stay out of the
+timings) and leaves with ``os._exit`` (skipping the interpreter teardown where ompl 1.7.0
+aborts).
+
+The ompl 1.7.0 interpreter is ``$PPNET_OMPL17_PYTHON``, else ``.venv-ompl17/bin/python`` in
+the current folder or in the source checkout. Create it with ``make venv-ompl17``, i.e.
+``python3.11 -m venv .venv-ompl17 && .venv-ompl17/bin/pip install ompl==1.7.0 numpy scipy pillow``.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import os
+import queue
+import selectors
+import signal
+import subprocess
+import sys
+import threading
+import time
+from dataclasses import dataclass, field
+from functools import lru_cache
+from pathlib import Path
+from typing import Any, Callable, ClassVar
+
+import numpy as np
+
+from ppnet.io import atomic_write_text
+from ppnet.planners import PLANNERS, PPNET_PLANNERS, check_options, get_spec, make_planner_local
+from ppnet.problem import Problem, dumps_record, iter_records, problem_from_dict, read_problems
+
+EOF = {"eof": True}  # read(): the worker closed its channel (exited or crashed)
+READY_TIMEOUT_S = 180.0  # start-up + warm-up (imports, numba compilation) of one worker
+THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
+              "NUMBA_NUM_THREADS": "1"}  # one core per worker: no BLAS thread pools spinning
+HIDDEN_KEYS = ("path", "files")  # a dataset's label path and files: the planner does not see them
+
+
+# ----------------------------------------------------------------------------- records
+
+
+@dataclass
+class BenchRow:
+    """One (planner, problem) result. As a results ``.jsonl`` line it is flat, in this order:
+    ``planner, id, success, path, cost, time_ms, reason``, the planner's extras, then (in
+    benchmarks) ``optimal_cost, cost_ratio``."""
+
+    id: Any  # problem id
+    planner: str  # planner name as run
+    success: bool  # True only for a re-checked valid path
+    path: list = field(default_factory=list)  # [[x, y], ...] world units
+    cost: float | None = None  # path length; None on failure
+    time_ms: float = float("nan")  # planner wall time, re-check included (nan: never answered)
+    reason: str = ""  # why it failed ("" on success)
+    optimal_cost: float | None = None  # the reference optimum (benchmarks); None when unknown or infinite
+    cost_ratio: float | None = None  # cost / optimal_cost for successes
+    extras: dict = field(default_factory=dict)  # planner-specific figures; generic ones the summary
+    # reads: solved_by (the stage that produced a success), threshold_reached / threshold_ms (until mode)
+
+    CORE: ClassVar[tuple] = ("planner", "id", "success", "path", "cost", "time_ms", "reason")
+    RATIOS: ClassVar[tuple] = ("optimal_cost", "cost_ratio")
+
+    @classmethod
+    def from_result(cls, planner: str, res) -> "BenchRow":
+        """From a :class:`ppnet.planners.base.PlanResult`."""
+        return cls.from_dict({"planner": planner, **res.to_dict()})
+
+    @classmethod
+    def from_dict(cls, d: dict) -> "BenchRow":
+        """From a results line (or a worker's ``PlanResult.to_dict()`` with ``planner`` added);
+        keys other than the fields are the extras."""
+        if "id" not in d or "success" not in d:
+            raise ValueError(f"a result row needs 'id' and 'success', got keys {sorted(d)}")
+        time_ms = d.get("time_ms")
+        return cls(d["id"], d.get("planner", ""), bool(d["success"]), d.get("path") or [], d.get("cost"),
+                   float("nan") if time_ms is None else time_ms, d.get("reason") or "",
+                   d.get("optimal_cost"), d.get("cost_ratio"),
+                   {k: v for k, v in d.items() if k not in cls.CORE + cls.RATIOS})
+
+    def to_dict(self, ratios: bool = True) -> dict:
+        """The results line; ``ratios=False`` leaves out ``optimal_cost`` and ``cost_ratio``
+        (``ppnet plan`` rows, which have no reference)."""
+        d = {"planner": self.planner, "id": self.id, "success": bool(self.success), "path": self.path,
+             "cost": self.cost, "time_ms": self.time_ms, "reason": self.reason}
+        d.update(self.extras)
+        if ratios:
+            d.update(optimal_cost=self.optimal_cost, cost_ratio=self.cost_ratio)
+        return d
+
+
+def read_rows(path) -> list[BenchRow]:
+    """The rows of a results ``.jsonl`` (``ppnet plan --out`` or ``ppnet bench``'s DIR/<planner>.jsonl)."""
+    try:
+        return [BenchRow.from_dict(r) for r in iter_records(path)]
+    except (OSError, json.JSONDecodeError, TypeError, ValueError) as e:
+        raise ValueError(f"cannot read result rows from {path}: {e}") from None
+
+
+def write_rows(path, rows: list[BenchRow], ratios: bool = True) -> None:
+    atomic_write_text(path, "".join(dumps_record(r.to_dict(ratios)) + "\n" for r in rows))
+
+
+def failure(problem: Problem, reason: str, time_ms: float = float("nan"), **extras) -> dict:
+    """A failure result (``PlanResult.to_dict()`` form) for a problem the planner did not answer."""
+    d = {"id": problem.id, "success": False, "path": [], "cost": None, "time_ms": time_ms,
+         "reason": reason}
+    d.update(extras)
+    return d
+
+
+def warmup_problem() -> Problem:
+    """A tiny circle problem every planner solves before it is timed."""
+    return Problem("warmup", 10.0, (1.5, 1.5), (8.5, 8.5), 1.0, np.array([[5.0, 5.0, 1.0]]))  # c = a shipped clearance
+
+
+# ----------------------------------------------------------------------------- running
+
+
+@dataclass
+class RunConfig:
+    time_limit: float = 1.0  # seconds per problem for planners with a budget (OMPL)
+    until: float | None = None  # OMPL: stop once cost <= until x reference (e.g. 1.05); None: fixed budget
+    reference: str = "optimal_cost"  # problem.extra key of that reference ("target_cost": another planner's cost)
+    seed: int = 0  # OMPL process seed
+    workers: int = 1  # parallel worker processes over problems
+    timeout_s: float | None = None  # per-problem hard limit; None: 2 x time_limit + 30 s
+    isolate: bool | None = None  # worker processes even for in-process planners; None: when needed
+    batch: int = 1  # in-process: problems per plan_batch(problems, batch) call where the planner has one
+    options: dict = field(default_factory=dict)  # planner-specific options (checked by the planner)
+    options_for: dict = field(default_factory=dict)  # {planner name: options for that planner only}
+
+    def __post_init__(self):
+        if not (self.time_limit > 0 and math.isfinite(self.time_limit)):
+            raise ValueError(f"time limit must be > 0 seconds, got {self.time_limit!r}")
+        if self.until is not None and not self.until >= 1.0:
+            raise ValueError(f"target ratio must be >= 1, got {self.until!r}")
+        if not (isinstance(self.workers, int) and self.workers >= 1):
+            raise ValueError(f"workers must be an integer >= 1, got {self.workers!r}")
+        if self.timeout_s is not None and not self.timeout_s > 0:
+            raise ValueError(f"timeout must be > 0 seconds, got {self.timeout_s!r}")
+        if not (isinstance(self.batch, int) and self.batch >= 1):
+            raise ValueError(f"batch must be an integer >= 1, got {self.batch!r}")
+
+    def hard_timeout(self) -> float:
+        return self.timeout_s if self.timeout_s is not None else 2 * self.time_limit + 30.0
+
+
+def planner_options(name: str, cfg: RunConfig) -> dict:
+    """The run settings a planner takes, plus its own options (unknown ones raise)."""
+    spec = get_spec(name) if ":" not in name else None
+    common = {"time_limit": cfg.time_limit, "until": cfg.until, "seed": cfg.seed}
+    if cfg.until is not None:
+        common["reference"] = cfg.reference
+    opts = {}
+    if spec is not None and spec.options is not None:
+        opts = {k: v for k, v in common.items() if k in spec.options and v is not None}
+    opts.update(cfg.options)
+    opts.update(cfg.options_for.get(name, {}))
+    if spec is not None:
+        check_options(name, opts)
+    return opts
+
+
+def needs_isolation(name: str, cfg: RunConfig) -> bool:
+    """Worker processes when asked, when the planner lives in another venv, for OMPL (a native
+    crash must not take the run with it) and for parallel runs."""
+    spec = None if ":" in name else get_spec(name)
+    other_env = spec is not None and spec.env != "main"
+    if cfg.isolate is not None:
+        return cfg.isolate or other_env
+    return other_env or (spec is not None and spec.ompl_class is not None) or cfg.workers > 1
+
+
+def run_planner(name: str, problems: list[Problem], cfg: RunConfig, progress: bool = True) -> list[BenchRow]:
+    """One row per problem, in problem order (no ratios: :func:`ppnet.bench.stats.add_ratios`).
+
+    In this process, a planner with ``plan_batch(problems, batch)`` gets ``cfg.batch``
+    problems at a time when ``cfg.batch > 1``; worker processes plan one by one.
+    """
+    opts = planner_options(name, cfg)
+    bar = None
+    if progress:
+        from tqdm import tqdm
+
+        bar = tqdm(total=len(problems), desc=name, unit="problem", leave=True)
+    lock = threading.Lock()
+
+    def tick(_k=None, _res=None, n=1):
+        if bar is not None:
+            with lock:
+                bar.update(n)
+
+    try:
+        if needs_isolation(name, cfg):
+            res = run_isolated(name, problems, opts, workers=cfg.workers, timeout_s=cfg.hard_timeout(),
+                               python=python_for(name), on_result=tick)
+            return [BenchRow.from_dict({"planner": name, **r}) for r in res]
+        planner = make_planner_local(name, **opts)
+        try:
+            planner.plan(warmup_problem())  # compilation and first-call set-up stay out of the timings
+        except Exception:
+            pass  # a planner that cannot do the warm-up problem still gets the real ones
+        step = cfg.batch if cfg.batch > 1 and hasattr(planner, "plan_batch") else 1
+        rows = []
+        for a in range(0, len(problems), step):
+            chunk = problems[a:a + step]
+            rows += [BenchRow.from_dict({"planner": name, **res}) for res in _plan_chunk(planner, chunk, step)]
+            tick(n=len(chunk))
+        return rows
+    finally:
+        if bar is not None:
+            bar.close()
+
+
+def _plan_chunk(planner, chunk: list[Problem], batch: int) -> list[dict]:
+    """Results (``PlanResult.to_dict()`` form) of one problem, or of ``batch`` problems through
+    ``plan_batch``; a planner error is a failure of those problems. Either way every success
+    went through the planner's ``finish`` (the exact re-check)."""
+    try:
+        if batch == 1:
+            return [planner.plan(chunk[0]).to_dict()]
+        out = [r.to_dict() for r in planner.plan_batch(chunk, batch)]
+        if len(out) != len(chunk):
+            raise ValueError(f"plan_batch returned {len(out)} results for {len(chunk)} problems")
+        return out
+    except Exception as e:  # a planner bug is a failure of those problems
+        return [failure(p, f"planner error: {type(e).__name__}: {e}") for p in chunk]
+
+
+def bench_problems(path, limit: int | None = None, targets=None) -> tuple[list[Problem], dict]:
+    """The problems of a benchmark: the first ``limit`` of ``path``; with ``targets`` (another
+    planner's results) each gets ``extra["target_cost"]`` and the ones it did not solve are
+    left out. Returns (problems, what summary.json's meta records about them)."""
+    if limit is not None and limit < 1:
+        raise ValueError(f"--limit must be >= 1, got {limit}")
+    problems = read_problems(path)[:limit]
+    meta = {"problems_file": str(path)}
+    if targets is not None:
+        problems, left_out = attach_targets(problems, targets)
+        meta.update(targets=str(targets), left_out_without_target=left_out)
+    return problems, meta
+
+
+def attach_targets(problems: list[Problem], results_path) -> tuple[list[Problem], int]:
+    """Set ``extra["target_cost"]`` from another planner's results (by id); keep only the
+    problems it solved. Returns (problems, number left out)."""
+    cost = {r.id: r.cost for r in read_rows(results_path) if r.success and r.cost}
+    kept = []
+    for p in problems:
+        if p.id in cost:
+            p.extra["target_cost"] = float(cost[p.id])
+            kept.append(p)
+    if not kept:
+        raise ValueError(f"{results_path} has no successful result for any of the {len(problems)} problems")
+    return kept, len(problems) - len(kept)
+
+
+# ----------------------------------------------------------------------------- interpreters
+
+
+def ompl17_python() -> str | None:
+    """Interpreter of the ompl 1.7.0 venv, or None if there is none."""
+    env = os.environ.get("PPNET_OMPL17_PYTHON")
+    if env:
+        return env if Path(env).exists() else None
+    here = Path(__file__).resolve()
+    for root in (Path.cwd(), here.parents[3] if len(here.parents) > 3 else Path.cwd()):
+        p = root / ".venv-ompl17" / "bin" / "python"
+        if p.exists():
+            return str(p)
+    return None
+
+
+def python_for(name: str) -> str:
+    """The interpreter that runs planner ``name`` (ValueError if its environment is missing)."""
+    if ":" in name:
+        return sys.executable
+    spec = get_spec(name)
+    if spec.env == "main":
+        return sys.executable
+    py = ompl17_python()
+    if py is None:
+        raise ValueError(f"planner {name!r} needs the ompl 1.7.0 venv: run `make venv-ompl17` "
+                         f"or set PPNET_OMPL17_PYTHON")
+    return py
+
+
+_PROBE = ("import json, os, sys\n"
+          "try:\n"
+          "    from ppnet.planners.ompl_planners import bound_planners, ompl_version\n"
+          "    r = {'planners': bound_planners(), 'version': ompl_version()}\n"
+          "except Exception as e:\n"
+          "    r = {'planners': [], 'error': repr(e)}\n"
+          "sys.stdout.write(json.dumps(r)); sys.stdout.flush(); os._exit(0)\n")
+
+
+@lru_cache(maxsize=None)
+def probe_ompl(python: str) -> dict:
+    """Which OMPL planners an interpreter binds (run in a child: ompl stays out of this one)."""
+    try:
+        out = subprocess.run([python, "-c", _PROBE], capture_output=True, text=True, timeout=120,
+                             env=_child_env())
+        return json.loads(out.stdout or "{}") or {"planners": []}
+    except (OSError, subprocess.TimeoutExpired, json.JSONDecodeError) as e:
+        return {"planners": [], "error": repr(e)}
+
+
+def available_planners() -> dict[str, str]:
+    """name -> description, for the planners that can actually run here."""
+    import importlib.util
+
+    out = {}
+    bound = {"main": None, "ompl17": None}
+    for name, spec in PLANNERS.items():
+        if name in PPNET_PLANNERS:
+            if importlib.util.find_spec("ppnet.nn.planner") is None:
+                continue
+        elif spec.ompl_class:
+            if bound[spec.env] is None:
+                py = sys.executable if spec.env == "main" else ompl17_python()
+                bound[spec.env] = probe_ompl(py) if py else {"planners": []}
+            if spec.ompl_class not in bound[spec.env].get("planners", []):
+                continue
+        out[name] = spec.doc
+    return out
+
+
+# ----------------------------------------------------------------------------- worker side
+
+
+def worker_main() -> None:  # pragma: no cover - runs in the child process
+    out = os.fdopen(os.dup(1), "w", buffering=1)
+    os.dup2(2, 1)  # native prints go to stderr
+    sys.stdout = sys.stderr
+
+    def send(obj):
+        out.write(json.dumps(obj) + "\n")
+        out.flush()
+
+    try:
+        setup = json.loads(sys.stdin.readline())
+        planner = make_planner_local(setup["planner"], **setup.get("options", {}))
+    except Exception as e:  # report and leave: the parent turns it into an error
+        send({"error": f"{type(e).__name__}: {e}"})
+        os._exit(0)
+    try:
+        planner.plan(warmup_problem())
+    except Exception:
+        pass  # a planner that cannot do the warm-up problem still gets the real ones
+    send({"ready": True, "pid": os.getpid()})
+    for line in sys.stdin:
+        if not line.strip():
+            continue
+        job = json.loads(line)
+        try:
+            problem = problem_from_dict(job["problem"], check=False)  # the parent read and checked it
+            res = planner.plan(problem).to_dict()
+        except Exception as e:
+            res = {"id": job["problem"].get("id"), "success": False, "path": [], "cost": None,
+                   "time_ms": float("nan"), "reason": f"planner error: {type(e).__name__}: {e}"}
+        send({"i": job["i"], "result": res})
+    out.flush()
+    os._exit(0)
+
+
+# ----------------------------------------------------------------------------- parent side
+
+
+def _package_root() -> str:
+    """A folder whose only content is (a link to) the ppnet package: what a foreign
+    interpreter (the ompl 1.7.0 venv) needs on its path, without this venv's site-packages."""
+    import ppnet
+
+    pkg = Path(ppnet.__file__).resolve().parent
+    if (pkg.parent / "ppnet" == pkg) and pkg.parent.name == "src":
+        return str(pkg.parent)  # a source checkout: src/ holds only ppnet
+    global _LINK_DIR
+    if _LINK_DIR is None:
+        import atexit
+        import shutil
+        import tempfile
+
+        _LINK_DIR = tempfile.mkdtemp(prefix="ppnet-path-")
+        os.symlink(pkg, Path(_LINK_DIR) / "ppnet")
+        atexit.register(shutil.rmtree, _LINK_DIR, True)
+    return _LINK_DIR
+
+
+_LINK_DIR: str | None = None
+
+
+def _child_env() -> dict:
+    """The environment of a child interpreter: this process's ppnet first on its path (the
+    copy the parent imported, not whichever one the child's site-packages hold) and one
+    thread per BLAS / OpenMP / numba pool."""
+    env = dict(os.environ)
+    env.update(THREAD_ENV)
+    root = _package_root()
+    env["PYTHONPATH"] = root + (os.pathsep + env["PYTHONPATH"] if env.get("PYTHONPATH") else "")
+    return env
+
+
+def _wire(p: Problem) -> dict:
+    """The problem as a worker gets it: its grid inline, a dataset's label left out."""
+    d = p.to_dict(inline_grid=True)
+    for k in HIDDEN_KEYS:
+        d.pop(k, None)
+    return d
+
+
+class _Worker:
+    """One child process and its result channel."""
+
+    def __init__(self, python: str, planner: str, options: dict):
+        self.proc = subprocess.Popen([python, "-m", "ppnet.bench.run"], stdin=subprocess.PIPE,
+                                     stdout=subprocess.PIPE, stderr=subprocess.DEVNULL, env=_child_env(),
+                                     text=True, bufsize=1, start_new_session=True)
+        self.sel = selectors.DefaultSelector()
+        self.sel.register(self.proc.stdout, selectors.EVENT_READ)
+        sent = self.send({"planner": planner, "options": options})
+        msg = self.read(READY_TIMEOUT_S) if sent else None
+        if msg is None or msg is EOF:
+            self.kill()
+            raise ValueError(f"worker for planner {planner!r} did not start with {python} ({self.exit_reason()})")
+        if "error" in msg:
+            self.kill()
+            raise ValueError(f"planner {planner!r} cannot start: {msg['error']}")
+
+    def read(self, timeout: float | None):
+        """Next message; None on timeout; EOF when the worker has gone."""
+        deadline = None if timeout is None else time.monotonic() + timeout
+        while True:
+            left = None if deadline is None else max(deadline - time.monotonic(), 0.0)
+            if not self.sel.select(left):
+                return None  # timeout
+            line = self.proc.stdout.readline()
+            if not line:
+                return EOF  # worker gone
+            line = line.strip()
+            if line:
+                try:
+                    return json.loads(line)
+                except json.JSONDecodeError:
+                    continue
+
+    def send(self, obj) -> bool:
+        try:
+            self.proc.stdin.write(json.dumps(obj) + "\n")
+            self.proc.stdin.flush()
+            return True
+        except (BrokenPipeError, OSError):
+            return False
+
+    def alive(self) -> bool:
+        return self.proc.poll() is None
+
+    def exit_reason(self) -> str:
+        rc = self.proc.poll()
+        if rc is None:
+            return "still running"
+        if rc < 0:
+            try:
+                return f"killed by {signal.Signals(-rc).name}"
+            except ValueError:
+                return f"killed by signal {-rc}"
+        return f"exit code {rc}"
+
+    def kill(self) -> None:
+        if self.proc.poll() is None:
+            try:
+                os.killpg(self.proc.pid, signal.SIGKILL)
+            except (ProcessLookupError, PermissionError):
+                self.proc.kill()
+        self.proc.wait()
+        self.sel.close()
+
+    def close(self) -> None:
+        try:
+            self.proc.stdin.close()
+        except OSError:
+            pass
+        try:
+            self.proc.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            pass
+        self.kill()
+
+
+def run_isolated(planner: str, problems: list[Problem], options: dict | None = None,
+                 workers: int = 1, timeout_s: float = 60.0, python: str | None = None,
+                 on_result: Callable[[int, dict], None] | None = None) -> list[dict]:
+    """Solve ``problems`` with ``planner`` in ``workers`` child processes; results in order,
+    as ``PlanResult.to_dict()`` records (a :func:`failure` record, ``crashed: True``, for a
+    problem whose worker died or ran out of time).
+
+    ``timeout_s`` bounds each problem (from sending it to receiving the answer).
+    ``on_result(k, result)`` is called as results arrive (progress bars).
+    """
+    if workers < 1:
+        raise ValueError(f"workers must be >= 1, got {workers}")
+    if not timeout_s > 0:
+        raise ValueError(f"timeout must be > 0 seconds, got {timeout_s}")
+    options = dict(options or {})
+    python = python or sys.executable
+    results: list[dict | None] = [None] * len(problems)
+    jobs: queue.Queue = queue.Queue()
+    for k in range(len(problems)):
+        jobs.put(k)
+    errors: list[BaseException] = []
+    lock = threading.Lock()
+
+    def done(k, res):
+        with lock:
+            results[k] = res
+        if on_result is not None:
+            on_result(k, res)
+
+    def slot():
+        w = None
+        try:
+            while True:
+                try:
+                    k = jobs.get_nowait()
+                except queue.Empty:
+                    break
+                p = problems[k]
+                if w is None or not w.alive():
+                    w = _Worker(python, planner, options)
+                t0 = time.perf_counter()
+                if not w.send({"i": k, "problem": _wire(p)}):
+                    w.kill()
+                    done(k, failure(p, f"worker crashed before the problem ({w.exit_reason()})"))
+                    w = None
+                    continue
+                msg = w.read(timeout_s)
+                wall = (time.perf_counter() - t0) * 1e3
+                if msg is not None and msg is not EOF and msg.get("i") == k:
+                    done(k, msg["result"])
+                    continue
+                if msg is None:
+                    reason = f"timeout: no answer within {timeout_s:g} s (worker killed)"
+                else:
+                    try:
+                        w.proc.wait(timeout=5)
+                    except subprocess.TimeoutExpired:
+                        pass
+                    reason = f"worker crashed ({w.exit_reason()})"
+                w.kill()
+                w = None
+                done(k, failure(p, reason, wall, crashed=True))
+        except BaseException as e:  # start-up failure: stop every slot
+            errors.append(e)
+            while True:
+                try:
+                    jobs.get_nowait()
+                except queue.Empty:
+                    break
+        finally:
+            if w is not None:
+                w.close()
+
+    threads = [threading.Thread(target=slot, daemon=True) for _ in range(min(workers, max(len(problems), 1)))]
+    for t in threads:
+        t.start()
+    for t in threads:
+        t.join()
+    if errors:
+        raise errors[0]
+    return results  # type: ignore[return-value]
+
+
+if __name__ == "__main__":  # pragma: no cover
+    worker_main()

@@ -1,0 +1,97 @@
+"""Benchmark statistics: ratios to the optimum, quantiles, and the per-planner summary.
+
+The summary reads only the rows' generic fields (:class:`ppnet.bench.run.BenchRow`) and
+extras any planner may report: ``solved_by`` (the stage that produced a success),
+``threshold_reached`` / ``threshold_ms`` (until mode: when the cost first reached the
+target). Groups come from the problems, not from their ids: ``Problem.family``.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from ppnet.bench.run import BenchRow
+from ppnet.problem import Problem
+
+
+def optimal_costs(problems: list[Problem]) -> list[float]:
+    """The reference optimum per problem: its ``optimal_cost`` when present, else
+    :func:`ppnet.planners.optimum.optimum` (exact on circle worlds, a fine-grid estimate on maps)."""
+    from ppnet.planners.optimum import optimum
+
+    out = []
+    for p in problems:
+        v = p.extra.get("optimal_cost")
+        out.append(float(v) if v is not None else float(optimum(p, with_path=False).cost))
+    return out
+
+
+def add_ratios(rows: list[BenchRow], optima: list[float]) -> list[BenchRow]:
+    """Set each row's ``optimal_cost`` (None unless finite) and ``cost_ratio`` (successes)."""
+    for row, opt in zip(rows, optima):
+        ok = row.success and row.cost is not None and math.isfinite(opt) and opt > 0
+        row.optimal_cost = opt if math.isfinite(opt) else None
+        row.cost_ratio = row.cost / opt if ok else None
+    return rows
+
+
+def stats(values) -> dict:
+    """n, mean, std, median, p90, p95, p99, max of the finite values (None for n = 0)."""
+    v = np.asarray([x for x in values if x is not None and math.isfinite(x)], dtype=np.float64)
+    if len(v) == 0:
+        return {"n": 0, "mean": None, "std": None, "median": None, "p90": None, "p95": None, "p99": None,
+                "max": None}
+    return {"n": int(len(v)), "mean": float(v.mean()), "std": float(v.std()), "median": float(np.median(v)),
+            "p90": float(np.percentile(v, 90)), "p95": float(np.percentile(v, 95)),
+            "p99": float(np.percentile(v, 99)), "max": float(v.max())}
+
+
+def quantile(v: np.ndarray, q: float) -> float:
+    """A sample quantile that stays meaningful with +inf entries (unreached targets)."""
+    return float(np.quantile(np.sort(v), q, method="inverted_cdf"))
+
+
+def summarize(rows: list[BenchRow], families: list[str | None] | None = None) -> dict:
+    """One planner's summary. ``families``: each row's problem family (``Problem.family``);
+    success per family (``by_kind``) when any is named."""
+    n = len(rows)
+    ok = [r for r in rows if r.success]
+    reasons: dict[str, int] = {}
+    for r in rows:
+        if not r.success:
+            key = (r.reason or "?").split(":")[0]
+            reasons[key] = reasons.get(key, 0) + 1
+    s = {"problems": n, "successes": len(ok), "success_rate": len(ok) / n if n else None,
+         "cost": stats([r.cost for r in ok]), "cost_ratio": stats([r.cost_ratio for r in ok]),
+         "time_ms": stats([r.time_ms for r in rows if r.time_ms is not None]),
+         "failures": reasons}
+    stages: dict[str, int] = {}  # which stage produced each success (planners that say)
+    for r in ok:
+        key = r.extras.get("solved_by")
+        if key:
+            stages[key] = stages.get(key, 0) + 1
+    if stages:
+        s["solved_by"] = stages
+    if families is not None and any(f is not None for f in families):
+        if len(families) != n:
+            raise ValueError(f"{len(families)} families for {n} rows")
+        by: dict[str, list[int]] = {}
+        for fam, r in zip(families, rows):
+            if fam is None:
+                continue
+            by.setdefault(fam, [0, 0])
+            by[fam][0] += bool(r.success)
+            by[fam][1] += 1
+        s["by_kind"] = {k: {"successes": a, "problems": b} for k, (a, b) in by.items()}
+    if any("threshold_reached" in r.extras for r in rows):
+        reached = [r.success and bool(r.extras.get("threshold_reached")) for r in rows]
+        hit = [r.extras["threshold_ms"] for r, y in zip(rows, reached) if y]
+        # problems that never reached the target count as +inf in the percentiles
+        allv = np.array([r.extras["threshold_ms"] if y else np.inf for r, y in zip(rows, reached)])
+        s["target"] = {"reached": len(hit), "reached_rate": len(hit) / n if n else None,
+                       "time_ms_median": quantile(allv, 0.5) if n else None,
+                       "time_ms_p90": quantile(allv, 0.9) if n else None,
+                       "time_ms_of_reached": stats(hit)}
+    return s
