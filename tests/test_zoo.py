@@ -42,4 +42,4 @@ def test_auto_planner_warns_for_other_clearances(capsys):
     if res.success:
         assert check_path(p, res.path).valid  # a success keeps the asked clearance, not the model's
     else:
-        assert res.reason and res.cost == float("inf") and res.extras["solved_by"] is None
+        assert res.reason and res.cost == float("inf") and res.extras.get("solved_by") is None

@@ -21,7 +21,7 @@ seeds its sampling per worker process), so paths are reproducible for a given wo
 count, while the recorded times (``solve_ms``, ``threshold_ms``, the manifest's timing) are
 measurements and differ from run to run.
 
-The planners run in isolated worker processes (:mod:`ppnet.planners.workers`): this is
+The planners run in isolated worker processes (:mod:`ppnet.bench.run`): this is
 the one module of ``ppnet.data`` that reaches up into the planner layer, and it does so only
 inside :func:`generate_planner_dataset`.
 """
@@ -54,8 +54,7 @@ def generate_planner_dataset(out_dir, count: int, clearance: float = 1.0, seed: 
                              ratio: float = 1.05, time_limit: float = 5.0, max_rounds: int = 5,
                              progress: bool = True) -> dict:
     """Write a dataset of ``count`` planner-labelled samples to ``out_dir``; returns a summary."""
-    from ppnet.planners import python_for
-    from ppnet.planners.workers import run_isolated
+    from ppnet.bench.run import python_for, run_isolated
 
     if method not in LABEL_PLANNERS:
         raise ValueError(f"unknown planner method {method!r}; valid: {', '.join(LABEL_PLANNERS)}")

@@ -159,14 +159,16 @@ class PPNetPlanner:
         extras["extract_ms"] = (t_check - t) * 1e3
         res = finish(problem, path, t0, extras, reason_if_none="no path extracted", checker=chk)
         res.extras["check_ms"] = (time.perf_counter() - t_check) * 1e3
-        res.extras["solved_by"] = figs.get("decoder_used") if res.success else None
         if self.fallback is not None:
             res.extras["fallback_used"] = False
             if not res.success:  # grid A* from scratch; its own exact re-check decides
                 fb = self.fallback.plan(problem)
                 res = PlanResult(problem.id, fb.success, fb.path, fb.cost, 0.0, fb.reason,
                                  {**res.extras, "fallback_used": True, "ppnet_reason": res.reason,
-                                  "fallback_ms": fb.time_ms, "solved_by": "astar" if fb.success else None})
+                                  "fallback_ms": fb.time_ms})
+        stage = "fallback astar" if res.extras.get("fallback_used") else figs.get("decoder_used")
+        if res.success and stage:  # the stage that produced the path (benchmark summaries count them)
+            res.extras["solved_by"] = stage
         res.time_ms = (time.perf_counter() - t0) * 1e3
         return res
 
