@@ -29,6 +29,7 @@ def main() -> int:
     a = ap.parse_args()
     from ppnet.data.dataset import GenerateJob, generate_dataset
     from ppnet.data.edage import EdageConfig
+    from ppnet.bench.run import label_solver
     from ppnet.data.planned import generate_planner_dataset
 
     rows = []
@@ -41,7 +42,8 @@ def main() -> int:
                           "per_sample_ms": 1e3 * edage_s / a.count}))
         for m in [m.strip() for m in a.methods.split(",") if m.strip()]:
             s = generate_planner_dataset(Path(tmp) / m, a.count, seed=a.seed, method=m, workers=a.workers,
-                                         time_limit=a.time_limit, progress=False)
+                                         time_limit=a.time_limit, progress=False,
+                                         solve=label_solver)
             tm = s["timing"]
             row = {"method": m, "generated": s["generated"], "attempts": s["attempts"], "failures": s["failures"],
                    "solve_s": tm["solve_s"], "format_s": tm["format_s"], "planner_method_s": tm["planner_method_s"],

@@ -182,12 +182,14 @@ def test_cli_bad_input_is_one_line_and_nonzero(tmp_path, capsys, argv, message):
 def test_planner_dataset_has_the_edage_format_and_verifies(tmp_path):
     from ppnet.bench.run import probe_ompl
     from ppnet.data.dataset import verify_dataset
+    from ppnet.bench.run import label_solver
     from ppnet.data.planned import generate_planner_dataset
     import sys
 
     if "rrtstar" not in probe_ompl(sys.executable).get("planners", []):
         pytest.skip("ompl 2.0 not installed")
-    s = generate_planner_dataset(tmp_path / "ds", 2, seed=1, method="rrtstar", time_limit=2.0, progress=False)
+    s = generate_planner_dataset(tmp_path / "ds", 2, seed=1, method="rrtstar", time_limit=2.0, progress=False,
+                                 solve=label_solver)
     assert s["generated"] == 2 and s["timing"]["solve_s"] > 0 and s["timing"]["format_s"] > 0
     n, errs = verify_dataset(tmp_path / "ds", progress=False)
     assert n == 2 and errs == []

@@ -596,3 +596,9 @@ def run_isolated(planner: str, problems: list[Problem], options: dict | None = N
 
 if __name__ == "__main__":  # pragma: no cover
     worker_main()
+
+
+def label_solver(method: str, problems: list[Problem], options: dict, workers: int, timeout_s: float) -> list[dict]:
+    """The ``solve`` of :func:`ppnet.data.planned.generate_planner_dataset`: planner ``method``
+    in isolated worker processes (its own interpreter where it needs one)."""
+    return run_isolated(method, problems, options, workers=workers, timeout_s=timeout_s, python=python_for(method))

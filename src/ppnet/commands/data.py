@@ -72,12 +72,13 @@ def cmd_generate(args) -> int:
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
     if generator_for(args.method, args.obstacles).sample is None:  # planner-labelled: one whole dataset
+        from ppnet.bench.run import label_solver
         from ppnet.data.planned import generate_planner_dataset
 
         summary = generate_planner_dataset(
             out_dir=args.out, count=args.count, clearance=args.clearance, seed=args.seed,
             method=args.method, workers=args.workers, image_size=args.image_size,
-            world_size=args.world_size)
+            world_size=args.world_size, solve=label_solver)
         print(summary)
         return 0
     cfg = EdageConfig(clearance=args.clearance, world_size=args.world_size,

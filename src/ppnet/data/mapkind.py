@@ -145,11 +145,23 @@ def hand_made_walls(n: int = 224) -> np.ndarray:
     return g
 
 
+def _astar_label(problem, cfg=None) -> np.ndarray | None:
+    """Grid A* + shortcut (:func:`ppnet.geometry.gridpath.grid_astar`), kept only when the exact
+    checker passes it: the map-kind label, and the map suite's reachability test."""
+    from ppnet.geometry.gridpath import grid_astar
+    from ppnet.geometry.validity import check_path, make_checker
+
+    chk = make_checker(problem)
+    path, _ = grid_astar(problem, cfg, chk)
+    if path is None or not check_path(problem, path, chk).valid:
+        return None
+    return np.asarray(path, dtype=np.float64)
+
+
 def map_suite(out: str | os.PathLike, per_kind: int = 20, clearance: float = 1.0, seed: int = 0,
               n: int = 256, world_size: float = 50.0, kinds=KINDS) -> list[dict]:
     """Write ``out/maps/<kind>_<i>.png`` and ``out/problems.jsonl`` (reachable problems)."""
     from ppnet.maps import save_map_png
-    from ppnet.planners.astar import AStarPlanner
     from ppnet.problem import Problem, write_problems
     from ppnet.geometry.validity import GridChecker
 
@@ -176,7 +188,7 @@ def map_suite(out: str | os.PathLike, per_kind: int = 20, clearance: float = 1.0
                 pid = f"{kind}_{i:03d}"
                 p = Problem(pid, world_size, tuple(map(float, s)), tuple(map(float, g)), clearance,
                             grid=grid, map_path=f"maps/{pid}.png", extra={"map_kind": kind})
-                if AStarPlanner().plan(p).success:
+                if _astar_label(p) is not None:
                     save_map_png(out / p.map_path, grid)
                     recs.append(p.to_dict())
                     break
@@ -223,13 +235,13 @@ def map_sample(seed: int, index: int, cfg) -> Sample:
     goal is the point nearest the trap's centre), labelled with grid A* at twice the image
     resolution + its shortcut (the A* planner's result passes its exact grid re-check).
     Pure function of (seed, index, cfg)."""
-    from ppnet.planners.astar import AStarConfig, AStarPlanner
+    from ppnet.geometry.gridpath import AStarConfig
     from ppnet.problem import Problem
     from ppnet.geometry.validity import GridChecker
 
     rng = np.random.default_rng([int(seed), int(index), 7])
     S, c, N = cfg.world_size, cfg.clearance, cfg.image_size
-    planner = AStarPlanner(AStarConfig(resolution=2 * N))
+    astar = AStarConfig(resolution=2 * N)
     for attempt in range(cfg.max_restarts):
         kind, grid, hint = training_map(rng, N, c, S)
         pts = rng.uniform(0, S, (300, 2))
@@ -245,10 +257,10 @@ def map_sample(seed: int, index: int, cfg) -> Sample:
         g = pts[far[int(rng.integers(len(far)))]]
         if rng.random() < 0.5:
             s, g = g, s
-        res = planner.plan(Problem(int(index), S, tuple(map(float, s)), tuple(map(float, g)), c, grid=grid))
-        if res.success:
+        label = _astar_label(Problem(int(index), S, tuple(map(float, s)), tuple(map(float, g)), c, grid=grid), astar)
+        if label is not None:
             break
     else:  # pragma: no cover - would mean impossible settings
         raise RuntimeError(f"maps: no solvable problem after {cfg.max_restarts} draws ({cfg})")
-    return labelled_sample(index, np.asarray(res.path, dtype=np.float64), grid, c, S, cfg.marker,
+    return labelled_sample(index, label, grid, c, S, cfg.marker,
                            extra={"map_kind": kind}, stats={"restarts": attempt, "kind": kind})

@@ -52,10 +52,14 @@ def _format_sample(index: int, problem: Problem, path: np.ndarray, cfg: EdageCon
 def generate_planner_dataset(out_dir, count: int, clearance: float = 1.0, seed: int = 0, method: str = "rrtstar",
                              workers: int = 1, image_size: int = 224, world_size: float = 50.0,
                              ratio: float = 1.05, time_limit: float = 5.0, max_rounds: int = 5,
-                             progress: bool = True) -> dict:
-    """Write a dataset of ``count`` planner-labelled samples to ``out_dir``; returns a summary."""
-    from ppnet.bench.run import python_for, run_isolated
+                             progress: bool = True, solve=None) -> dict:
+    """Write a dataset of ``count`` planner-labelled samples to ``out_dir``; returns a summary.
 
+    ``solve(method, problems, options, workers, timeout_s) -> result dicts`` runs the planner
+    (the data layer sits below the planners): ``ppnet.bench.run.label_solver`` runs it in
+    isolated worker processes, as ``ppnet generate --method`` does."""
+    if solve is None:
+        raise ValueError("generate_planner_dataset needs solve=, e.g. ppnet.bench.run.label_solver")
     if method not in LABEL_PLANNERS:
         raise ValueError(f"unknown planner method {method!r}; valid: {', '.join(LABEL_PLANNERS)}")
     if not (isinstance(count, int) and count >= 1):
@@ -66,7 +70,6 @@ def generate_planner_dataset(out_dir, count: int, clearance: float = 1.0, seed: 
     if out.exists() and any(out.iterdir()):
         raise ValueError(f"{out} is not empty; planner datasets are written into a new folder")
     cfg = EdageConfig(clearance=clearance, image_size=image_size, world_size=world_size)
-    python = python_for(method)
     opts = {"time_limit": float(time_limit), "until": float(ratio), "reference": "target_cost", "seed": int(seed)}
 
     bar = None
@@ -94,7 +97,7 @@ def generate_planner_dataset(out_dir, count: int, clearance: float = 1.0, seed: 
                                  extra={"target_cost": float(p.extra["cost"])}))
             labels.append(float(p.extra["cost"]))
         next_source += batch
-        results = run_isolated(method, probs, opts, workers=workers, timeout_s=2 * time_limit + 30, python=python)
+        results = solve(method, probs, opts, workers, 2 * time_limit + 30)
         for p, label, res in zip(probs, labels, results):
             attempts += 1
             tm = res.get("time_ms")
