@@ -193,14 +193,26 @@ def needs_isolation(name: str, cfg: RunConfig) -> bool:
     other_env = spec is not None and spec.env != "main"
     if cfg.isolate is not None:
         return cfg.isolate or other_env
+    if batch_workers(name, cfg) > 1:
+        return False  # the learned planner spreads its batches over its own worker processes
     return other_env or (spec is not None and spec.ompl_class is not None) or cfg.workers > 1
+
+
+def batch_workers(name: str, cfg: RunConfig) -> int:
+    """Worker processes a learned planner's ``plan_batch`` gets: ``cfg.workers`` for a learned
+    planner of this environment run with ``batch > 1`` (batched networks in each worker), else 1."""
+    spec = None if ":" in name else get_spec(name)
+    if spec is None or not spec.learned or spec.env != "main" or cfg.batch <= 1 or cfg.isolate:
+        return 1
+    return cfg.workers
 
 
 def run_planner(name: str, problems: list[Problem], cfg: RunConfig, progress: bool = True) -> list[BenchRow]:
     """One row per problem, in problem order (no ratios: :func:`ppnet.bench.stats.add_ratios`).
 
     In this process, a planner with ``plan_batch(problems, batch)`` gets ``cfg.batch``
-    problems at a time when ``cfg.batch > 1``; worker processes plan one by one.
+    problems at a time when ``cfg.batch > 1``, and a learned planner its ``cfg.workers`` worker
+    processes (:func:`batch_workers`); otherwise worker processes plan one by one.
     """
     opts = planner_options(name, cfg)
     bar = None
@@ -226,25 +238,33 @@ def run_planner(name: str, problems: list[Problem], cfg: RunConfig, progress: bo
         except Exception:
             pass  # a planner that cannot do the warm-up problem still gets the real ones
         step = cfg.batch if cfg.batch > 1 and hasattr(planner, "plan_batch") else 1
+        workers = batch_workers(name, cfg) if step > 1 else 1
+        chunk_len = step * workers * (4 if workers > 1 else 1)  # each worker gets whole batches
         rows = []
-        for a in range(0, len(problems), step):
-            chunk = problems[a:a + step]
-            rows += [BenchRow.from_dict({"planner": name, **res}) for res in _plan_chunk(planner, chunk, step)]
-            tick(n=len(chunk))
+        try:
+            for a in range(0, len(problems), chunk_len):
+                chunk = problems[a:a + chunk_len]
+                rows += [BenchRow.from_dict({"planner": name, **res})
+                         for res in _plan_chunk(planner, chunk, step, workers)]
+                tick(n=len(chunk))
+        finally:
+            if hasattr(planner, "close"):
+                planner.close()
         return rows
     finally:
         if bar is not None:
             bar.close()
 
 
-def _plan_chunk(planner, chunk: list[Problem], batch: int) -> list[dict]:
+def _plan_chunk(planner, chunk: list[Problem], batch: int, workers: int = 1) -> list[dict]:
     """Results (``PlanResult.to_dict()`` form) of one problem, or of ``batch`` problems through
     ``plan_batch``; a planner error is a failure of those problems. Either way every success
     went through the planner's ``finish`` (the exact re-check)."""
     try:
         if batch == 1:
             return [planner.plan(chunk[0]).to_dict()]
-        out = [r.to_dict() for r in planner.plan_batch(chunk, batch)]
+        res = planner.plan_batch(chunk, batch, workers) if workers > 1 else planner.plan_batch(chunk, batch)
+        out = [r.to_dict() for r in res]
         if len(out) != len(chunk):
             raise ValueError(f"plan_batch returned {len(out)} results for {len(chunk)} problems")
         return out

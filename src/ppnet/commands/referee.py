@@ -46,8 +46,9 @@ def register(sub) -> None:
     p.add_argument("--target-ratio", type=float, default=None,
                    help="OMPL: stop once cost <= RATIO x optimum (e.g. 1.05); default: use the whole budget")
     p.add_argument("--batch", type=int, default=1,
-                   help="with --problems: B problems per plan_batch call for planners that have one (ppnet), "
-                        "in-process runs only; default 1: one by one")
+                   help="with --problems: B problems per plan_batch call for planners that have one (ppnet); "
+                        "with --workers W, PPNet spreads the batches over W processes of its own; default 1: "
+                        "one by one")
     _run_args(p)
     p.set_defaults(func=cmd_plan)
 
