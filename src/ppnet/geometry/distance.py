@@ -89,12 +89,19 @@ def _circle_segments(a, b, circles):  # pragma: no cover - compiled
 
 def circle_segments_clearance(a: np.ndarray, b: np.ndarray, circles: np.ndarray) -> np.ndarray:
     """(m,) min over circles of (segment-centre distance - radius), >= 0, for segments a -> b."""
-    a = np.ascontiguousarray(a, dtype=np.float64).reshape(-1, 2)
-    b = np.ascontiguousarray(b, dtype=np.float64).reshape(-1, 2)
-    C = np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3)
+    a = _writable(a, 2)
+    b = _writable(b, 2)
+    C = _writable(circles, 3)
     if len(C) == 0:
         return np.full(len(a), np.inf)
     return _circle_segments(a, b, C)
+
+
+def _writable(x, cols: int) -> np.ndarray:
+    """C-contiguous, writable float64 (k, cols): a read-only view (np.broadcast_to) would make
+    numba compile a second signature of the kernel in the middle of a timed run."""
+    x = np.ascontiguousarray(x, dtype=np.float64).reshape(-1, cols)
+    return x if x.flags.writeable else x.copy()
 
 
 @numba.njit(cache=True)

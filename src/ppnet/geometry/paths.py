@@ -9,11 +9,14 @@ the post-processing a benchmark applies to every planner alike.
 
 from __future__ import annotations
 
+import math
+
 import numba
 import numpy as np
 
+from ppnet.geometry.distance import segment_point_sq
 from ppnet.geometry.fields import centre_clearance, field_need, los_field, visible
-from ppnet.geometry.validity import path_length
+from ppnet.geometry.validity import EPS, path_length
 from ppnet.render import densify
 
 
@@ -109,38 +112,79 @@ def pull_taut(path: np.ndarray, checker, passes: int = 4, tol: float = 1e-3) -> 
     valid is dropped. Every accepted move keeps the path valid and makes it shorter, so the
     result is valid and never longer. Stops after ``passes`` sweeps or once a sweep gains
     less than ``tol`` x the length. Beyond the paper: it recovers the length lost to
-    pixel-centre vertices kept a move margin away from the obstacles."""
-    P = np.asarray(path, dtype=np.float64).copy()
-    ts = np.asarray(PULL_STEPS)[:, None]
-    k = 3 * len(PULL_STEPS)
+    pixel-centre vertices kept a move margin away from the obstacles.
+
+    Compiled (numba) for circle worlds (exact segment test) and maps (the conservative line
+    of sight on the checker's centre field, :func:`ppnet.geometry.fields.visible`); candidates
+    that cannot shorten the path are not tested. ``tests/test_paths.py`` holds it to a plain
+    numpy version of the same rule."""
+    P = np.ascontiguousarray(path, dtype=np.float64).reshape(-1, 2)
+    steps = np.asarray(PULL_STEPS, dtype=np.float64)
+    D = centre_clearance(checker)
+    if D is None:  # circle world (or an empty map): the exact segment test
+        circles = getattr(checker, "circles", np.zeros((0, 3)))
+        return _pull_taut(P, passes, tol, steps, 0, np.ascontiguousarray(circles, dtype=np.float64),
+                          checker.clearance, checker.world_size, np.zeros((1, 1)), 1.0, 0.0)
+    need = field_need(checker.world_size, D.shape[0], checker.clearance)
+    return _pull_taut(P, passes, tol, steps, 1, np.zeros((0, 3)), checker.clearance, checker.world_size,
+                      D, checker.world_size / D.shape[0], need)
+
+
+@numba.njit(cache=True)
+def _segment_ok(ax, ay, bx, by, mode, circles, clearance, world, D, px, need):  # pragma: no cover
+    """mode 0: ``CircleChecker.segments_valid`` for one segment; mode 1: ``los_field``."""
+    if mode == 1:
+        return los_field(D, px, ax, ay, bx, by, need)
+    if not (ax >= 0.0 and ay >= 0.0 and bx >= 0.0 and by >= 0.0 and ax <= world and ay <= world and bx <= world
+            and by <= world):
+        return False
+    best = np.inf
+    for k in range(circles.shape[0]):
+        best = min(best, math.sqrt(segment_point_sq(ax, ay, bx, by, circles[k, 0], circles[k, 1])) - circles[k, 2])
+    return max(best, 0.0) >= clearance - EPS
+
+
+@numba.njit(cache=True)
+def _pull_taut(P0, passes, tol, steps, mode, circles, clearance, world, D, px, need):  # pragma: no cover
+    P = P0.copy()
+    m = P.shape[0]
+    ns = steps.shape[0]
     for _ in range(passes):
         gain = 0.0
         i = 1
-        while i < len(P) - 1:
-            a, v, b = P[i - 1], P[i], P[i + 1]
-            ab = b - a
-            L2 = float(ab @ ab)
-            t = 0.0 if L2 == 0 else min(max(float((v - a) @ ab) / L2, 0.0), 1.0)
-            cand = np.concatenate([v + ts * (tgt - v) for tgt in (a + t * ab, a, b)])  # (k, 2)
-            # one call: a -> candidates, candidates -> b, and the chord a -> b
-            A = np.concatenate([np.broadcast_to(a, (k, 2)), cand, a[None]])
-            B = np.concatenate([cand, np.broadcast_to(b, (k, 2)), b[None]])
-            valid = visible(checker, A, B)
-            old = np.hypot(*(v - a)) + np.hypot(*(b - v))
-            if valid[-1]:
-                P = np.delete(P, i, axis=0)
-                gain += old - np.sqrt(L2)
+        while i < m - 1:
+            ax, ay, vx, vy, bx, by = P[i - 1, 0], P[i - 1, 1], P[i, 0], P[i, 1], P[i + 1, 0], P[i + 1, 1]
+            abx, aby = bx - ax, by - ay
+            L2 = abx * abx + aby * aby
+            t = 0.0 if L2 == 0 else min(max(((vx - ax) * abx + (vy - ay) * aby) / L2, 0.0), 1.0)
+            old = math.hypot(vx - ax, vy - ay) + math.hypot(bx - vx, by - vy)
+            if _segment_ok(ax, ay, bx, by, mode, circles, clearance, world, D, px, need):
+                P[i:m - 1] = P[i + 1:m].copy()  # drop the vertex: its chord is valid
+                m -= 1
+                gain += old - math.sqrt(L2)
                 continue
-            new = np.hypot(*(cand - a).T) + np.hypot(*(b - cand).T)
-            good = valid[:k] & valid[k:2 * k] & (new < old - 1e-9)
-            if good.any():
-                j = int(np.argmin(np.where(good, new, np.inf)))
-                P[i] = cand[j]
-                gain += old - new[j]
+            best, bx_, by_ = np.inf, 0.0, 0.0
+            for g in range(3):  # towards the chord's nearest point, then towards a, then towards b
+                tx = ax + t * abx if g == 0 else (ax if g == 1 else bx)
+                ty = ay + t * aby if g == 0 else (ay if g == 1 else by)
+                for s in range(ns):
+                    cx = vx + steps[s] * (tx - vx)
+                    cy = vy + steps[s] * (ty - vy)
+                    new = math.hypot(cx - ax, cy - ay) + math.hypot(bx - cx, by - cy)
+                    if new < old - 1e-9 and new < best \
+                            and _segment_ok(ax, ay, cx, cy, mode, circles, clearance, world, D, px, need) \
+                            and _segment_ok(cx, cy, bx, by, mode, circles, clearance, world, D, px, need):
+                        best, bx_, by_ = new, cx, cy
+            if best < np.inf:
+                P[i, 0], P[i, 1] = bx_, by_
+                gain += old - best
             i += 1
-        if gain <= tol * path_length(P):
+        length = 0.0
+        for q in range(m - 1):
+            length += math.sqrt((P[q + 1, 0] - P[q, 0]) ** 2 + (P[q + 1, 1] - P[q, 1]) ** 2)
+        if gain <= tol * length:
             break
-    return P
+    return P[:m].copy()
 
 
 def simplify(path: np.ndarray, checker) -> np.ndarray:

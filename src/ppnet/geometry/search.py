@@ -132,7 +132,10 @@ def search(free: np.ndarray, seeds, seed_costs, goals, goal_costs, goal_rc, pen:
     """Cheapest path over ``free`` cells from any seed to any goal cell (flat indices into
     the mask, with their entry / exit costs in cells); ``goal_rc`` is the cell the heuristic
     aims at. Returns the flat indices seed ... goal, or None. ``stats`` gets "expanded" and
-    "cost" (including the seed and goal costs)."""
+    "cost" (including the seed and goal costs). The result is the cheapest when every goal
+    cost is at least that goal cell's heuristic distance to ``goal_rc`` (always so for one goal
+    cell); grid A*'s goal joins (distances to the goal point) can fall short of it by under a
+    cell, so its paths are within a cell of the cheapest."""
     free = np.ascontiguousarray(free, dtype=np.bool_)
     pen = _unit_pen(free.shape) if pen is None else np.ascontiguousarray(pen, dtype=np.float64)
     if connectivity not in (8, 16):

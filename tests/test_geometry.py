@@ -1,0 +1,188 @@
+"""Reference tests of the geometry layer's compiled parts: the one grid search against a plain
+Dijkstra, the line-of-sight field against the exact checker, pull-taut against a plain numpy
+version of its rule (and: never longer, never invalid)."""
+
+import numpy as np
+import pytest
+
+from ppnet.geometry.fields import los_field_many, visible
+from ppnet.geometry.paths import PULL_STEPS, pull_taut, shortcut
+from ppnet.geometry.search import corridor_search, reference_search, search, seeded_search
+from ppnet.geometry.validity import CircleChecker, GridChecker, path_length
+from ppnet.problem import Problem
+
+
+def _path_cost(flat, n1, pen, seeds, seed_costs, goals, goal_costs):
+    """Cost of a flat-index cell path under the search's rules."""
+    cost = dict(zip(seeds, seed_costs))[flat[0]] + dict(zip(goals, goal_costs))[flat[-1]]
+    for u, v in zip(flat[:-1], flat[1:]):
+        (r0, c0), (r1, c1) = divmod(int(u), n1), divmod(int(v), n1)
+        cost += np.hypot(r1 - r0, c1 - c0) * pen[r1, c1]
+    return cost
+
+
+@pytest.mark.parametrize("conn", [8, 16])
+def test_grid_search_matches_dijkstra(conn):
+    rng = np.random.default_rng(0)
+    for trial in range(40):
+        n0, n1 = rng.integers(5, 14, 2)
+        free = rng.random((n0, n1)) > 0.3
+        pen = 1.0 + 3.0 * rng.random((n0, n1)) * (trial % 2)  # plain and weighted cost maps
+        cells = np.flatnonzero(free)
+        if len(cells) < 4:
+            continue
+        seeds = rng.choice(cells, 2, replace=False)
+        goals = rng.choice(cells, 1 + trial % 3, replace=False)
+        aim = divmod(int(goals[0]), n1)
+        sc = rng.random(2)
+        # exit costs at least each goal cell's heuristic distance to the aimed-at cell: then the
+        # heuristic is admissible and the search exact (grid A*'s goal joins are close to this)
+        dr, dc = np.abs(np.array([divmod(int(g), n1) for g in goals]) - aim).T
+        h = np.hypot(dr, dc) if conn == 16 else np.maximum(dr, dc) + (np.sqrt(2) - 1) * np.minimum(dr, dc)
+        gc = h + rng.random(len(goals))
+        want = reference_search(free, seeds, sc, goals, gc, pen, conn)
+        got = search(free, seeds, sc, goals, gc, aim, pen, conn, stats=(st := {}))
+        if not np.isfinite(want):
+            assert got is None
+            continue
+        assert got is not None and st["cost"] == pytest.approx(want, rel=1e-9)
+        assert got[0] in seeds and got[-1] in goals and free.flat[got].all()
+        assert _path_cost(got, n1, pen, list(seeds), sc, list(goals), gc) == pytest.approx(want, rel=1e-9)
+
+
+def test_corridor_search_allows_its_end_cells_and_refuses_gaps():
+    m = np.zeros((5, 9), bool)
+    m[2, 1:8] = True
+    rc = corridor_search(m, (2, 0), (2, 8))  # end cells outside the mask are allowed
+    assert rc[:, 0].tolist() == [2] * 9 and rc[:, 1].tolist() == list(range(9))
+    m[2, 4] = False
+    assert corridor_search(m, (2, 0), (2, 8)) is None
+
+
+def test_seeded_search_joins_points_through_visible_centres():
+    free = np.ones((10, 10), bool)
+    free[:8, 5] = False  # a wall with a gap at the bottom
+    chk = CircleChecker(np.zeros((0, 3)), 10.0, 0.1)
+    path = seeded_search(free, (1.0, 1.0), (9.0, 1.0), 10.0, 8, chk)
+    assert path[0].tolist() == [1.0, 1.0] and path[-1].tolist() == [9.0, 1.0]
+    assert path[:, 1].max() > 8.0  # goes round through the gap
+
+
+def _random_map(rng, n=64):
+    g = np.zeros((n, n), bool)
+    for _ in range(6):
+        r, c = rng.integers(0, n - 8, 2)
+        h, w = rng.integers(2, 12, 2)
+        g[r:r + h, c:c + w] = True
+    return g
+
+
+def test_los_field_is_conservative():
+    """A segment the field calls visible keeps the clearance by the exact grid checker."""
+    rng = np.random.default_rng(1)
+    seen = 0
+    for _ in range(8):
+        chk = GridChecker(_random_map(rng), 50.0, 1.0)
+        A, B = rng.uniform(0, 50, (300, 2)), rng.uniform(0, 50, (300, 2))
+        vis = los_field_many(chk.centre_clearance(chk.n), 50.0, 1.0, A, B)
+        exact = chk.segments_valid(A, B)
+        assert not (vis & ~exact).any()
+        seen += vis.sum()
+        assert vis.sum() >= 0.6 * exact.sum()  # and not uselessly so
+    assert seen > 100
+
+
+def _pull_taut_reference(path, checker, passes=4, tol=1e-3):
+    """The rule of pull_taut in plain numpy (every candidate tested), as it was before it was
+    compiled."""
+    P = np.asarray(path, dtype=np.float64).copy()
+    ts = np.asarray(PULL_STEPS)[:, None]
+    k = 3 * len(PULL_STEPS)
+    for _ in range(passes):
+        gain, i = 0.0, 1
+        while i < len(P) - 1:
+            a, v, b = P[i - 1], P[i], P[i + 1]
+            ab = b - a
+            L2 = float(ab @ ab)
+            t = 0.0 if L2 == 0 else min(max(float((v - a) @ ab) / L2, 0.0), 1.0)
+            cand = np.concatenate([v + ts * (tgt - v) for tgt in (a + t * ab, a, b)])
+            A = np.concatenate([np.broadcast_to(a, (k, 2)), cand, a[None]])
+            B = np.concatenate([cand, np.broadcast_to(b, (k, 2)), b[None]])
+            valid = visible(checker, A, B)
+            old = np.hypot(*(v - a)) + np.hypot(*(b - v))
+            if valid[-1]:
+                P = np.delete(P, i, axis=0)
+                gain += old - np.sqrt(L2)
+                continue
+            new = np.hypot(*(cand - a).T) + np.hypot(*(b - cand).T)
+            good = valid[:k] & valid[k:2 * k] & (new < old - 1e-9)
+            if good.any():
+                j = int(np.argmin(np.where(good, new, np.inf)))
+                P[i] = cand[j]
+                gain += old - new[j]
+            i += 1
+        if gain <= tol * path_length(P):
+            break
+    return P
+
+
+def _valid_grid_path(rng, chk, n_cells=64):
+    """A valid cell path between two free points (A* on the safe cells), or None."""
+    from ppnet.geometry.fields import move_margin
+
+    px = chk.world_size / n_cells
+    free = chk.centre_clearance(n_cells) >= chk.clearance + move_margin(px, 8, chk.clearance)
+    for _ in range(20):
+        s, g = rng.uniform(2, 48, (2, 2))
+        if not chk.points_valid(np.array([s, g])).all():
+            continue
+        path = seeded_search(free, s, g, chk.world_size, 8, chk)
+        if path is not None and chk.check_path(path).valid:
+            return path
+    return None
+
+
+def test_pull_taut_matches_reference_never_longer_never_invalid():
+    rng = np.random.default_rng(2)
+    done = 0
+    for trial in range(30):
+        if trial % 2:
+            circles = np.column_stack([rng.uniform(8, 42, (6, 2)), rng.uniform(2, 6, 6)])
+            chk = CircleChecker(circles, 50.0, 1.0)
+            grid = GridChecker(np.zeros((64, 64), bool), 50.0, 1.0)  # for the cell path only
+            from ppnet.render import circles_grid
+
+            grid = GridChecker(circles_grid(circles, 50.0, 256), 50.0, 1.0)
+            path = _valid_grid_path(rng, grid)
+            if path is None or not chk.check_path(path).valid:
+                continue
+        else:
+            chk = GridChecker(_random_map(rng), 50.0, 1.0)
+            path = _valid_grid_path(rng, chk)
+            if path is None:
+                continue
+        for P in (path, shortcut(path, chk)):
+            if len(P) < 3:
+                continue
+            got = pull_taut(P, chk)
+            np.testing.assert_allclose(got, _pull_taut_reference(P, chk), atol=1e-12)
+            assert path_length(got) <= path_length(P) + 1e-9
+            assert chk.check_path(got).valid
+            assert got[0].tolist() == P[0].tolist() and got[-1].tolist() == P[-1].tolist()
+            done += 1
+    assert done >= 10
+
+
+def test_pull_taut_shortens_a_detour():
+    chk = CircleChecker(np.array([[25.0, 25.0, 5.0]]), 50.0, 1.0)
+    P = np.array([[5.0, 25.0], [5.0, 40.0], [25.0, 40.0], [45.0, 40.0], [45.0, 25.0]])
+    assert chk.check_path(P).valid
+    got = pull_taut(P, chk)
+    assert chk.check_path(got).valid
+    assert path_length(got) < path_length(P) - 10.0  # the corners come down towards the circle
+    assert len(got) <= len(P)
+
+
+def test_plan_problem_fixture_is_valid():  # the shapes the other tests rely on
+    p = Problem("t", 50.0, (5.0, 25.0), (45.0, 25.0), 1.0, circles=np.array([[25.0, 25.0, 5.0]]))
+    assert p.kind in ("circles", "map")
