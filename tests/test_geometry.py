@@ -186,3 +186,28 @@ def test_pull_taut_shortens_a_detour():
 def test_plan_problem_fixture_is_valid():  # the shapes the other tests rely on
     p = Problem("t", 50.0, (5.0, 25.0), (45.0, 25.0), 1.0, circles=np.array([[25.0, 25.0, 5.0]]))
     assert p.kind in ("circles", "map")
+
+
+def test_problem_tensor_is_the_problem_image_over_255():
+    from ppnet.render import circles_grid, problem_image, problem_tensor
+
+    rng = np.random.default_rng(3)
+    for n in (64, 96, 127):
+        circles = np.column_stack([rng.uniform(0, 50, (9, 2)), rng.uniform(0.2, 6, 9)])
+        grid = circles_grid(circles, 50.0, n)
+        s, g = rng.uniform(0, 50, (2, 2))
+        img = problem_image(grid, s, g, 50.0)
+        np.testing.assert_array_equal(problem_tensor(grid, s, g, 50.0), img.transpose(2, 0, 1) / np.float32(255))
+
+
+def test_circles_grid_matches_dense_centre_test():
+    from ppnet.render import circles_grid
+
+    rng = np.random.default_rng(4)
+    for n in (32, 100):
+        circles = np.column_stack([rng.uniform(-3, 53, (12, 2)), rng.uniform(0.1, 8, 12)])
+        ctr = (np.arange(n) + 0.5) * (50.0 / n)
+        X, Y = np.meshgrid(ctr, ctr)
+        dense = ((X[None] - circles[:, 0, None, None]) ** 2 + (Y[None] - circles[:, 1, None, None]) ** 2
+                 <= circles[:, 2, None, None] ** 2).any(0)
+        np.testing.assert_array_equal(circles_grid(circles, 50.0, n), dense)

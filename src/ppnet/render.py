@@ -7,6 +7,9 @@ the cost scales with the drawn area, not with N^2 times the number of primitives
 
 from __future__ import annotations
 
+import math
+
+import numba
 import numpy as np
 
 RED = np.array([255, 0, 0], dtype=np.uint8)
@@ -24,20 +27,28 @@ def _windows(cx, cy, half, px, n):
 
 
 def circles_grid(circles: np.ndarray, world_size: float, n: int) -> np.ndarray:
-    """(n, n) bool: pixel centre inside (or on) a circle."""
-    grid = np.zeros((n, n), dtype=bool)
-    circles = np.asarray(circles, dtype=np.float64).reshape(-1, 3)
-    if len(circles) == 0:
-        return grid
-    px = world_size / n
-    cols, rows = _windows(circles[:, 0], circles[:, 1], circles[:, 2], px, n)  # (m, K)
-    X = (cols + 0.5) * px  # (m, K)
-    Y = (rows + 0.5) * px
-    inside = ((X[:, None, :] - circles[:, 0, None, None]) ** 2
-              + (Y[:, :, None] - circles[:, 1, None, None]) ** 2) <= circles[:, 2, None, None] ** 2
-    ok = inside & (cols[:, None, :] >= 0) & (cols[:, None, :] < n) & (rows[:, :, None] >= 0) & (rows[:, :, None] < n)
-    m, i, j = np.nonzero(ok)
-    grid[rows[m, i], cols[m, j]] = True
+    """(n, n) bool: pixel centre inside (or on) a circle: (x - cx)^2 + (y - cy)^2 <= r^2 at the
+    centre, tested on each circle's bounding rows and columns (compiled)."""
+    circles = np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3)
+    return _circles_grid(circles, float(world_size) / n, int(n))
+
+
+@numba.njit(cache=True)
+def _circles_grid(circles, px, n):  # pragma: no cover - compiled
+    grid = np.zeros((n, n), dtype=np.bool_)
+    for k in range(circles.shape[0]):
+        cx, cy, r = circles[k, 0], circles[k, 1], circles[k, 2]
+        r2 = r * r
+        c0 = max(int(math.floor((cx - r) / px - 0.5)), 0)
+        c1 = min(int(math.ceil((cx + r) / px - 0.5)), n - 1)
+        r0 = max(int(math.floor((cy - r) / px - 0.5)), 0)
+        r1 = min(int(math.ceil((cy + r) / px - 0.5)), n - 1)
+        for row in range(r0, r1 + 1):
+            dy = (row + 0.5) * px - cy
+            for col in range(c0, c1 + 1):
+                dx = (col + 0.5) * px - cx
+                if dx * dx + dy * dy <= r2:
+                    grid[row, col] = True
     return grid
 
 
@@ -123,15 +134,38 @@ def waypoint_mask(path: np.ndarray, world_size: float, n: int) -> np.ndarray:
     return mask
 
 
+def _marker_windows(start, goal, world_size: float, n: int, marker: int):
+    """The (row slice, col slice) of the start and goal marker squares."""
+    h = marker // 2
+    out = []
+    for pt in (start, goal):
+        r, c = xy_to_rc(np.asarray(pt), world_size, n)[0]
+        out.append((slice(max(r - h, 0), r + h + 1), slice(max(c - h, 0), c + h + 1)))
+    return out
+
+
 def problem_image(grid: np.ndarray, start, goal, world_size: float, marker: int = 7) -> np.ndarray:
     """(n, n, 3) uint8 RGB: white free, black blocked, red marker squares at start and goal."""
     n = grid.shape[0]
     img = np.where(grid[..., None], np.uint8(0), np.uint8(255)).repeat(3, axis=2)
-    for pt in (start, goal):
-        r, c = xy_to_rc(np.asarray(pt), world_size, n)[0]
-        h = marker // 2
-        img[max(r - h, 0):r + h + 1, max(c - h, 0):c + h + 1] = RED
+    for rows, cols in _marker_windows(start, goal, world_size, n, marker):
+        img[rows, cols] = RED
     return img
+
+
+def problem_tensor(grid: np.ndarray, start, goal, world_size: float, marker: int = 7,
+                   out: np.ndarray | None = None) -> np.ndarray:
+    """(3, n, n) float32: ``problem_image(...).transpose(2, 0, 1) / 255`` (the networks' input),
+    written directly (into ``out`` when given)."""
+    n = grid.shape[0]
+    x = np.empty((3, n, n), np.float32) if out is None else out
+    np.logical_not(grid, out=x[0], casting="unsafe")
+    x[1] = x[0]
+    x[2] = x[0]
+    for rows, cols in _marker_windows(start, goal, world_size, n, marker):
+        x[0, rows, cols] = 1.0
+        x[1:, rows, cols] = 0.0
+    return x
 
 
 def resample_grid(grid: np.ndarray, n: int) -> np.ndarray:

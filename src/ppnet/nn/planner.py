@@ -2,7 +2,7 @@
 
 Pipeline, in the order it runs (each stage timed in ``extras``):
 
-1. problem image (``ppnet.render.problem_image``) rendered directly at the model's resolution N;
+1. problem image (``ppnet.render.problem_tensor``) rendered directly at the model's resolution N;
 2. SpaceSegNet -> logits -> the arg-max path space Y, the looser corridor P(space) > 0.3 and
    P(space) itself (``seg_ms``);
 3. WaypointGenNet(Y) -> the probability map M (``gen_ms``);
@@ -34,7 +34,7 @@ from ppnet.nn.decode import DECODERS, ExtractConfig, extract_path
 from ppnet.nn.runtime import make_net, resolve_backend
 from ppnet.nn.zoo import model_for_clearance, resolve_model
 from ppnet.planners.base import PlanResult, finish
-from ppnet.render import problem_image
+from ppnet.render import problem_tensor
 
 
 @dataclass
@@ -130,8 +130,9 @@ class PPNetPlanner:
     def maps(self, problems) -> tuple[list[PPNetMaps], float, float]:
         """The networks on a batch: (one PPNetMaps per problem, seg_ms, gen_ms) for the batch."""
         n = self.size
-        img = np.stack([problem_image(p.occupancy(n), p.start, p.goal, p.world_size) for p in problems])
-        x = np.ascontiguousarray(img.transpose(0, 3, 1, 2), dtype=np.float32) / 255.0  # (B, 3, N, N)
+        x = np.empty((len(problems), 3, n, n), np.float32)  # (B, 3, N, N): problem images / 255
+        for k, p in enumerate(problems):
+            problem_tensor(p.occupancy(n), p.start, p.goal, p.world_size, out=x[k])
         t = time.perf_counter()
         logits = self.seg(x)  # (B, 2, N, N)
         diff = logits[:, 1] - logits[:, 0]  # (B, N, N): logit of P(space)

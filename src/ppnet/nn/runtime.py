@@ -14,7 +14,7 @@ from pathlib import Path
 
 import numpy as np
 
-BACKENDS = ("auto", "torch", "onnx")
+BACKENDS = ("auto", "torch", "onnx", "onnx-int8")
 
 
 def onnx_available() -> bool:
@@ -44,6 +44,47 @@ def onnx_file(path: Path) -> Path:
     return cache
 
 
+def int8_file(path: Path, size: int, count: int = 64, seed: int = 12345) -> Path:
+    """An int8 (QDQ, per-channel weights, uint8 activations) onnxruntime static quantisation of
+    ``path``'s ONNX file, calibrated on ``count`` mixed-obstacle EDaGe-PP problems at the model's
+    resolution (seed ``seed``; SpaceSegNet: problem images, WaypointGenNet: their path spaces);
+    cached beside the fp32 export."""
+    import os
+
+    fp32 = onnx_file(path)
+    out = fp32.with_name(fp32.stem + f"-int8-{count}-{seed}.onnx")
+    if out.exists():
+        return out
+    from onnxruntime.quantization import CalibrationDataReader, QuantFormat, QuantType, quantize_static
+
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.registry import generate_sample
+    from ppnet.nn.checkpoint import load_model, model_kind
+
+    model, _ = load_model(path)
+    kind = model_kind(model)
+    cfg = EdageConfig(image_size=size, obstacles="mixed")
+    xs = []
+    for i in range(count):
+        s = generate_sample(seed, i, cfg)
+        x = (s.image.transpose(2, 0, 1)[None] / 255.0 if kind == "seg" else s.space[None, None])
+        xs.append(np.ascontiguousarray(x, dtype=np.float32))
+
+    class Reader(CalibrationDataReader):
+        def __init__(self):
+            self.it = iter(xs)
+
+        def get_next(self):
+            x = next(self.it, None)
+            return None if x is None else {"x": x}
+
+    tmp = out.with_suffix(f".tmp{os.getpid()}.onnx")
+    quantize_static(str(fp32), str(tmp), Reader(), quant_format=QuantFormat.QDQ, per_channel=True,
+                    activation_type=QuantType.QUInt8, weight_type=QuantType.QInt8)
+    os.replace(tmp, out)
+    return out
+
+
 class TorchNet:
     def __init__(self, path: Path, device: str):
         import torch
@@ -62,12 +103,13 @@ class TorchNet:
 
 
 class OnnxNet:
-    def __init__(self, path: Path, threads: int | None):
+    def __init__(self, path: Path, threads: int | None, int8: bool = False):
         import json
 
         import onnxruntime as ort
 
-        onnx_path = onnx_file(path)
+        info = json.loads(path.with_suffix(".json").read_text())
+        onnx_path = int8_file(path, info["config"]["image_size"]) if int8 else onnx_file(path)
         so = ort.SessionOptions()
         # default 1 thread: on this 2-core machine 2 intra-op threads made these small nets slower
         # (c = 1: 31.6 against 20.9 ms median per problem; README, benchmarks/bench_shipped.sh)
@@ -75,7 +117,6 @@ class OnnxNet:
         so.inter_op_num_threads = 1
         self.sess = ort.InferenceSession(str(onnx_path), so, providers=["CPUExecutionProvider"])
         self.input = self.sess.get_inputs()[0].name
-        info = json.loads(path.with_suffix(".json").read_text())
         self.meta = info.get("meta", {})
         self.size = info["config"]["image_size"]
 
@@ -84,12 +125,12 @@ class OnnxNet:
 
 
 def make_net(path, backend: str, device: str = "cpu", threads: int | None = None):
-    """A net for ``path`` on ``backend`` ("torch" or "onnx")."""
+    """A net for ``path`` on ``backend`` ("torch", "onnx" or "onnx-int8")."""
     if backend == "torch":
         return TorchNet(Path(path), device)
-    if backend == "onnx":
-        return OnnxNet(Path(path), threads)
-    raise ValueError(f"unknown backend {backend!r}; valid: torch, onnx")
+    if backend in ("onnx", "onnx-int8"):
+        return OnnxNet(Path(path), threads, int8=backend == "onnx-int8")
+    raise ValueError(f"unknown backend {backend!r}; valid: torch, onnx, onnx-int8")
 
 
 def resolve_backend(backend: str, device: str = "cpu") -> str:
