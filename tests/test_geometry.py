@@ -211,3 +211,26 @@ def test_circles_grid_matches_dense_centre_test():
         dense = ((X[None] - circles[:, 0, None, None]) ** 2 + (Y[None] - circles[:, 1, None, None]) ** 2
                  <= circles[:, 2, None, None] ** 2).any(0)
         np.testing.assert_array_equal(circles_grid(circles, 50.0, n), dense)
+
+
+def test_compiled_shortcut_matches_the_checker_rule():
+    """The compiled circle-world shortcut keeps the same vertices as the rule written with the
+    checker's vectorised segment test."""
+    from ppnet.render import circles_grid
+
+    rng = np.random.default_rng(5)
+    done = 0
+    for _ in range(20):
+        circles = np.column_stack([rng.uniform(8, 42, (8, 2)), rng.uniform(1, 5, 8)])
+        chk = CircleChecker(circles, 50.0, 1.0)
+        path = _valid_grid_path(rng, GridChecker(circles_grid(circles, 50.0, 256), 50.0, 1.0))
+        if path is None:
+            continue
+        out, i = [0], 0
+        while i < len(path) - 1:
+            ok = np.nonzero(chk.segments_valid(np.broadcast_to(path[i], path[i + 1:].shape), path[i + 1:]))[0]
+            i = i + 1 + int(ok[-1]) if len(ok) else i + 1
+            out.append(i)
+        np.testing.assert_array_equal(shortcut(path, chk), path[out])
+        done += 1
+    assert done >= 5

@@ -76,6 +76,26 @@ def segment_point_sq(ax, ay, bx, by, px, py):  # pragma: no cover - compiled
 
 
 @numba.njit(cache=True)
+def _circle_points(p, circles):  # pragma: no cover - compiled
+    out = np.empty(p.shape[0])
+    for i in range(p.shape[0]):
+        best = np.inf
+        for k in range(circles.shape[0]):
+            best = min(best, math.hypot(p[i, 0] - circles[k, 0], p[i, 1] - circles[k, 1]) - circles[k, 2])
+        out[i] = max(best, 0.0)
+    return out
+
+
+def circle_points_clearance(pts: np.ndarray, circles: np.ndarray) -> np.ndarray:
+    """(k,) min over circles of (point-centre distance - radius), >= 0."""
+    pts = _writable(pts, 2)
+    C = _writable(circles, 3)
+    if len(C) == 0:
+        return np.full(len(pts), np.inf)
+    return _circle_points(pts, C)
+
+
+@numba.njit(cache=True)
 def _circle_segments(a, b, circles):  # pragma: no cover - compiled
     out = np.empty(a.shape[0])
     for i in range(a.shape[0]):

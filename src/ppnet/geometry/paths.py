@@ -22,8 +22,14 @@ from ppnet.render import densify
 
 def shortcut_exact(path: np.ndarray, checker) -> np.ndarray:
     """Greedy shortcut judged by the exact checker: from each kept vertex jump to the farthest
-    vertex in sight (``checker.segments_valid``)."""
-    P = np.asarray(path, dtype=np.float64)
+    vertex in sight (``checker.segments_valid``; compiled for circle worlds, scanning back from
+    the last vertex, which finds the same farthest one)."""
+    P = np.ascontiguousarray(path, dtype=np.float64).reshape(-1, 2)
+    circles = getattr(checker, "circles", None)
+    if circles is not None:
+        keep = _shortcut_circles(P, np.ascontiguousarray(circles, dtype=np.float64), checker.clearance,
+                                 checker.world_size)
+        return P[keep]
     out = [0]
     i = 0
     last = len(P) - 1
@@ -35,6 +41,24 @@ def shortcut_exact(path: np.ndarray, checker) -> np.ndarray:
         out.append(j)
         i = j
     return P[out]
+
+
+@numba.njit(cache=True)
+def _shortcut_circles(P, circles, clearance, world):  # pragma: no cover - compiled
+    keep = np.zeros(P.shape[0], dtype=np.int64)
+    m = 1
+    i = 0
+    last = P.shape[0] - 1
+    dummy = np.zeros((1, 1))
+    while i < last:
+        j = last
+        while j > i + 1 and not _segment_ok(P[i, 0], P[i, 1], P[j, 0], P[j, 1], 0, circles, clearance, world,
+                                             dummy, 1.0, 0.0):
+            j -= 1
+        keep[m] = j
+        m += 1
+        i = j
+    return keep[:m]
 
 
 @numba.njit(cache=True)

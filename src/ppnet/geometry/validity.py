@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ppnet.geometry.distance import circle_segments_clearance
+from ppnet.geometry.distance import circle_points_clearance, circle_segments_clearance
 
 EPS = 1e-9  # numerical slack on distances (world units)
 ENDPOINT_TOL = 1e-6  # a path must start/end within this of start/goal
@@ -100,12 +100,7 @@ class CircleChecker(_Checker):
         self.clearance = float(clearance)
 
     def point_clearance(self, pts: np.ndarray) -> np.ndarray:
-        pts = np.asarray(pts, dtype=np.float64).reshape(-1, 2)
-        if len(self.circles) == 0:
-            return np.full(len(pts), np.inf)
-        c = self.circles
-        d = np.hypot(pts[:, None, 0] - c[None, :, 0], pts[:, None, 1] - c[None, :, 1]) - c[None, :, 2]
-        return np.maximum(d.min(axis=1), 0.0)
+        return circle_points_clearance(pts, self.circles)
 
     def segment_clearance(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
         a = np.asarray(a, dtype=np.float64).reshape(-1, 2)
