@@ -234,3 +234,19 @@ def test_compiled_shortcut_matches_the_checker_rule():
         np.testing.assert_array_equal(shortcut(path, chk), path[out])
         done += 1
     assert done >= 5
+
+
+def test_centre_bound_is_a_lower_bound_of_the_obstacle_distance():
+    rng = np.random.default_rng(6)
+    for _ in range(5):
+        g = _random_map(rng, 48)
+        chk = GridChecker(g, 50.0, 1.0)
+        b = chk.centre_bound()
+        ctr = (np.arange(48) + 0.5) * chk.px
+        X, Y = np.meshgrid(ctr, ctr)
+        # brute force: distance from every centre to every blocked square
+        rr, cc = np.nonzero(g)
+        dx = np.maximum(np.abs(X.ravel()[:, None] - (cc + 0.5) * chk.px) - chk.px / 2, 0)
+        dy = np.maximum(np.abs(Y.ravel()[:, None] - (rr + 0.5) * chk.px) - chk.px / 2, 0)
+        true = np.hypot(dx, dy).min(1).reshape(48, 48)
+        assert (b <= true + 1e-9).all() and (b >= true - chk.px).all()

@@ -132,11 +132,12 @@ def los_field_many(D: np.ndarray, world_size: float, clearance: float, A: np.nda
 
 
 def centre_clearance(checker) -> np.ndarray | None:
-    """A map checker's obstacle distance at its own pixel centres, or None for circle worlds
-    and empty maps."""
+    """The field that line of sight on a map is judged on: a lower bound of the obstacle
+    distance at the map checker's own pixel centres (``GridChecker.centre_bound``, from the
+    checker's own feature transform: no extra pass), or None for circle worlds and empty maps."""
     if not isinstance(checker, GridChecker) or checker.empty:
         return None
-    return checker.centre_clearance(checker.n)
+    return checker.centre_bound()
 
 
 def visible(checker, A: np.ndarray, B: np.ndarray) -> np.ndarray:

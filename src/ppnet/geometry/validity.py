@@ -128,8 +128,9 @@ class GridChecker(_Checker):
         self.px = self.world_size / self.n
         self.empty = not g.any()
         if not self.empty:
-            _, idx = distance_transform_edt(~g, return_indices=True)
+            dist, idx = distance_transform_edt(~g, return_indices=True)
             self._feat = idx.astype(np.int32)  # (2, N, N): nearest blocked (row, col)
+            self._centre_dist = dist  # (N, N): pixel-centre distance to the nearest blocked centre, pixels
 
     def point_clearance(self, pts: np.ndarray) -> np.ndarray:
         pts = np.ascontiguousarray(pts, dtype=np.float64).reshape(-1, 2)
@@ -143,6 +144,18 @@ class GridChecker(_Checker):
         if self.empty or len(a) == 0:
             return np.full(len(a), np.inf)
         return _grid_segments(a, b, self._feat, self.n, self.px, self.SAMPLE)
+
+    def centre_bound(self) -> np.ndarray:
+        """(N, N) lower bound of the obstacle distance at this grid's own pixel centres: the
+        centre distance to the nearest blocked centre less half a pixel diagonal (a blocked
+        square lies within that of its centre), capped at 4 S; free with the feature transform."""
+        if "_bound" not in self.__dict__:
+            if self.empty:
+                b = np.full((self.n, self.n), 4.0 * self.world_size)
+            else:
+                b = np.clip((self._centre_dist - 0.5 * math.sqrt(2.0)) * self.px, 0.0, 4.0 * self.world_size)
+            self._bound = np.ascontiguousarray(b)
+        return self._bound
 
     def centre_clearance(self, n: int) -> np.ndarray:
         """(n, n) obstacle distance at the centres of an n x n pixel grid over the world,
