@@ -1,0 +1,53 @@
+#!/usr/bin/env bash
+# The real-time tables (issue 9), on an otherwise idle machine (uptime load is printed first):
+#   test        1,000 held-out EDaGe-PP problems per clearance (seed 20261216, disjoint from every
+#               training and validation seed): ppnet (the learned pipeline, no fallback) beside grid
+#               A* and BIT* (until 1.05 x the exact optimum, 1 s limit), batch 1, one process
+#                                                              -> out/realtime/test_c{1,3}
+#   maps        the map suite (256 px; mazes, bug traps, rooms, rectangles, walls; seeds 5 / 7):
+#               ppnet, ppnet_astar, astar                      -> out/realtime/maps_c{1,3}
+#   throughput  problems/s at batch 1 / 16 / 64 in 1 and 2 worker processes (c = 1)
+#                                                              -> out/realtime/throughput.txt
+#   frontier    speed / accuracy of the variants (runtime, precision, model), A* in the same run
+#                                                              -> out/realtime/frontier_c1
+# STAGES selects (default "test maps throughput frontier"); OLD=DIR adds a variant (e.g. the
+# previous shipped model folder) to the frontier.
+set -euo pipefail
+PPNET=${PPNET:-.venv/bin/ppnet}
+PY=${PY:-.venv/bin/python}
+OUT=${OUT:-out/realtime}
+STAGES=${STAGES:-test maps throughput frontier}
+mkdir -p "$OUT"
+uptime | tee "$OUT/uptime_start.txt"
+for c in 1 3; do
+  [ -f data/test_c$c/problems.jsonl ] || $PPNET generate --out data/test_c$c --count 1000 --clearance $c \
+      --seed 20261216 --image-size 96 --quiet
+  [ -f data/maps_c$c/problems.jsonl ] || $PPNET map-suite --out data/maps_c$c --per-kind 40 --clearance $c --seed $((4 + c))
+done
+for stage in $STAGES; do
+  case $stage in
+    test)
+      for c in 1 3; do
+        $PPNET bench --problems data/test_c$c/problems.jsonl --planners ppnet,astar,bitstar \
+          --target-ratio 1.05 --time-limit 1 --workers 1 --quiet --out $OUT/test_c$c
+      done ;;
+    maps)
+      for c in 1 3; do
+        $PPNET bench --problems data/maps_c$c/problems.jsonl --planners ppnet,ppnet_astar,astar --workers 1 --quiet \
+          --out $OUT/maps_c$c
+      done ;;
+    throughput)
+      $PY benchmarks/bench_ppnet_throughput.py --model ppnet-c1 --problems data/test_c1/problems.jsonl --count 1000 \
+        --batch 1 16 64 --workers 1 2 | tee $OUT/throughput.txt ;;
+    frontier)
+      extra=()
+      [ -n "${OLD:-}" ] && extra=(--variant "conv-mini+gen-mini 128 px (previous), onnx=model=$OLD,backend=onnx")
+      $PY benchmarks/bench_frontier.py --problems data/test_c1/problems.jsonl --count 300 \
+        --variant "ds-rt+gen-rt 96 px, onnx fp32=model=ppnet-c1,backend=onnx" \
+        --variant "ds-rt+gen-rt 96 px, onnx int8=model=ppnet-c1,backend=onnx-int8" \
+        --variant "ds-rt+gen-rt 96 px, torch=model=ppnet-c1,backend=torch" \
+        --variant "ds-rt+gen-rt 96 px, onnx 2 threads=model=ppnet-c1,backend=onnx,threads=2" \
+        "${extra[@]}" --out $OUT/frontier_c1 ;;
+  esac
+done
+uptime | tee "$OUT/uptime_end.txt"
