@@ -250,3 +250,38 @@ def test_centre_bound_is_a_lower_bound_of_the_obstacle_distance():
         dy = np.maximum(np.abs(Y.ravel()[:, None] - (rr + 0.5) * chk.px) - chk.px / 2, 0)
         true = np.hypot(dx, dy).min(1).reshape(48, 48)
         assert (b <= true + 1e-9).all() and (b >= true - chk.px).all()
+
+
+def _repair_reference(path, checker, step, margin=0.05, iters=20):
+    """The numpy loop of repair (all offending vertices at once), as it was before compiling."""
+    from ppnet.render import densify
+
+    P = densify(np.asarray(path, dtype=np.float64), step).copy()
+    c, h = checker.clearance + margin, 0.25 * step
+    ex, ey = np.array([h, 0.0]), np.array([0.0, h])
+    for _ in range(iters):
+        d = checker.point_clearance(P)
+        bad = d < c
+        bad[0] = bad[-1] = False
+        if not bad.any():
+            break
+        Q = P[bad]
+        g = np.stack([checker.point_clearance(Q + ex) - checker.point_clearance(Q - ex),
+                      checker.point_clearance(Q + ey) - checker.point_clearance(Q - ey)], 1)
+        norm = np.linalg.norm(g, axis=1, keepdims=True)
+        g = np.where(norm > 1e-12, g / np.maximum(norm, 1e-12), 0.0)
+        P[bad] = np.clip(Q + g * (c - d[bad])[:, None], 0.0, checker.world_size)
+    return P
+
+
+def test_compiled_repair_matches_the_numpy_loop():
+    from ppnet.geometry.paths import repair
+
+    rng = np.random.default_rng(7)
+    for trial in range(12):
+        if trial % 2:
+            chk = CircleChecker(np.column_stack([rng.uniform(10, 40, (6, 2)), rng.uniform(2, 5, 6)]), 50.0, 1.0)
+        else:
+            chk = GridChecker(_random_map(rng), 50.0, 1.0)
+        path = np.vstack([[1.0, rng.uniform(5, 45)], rng.uniform(5, 45, (4, 2)), [49.0, rng.uniform(5, 45)]])
+        np.testing.assert_allclose(repair(path, chk, 0.4), _repair_reference(path, chk, 0.4), atol=1e-12)

@@ -16,7 +16,7 @@ import numpy as np
 
 from ppnet.geometry.distance import segment_point_sq
 from ppnet.geometry.fields import centre_clearance, field_need, los_field, visible
-from ppnet.geometry.validity import EPS, path_length
+from ppnet.geometry.validity import EPS, CircleChecker, GridChecker, _grid_point, path_length
 from ppnet.render import densify
 
 
@@ -104,11 +104,21 @@ def repair(path: np.ndarray, checker, step: float, margin: float = 0.05, iters: 
     The path is densified to ``step`` (about a pixel) and each offending vertex moves along the
     numerical gradient of the obstacle distance by its deficit; start and goal stay fixed. This
     undoes the half-pixel snapping of a pixel path, which matters where the label is taut
-    against an obstacle at exactly the clearance.
+    against an obstacle at exactly the clearance. Compiled for both checkers (each vertex moves
+    on its own, so the loop runs per vertex); other checkers take the numpy loop.
     """
     P = densify(np.asarray(path, dtype=np.float64), step).copy()
     c = checker.clearance + margin
     h = 0.25 * step
+    if isinstance(checker, (CircleChecker, GridChecker)):
+        grid = isinstance(checker, GridChecker)
+        if grid and checker.empty:
+            return P
+        circles = np.zeros((0, 3)) if grid else np.ascontiguousarray(checker.circles, dtype=np.float64)
+        feat = checker._feat if grid else np.zeros((2, 1, 1), np.int32)
+        _repair(P, c, h, iters, checker.world_size, int(grid), circles, feat, checker.n if grid else 1,
+                checker.px if grid else 1.0)
+        return P
     ex, ey = np.array([h, 0.0]), np.array([0.0, h])
     for _ in range(iters):
         d = checker.point_clearance(P)
@@ -124,6 +134,37 @@ def repair(path: np.ndarray, checker, step: float, margin: float = 0.05, iters: 
         g = np.where(norm > 1e-12, g / np.maximum(norm, 1e-12), 0.0)
         P[bad] = np.clip(Q + g * (c - d[bad])[:, None], 0.0, checker.world_size)
     return P
+
+
+@numba.njit(cache=True)
+def _clearance_at(x, y, mode, circles, feat, n, px):  # pragma: no cover - compiled
+    """``point_clearance`` of one point: circles (mode 0) or the grid checker's features (1)."""
+    if mode == 1:
+        return _grid_point(x, y, feat, n, px)
+    best = np.inf
+    for k in range(circles.shape[0]):
+        best = min(best, math.hypot(x - circles[k, 0], y - circles[k, 1]) - circles[k, 2])
+    return max(best, 0.0)
+
+
+@numba.njit(cache=True)
+def _repair(P, c, h, iters, world, mode, circles, feat, n, px):  # pragma: no cover - compiled
+    """In place: the numpy loop of :func:`repair`, vertex by vertex (inner vertices only)."""
+    for i in range(1, P.shape[0] - 1):
+        for _ in range(iters):
+            x, y = P[i, 0], P[i, 1]
+            d = _clearance_at(x, y, mode, circles, feat, n, px)
+            if not d < c:
+                break
+            gx = _clearance_at(x + h, y, mode, circles, feat, n, px) - _clearance_at(x - h, y, mode, circles, feat, n, px)
+            gy = _clearance_at(x, y + h, mode, circles, feat, n, px) - _clearance_at(x, y - h, mode, circles, feat, n, px)
+            norm = math.sqrt(gx * gx + gy * gy)
+            if norm > 1e-12:
+                gx, gy = gx / max(norm, 1e-12), gy / max(norm, 1e-12)
+            else:
+                gx, gy = 0.0, 0.0
+            P[i, 0] = min(max(x + gx * (c - d), 0.0), world)
+            P[i, 1] = min(max(y + gy * (c - d), 0.0), world)
 
 
 PULL_STEPS = (1.0, 0.5, 0.25, 0.125, 0.0625, 0.03125)

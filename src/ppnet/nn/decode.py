@@ -187,16 +187,20 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None,
     maps = (space, prob, space_prob)
     if cfg.decoder != "hybrid":
         return _extract_safe(problem, maps, cfg.decoder, cfg, chk, free)[:2]
-    path, figs, valid = _extract_safe(problem, maps, "greedy", cfg, chk, free)
-    if valid:
-        return path, figs
-    path, figs, valid = _extract_safe(problem, maps, "astar", cfg, chk, free)
-    if space_prob is None or valid:
-        return path, figs
-    bridged, bfigs, bvalid = _extract_one(problem, maps, "bridge", cfg, chk, free)
-    if bvalid:
-        return bridged, {**bfigs, "safe": free is not None}
-    return path, figs
+    # hybrid: every decoder on the safe cells first (cheap: no repair needed), then the walk
+    # and the corridor search unrestricted (slow: their paths need repair); first valid wins
+    stages = [("greedy", free), ("astar", free)] + ([("bridge", free)] if space_prob is not None else [])
+    if free is not None:
+        stages += [("greedy", None), ("astar", None)]
+    first = None
+    for decoder, cells in stages:
+        path, figs, valid = _extract_one(problem, maps, decoder, cfg, chk, cells)
+        figs = {**figs, "safe": cells is not None}
+        if valid:
+            return path, figs
+        if first is None and path is not None:
+            first = (path, figs)  # no valid path at all: report the first one found (the re-check says why)
+    return first if first is not None else (None, figs)
 
 
 def _extract_safe(problem, maps, decoder, cfg, chk, free):
