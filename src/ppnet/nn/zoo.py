@@ -51,7 +51,9 @@ def model_for_clearance(clearance: float) -> tuple[str, float]:
     if not cards:
         raise ValueError("no trained model is shipped in this installation (ppnet/weights is empty); "
                          "pass --model FOLDER")
-    name = min(cards, key=lambda n: (abs(float(cards[n]["clearance"]) - clearance), n))
+    # nearest clearance; among equals the model whose card does not say "default": false, then by name
+    name = min(cards, key=lambda n: (abs(float(cards[n]["clearance"]) - clearance),
+                                     cards[n].get("default", True) is False, n))
     return name, float(cards[name]["clearance"])
 
 
