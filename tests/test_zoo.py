@@ -15,6 +15,9 @@ def test_nearest_clearance():
     assert model_for_clearance(2.6)[0] == "ppnet-c3"
     for card in shipped_cards().values():
         assert {"seg", "gen", "training", "clearance"} <= set(card)
+        if card.get("default", True) is False:  # a kept older model says where it is still better
+            assert "superseded" in card
+    assert shipped_cards()["ppnet-c1"]["image_size"] == 96
 
 
 def _problem(c):

@@ -46,7 +46,8 @@ def cmd_demo(args) -> int:
     from ppnet.figures import ppnet_figure
     from ppnet.nn.planner import PPNetPlanner
 
-    for name, card in sorted(cards.items(), key=lambda kv: kv[1]["clearance"]):
+    defaults = {n: c for n, c in cards.items() if c.get("default", True) is not False}  # not the superseded ones
+    for name, card in sorted(defaults.items(), key=lambda kv: kv[1]["clearance"]):
         c = float(card["clearance"])
         planner = PPNetPlanner(model=name)
         obstacles = card.get("obstacles", "circles").split(",")[0]  # the model's first training family

@@ -187,12 +187,24 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None,
     maps = (space, prob, space_prob)
     if cfg.decoder != "hybrid":
         return _extract_safe(problem, maps, cfg.decoder, cfg, chk, free)[:2]
-    # hybrid: every decoder on the safe cells first (cheap: no repair needed), then the walk
-    # and the corridor search unrestricted (slow: their paths need repair); first valid wins
-    stages = [("greedy", free), ("astar", free)] + ([("bridge", free)] if space_prob is not None else [])
-    if free is not None:
-        stages += [("greedy", None), ("astar", None)]
+    # hybrid: the walk and the corridor search on the safe cells, the shorter valid path wins
+    # (the walk can follow the longer of two branches of M; the corridor search takes the
+    # shortest route inside the predicted space); then each unrestricted with repair; then the
+    # bridge over the safe cells. The first stage that gives a valid path ends it.
     first = None
+    if free is not None:
+        found = []
+        for decoder in ("greedy", "astar"):
+            path, figs, valid = _extract_one(problem, maps, decoder, cfg, chk, free)
+            figs = {**figs, "safe": True}
+            if valid:
+                found.append((path_length(path), decoder, path, figs))
+            elif first is None and path is not None:
+                first = (path, figs)
+        if found:
+            _, _, path, figs = min(found, key=lambda f: f[0])
+            return path, figs
+    stages = [("greedy", None), ("astar", None)] + ([("bridge", free)] if space_prob is not None else [])
     for decoder, cells in stages:
         path, figs, valid = _extract_one(problem, maps, decoder, cfg, chk, cells)
         figs = {**figs, "safe": cells is not None}
@@ -226,8 +238,11 @@ def _decode(problem, maps, decoder, cfg, free):
             raise ValueError("the greedy decoder needs a probability map")
         return greedy_walk(prob if free is None else np.where(free, prob, -np.inf), s_rc, g_rc,
                            goal_radius=cfg.goal_radius), {}
-    if decoder == "astar":
-        return corridor_astar(space if free is None else space & free, s_rc, g_rc, centre_weight=cfg.centre_weight,
+    if decoder == "astar":  # keep to the corridor's middle: by P(space) when given, else by the edge distance
+        mask = space if free is None else space & free
+        if space_prob is not None:
+            return corridor_astar(mask, s_rc, g_rc, prob=space_prob, centre_weight=cfg.centre_weight), {}
+        return corridor_astar(mask, s_rc, g_rc, centre_weight=cfg.centre_weight,
                               edge_px=problem.clearance * n / problem.world_size), {}
     if space_prob is None:
         raise ValueError("the bridge decoder needs P(space)")
