@@ -57,19 +57,21 @@ def figure(rows: list[dict], astar: dict, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, ax = plt.subplots(figsize=(7.5, 4.5), dpi=120)
-    for r in rows:
-        ax.scatter(r["time_ms_median"], 100 * r["success"], s=40)
-        ax.annotate(f"{r['label']}\ncost {r['cost_ratio_mean']:.4f}" if r["cost_ratio_mean"] else r["label"],
-                    (r["time_ms_median"], 100 * r["success"]), textcoords="offset points", xytext=(6, -4),
-                    fontsize=7)
+    fig, ax = plt.subplots(figsize=(8, 4.8), dpi=120)
+    for k, r in enumerate(rows):
+        cost = f", cost {r['cost_ratio_mean']:.4f}" if r["cost_ratio_mean"] else ""
+        ax.scatter(r["time_ms_median"], 100 * r["success"], s=50, label=f"{k + 1}: {r['label']}{cost}")
+        ax.annotate(str(k + 1), (r["time_ms_median"], 100 * r["success"]), textcoords="offset points",
+                    xytext=(5, 4), fontsize=8)
     ax.axvline(astar["time_ms_median"], color="0.5", ls="--", lw=1)
     ax.text(astar["time_ms_median"], ax.get_ylim()[0], f" grid A* median {astar['time_ms_median']:.2f} ms",
             fontsize=7, color="0.3", va="bottom")
     ax.set_xscale("log")
+    ax.set_ylim(min(100 * r["success"] for r in rows) - 0.5, 100.3)
     ax.set_xlabel("median time per problem, ms (batch 1, whole pipeline, log scale)")
     ax.set_ylabel("verified success, %")
     ax.set_title("PPNet variants: speed vs accuracy (same problems, same run)")
+    ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(0.0, -0.62), ncol=1, frameon=False)
     fig.tight_layout()
     fig.savefig(path)
     plt.close(fig)
