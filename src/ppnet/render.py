@@ -30,24 +30,29 @@ def circles_grid(circles: np.ndarray, world_size: float, n: int) -> np.ndarray:
     """(n, n) bool: pixel centre inside (or on) a circle: (x - cx)^2 + (y - cy)^2 <= r^2 at the
     centre, tested on each circle's bounding rows and columns (compiled)."""
     circles = np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3)
-    return _circles_grid(circles, float(world_size) / n, int(n))
+    return circles_mask(circles, 0.0, int(n), float(world_size) / n, False)
 
 
 @numba.njit(cache=True)
-def _circles_grid(circles, px, n):  # pragma: no cover - compiled
+def circles_mask(circles, add, n, px, strict):  # pragma: no cover - compiled
+    """(n, n) bool: pixel centres within r + ``add`` of a circle (x, y, r): d^2 < (r + add)^2 when
+    ``strict``, else <=; each circle tests only its bounding rows and columns. The rasteriser
+    of circle worlds (add 0, not strict) and of their clearance masks (ppnet.geometry.fields)."""
     grid = np.zeros((n, n), dtype=np.bool_)
     for k in range(circles.shape[0]):
-        cx, cy, r = circles[k, 0], circles[k, 1], circles[k, 2]
-        r2 = r * r
-        c0 = max(int(math.floor((cx - r) / px - 0.5)), 0)
-        c1 = min(int(math.ceil((cx + r) / px - 0.5)), n - 1)
-        r0 = max(int(math.floor((cy - r) / px - 0.5)), 0)
-        r1 = min(int(math.ceil((cy + r) / px - 0.5)), n - 1)
+        cx, cy = circles[k, 0], circles[k, 1]
+        R = circles[k, 2] + add
+        R2 = R * R
+        c0 = max(int(math.floor((cx - R) / px - 0.5)), 0)
+        c1 = min(int(math.ceil((cx + R) / px - 0.5)), n - 1)
+        r0 = max(int(math.floor((cy - R) / px - 0.5)), 0)
+        r1 = min(int(math.ceil((cy + R) / px - 0.5)), n - 1)
         for row in range(r0, r1 + 1):
             dy = (row + 0.5) * px - cy
             for col in range(c0, c1 + 1):
                 dx = (col + 0.5) * px - cx
-                if dx * dx + dy * dy <= r2:
+                d2 = dx * dx + dy * dy
+                if d2 < R2 or (not strict and d2 == R2):
                     grid[row, col] = True
     return grid
 

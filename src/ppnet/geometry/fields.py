@@ -14,6 +14,7 @@ import numba
 import numpy as np
 
 from ppnet.geometry.validity import GridChecker
+from ppnet.render import circles_mask
 
 SQRT2 = math.sqrt(2.0)
 
@@ -32,30 +33,10 @@ def move_margin(px: float, connectivity: int, clearance: float) -> float:
 # ----------------------------------------------------------------------------- free masks
 
 
-@numba.njit(cache=True)
-def _circle_free_mask(circles, clearance, n, px):  # pragma: no cover - compiled
-    free = np.ones((n, n), dtype=np.bool_)
-    for k in range(circles.shape[0]):
-        cx, cy, r = circles[k, 0], circles[k, 1], circles[k, 2]
-        R = r + clearance
-        R2 = R * R
-        c0 = max(int(math.floor((cx - R) / px - 0.5)), 0)
-        c1 = min(int(math.ceil((cx + R) / px - 0.5)), n - 1)
-        r0 = max(int(math.floor((cy - R) / px - 0.5)), 0)
-        r1 = min(int(math.ceil((cy + R) / px - 0.5)), n - 1)
-        for row in range(r0, r1 + 1):
-            y = (row + 0.5) * px - cy
-            for col in range(c0, c1 + 1):
-                x = (col + 0.5) * px - cx
-                if x * x + y * y < R2:
-                    free[row, col] = False
-    return free
-
-
 def circle_free_mask(circles, world_size: float, n: int, threshold: float) -> np.ndarray:
     """(n, n) bool: cell centre at distance >= ``threshold`` from every circle."""
     C = np.ascontiguousarray(np.asarray(circles, dtype=np.float64).reshape(-1, 3))
-    return _circle_free_mask(C, float(threshold), int(n), float(world_size) / n)
+    return ~circles_mask(C, float(threshold), int(n), float(world_size) / n, True)
 
 
 def clearance_field(grid: np.ndarray, world_size: float, n: int) -> np.ndarray:

@@ -27,8 +27,8 @@ def shortcut_exact(path: np.ndarray, checker) -> np.ndarray:
     P = np.ascontiguousarray(path, dtype=np.float64).reshape(-1, 2)
     circles = getattr(checker, "circles", None)
     if circles is not None:
-        keep = _shortcut_circles(P, np.ascontiguousarray(circles, dtype=np.float64), checker.clearance,
-                                 checker.world_size)
+        keep = _shortcut(P, 0, np.ascontiguousarray(circles, dtype=np.float64), checker.clearance,
+                         checker.world_size, np.zeros((1, 1)), 1.0, 0.0)
         return P[keep]
     out = [0]
     i = 0
@@ -44,32 +44,17 @@ def shortcut_exact(path: np.ndarray, checker) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def _shortcut_circles(P, circles, clearance, world):  # pragma: no cover - compiled
-    keep = np.zeros(P.shape[0], dtype=np.int64)
-    m = 1
-    i = 0
-    last = P.shape[0] - 1
-    dummy = np.zeros((1, 1))
-    while i < last:
-        j = last
-        while j > i + 1 and not _segment_ok(P[i, 0], P[i, 1], P[j, 0], P[j, 1], 0, circles, clearance, world,
-                                             dummy, 1.0, 0.0):
-            j -= 1
-        keep[m] = j
-        m += 1
-        i = j
-    return keep[:m]
-
-
-@numba.njit(cache=True)
-def _shortcut_field(P, D, px, need):  # pragma: no cover - compiled
+def _shortcut(P, mode, circles, clearance, world, D, px, need):  # pragma: no cover - compiled
+    """Kept vertex indices of the greedy shortcut; sight by :func:`_segment_ok` (mode 0: circles,
+    1: the clearance field), scanning back from the last vertex."""
     keep = np.zeros(P.shape[0], dtype=np.int64)
     m = 1
     i = 0
     last = P.shape[0] - 1
     while i < last:
         j = last
-        while j > i + 1 and not los_field(D, px, P[i, 0], P[i, 1], P[j, 0], P[j, 1], need):
+        while j > i + 1 and not _segment_ok(P[i, 0], P[i, 1], P[j, 0], P[j, 1], mode, circles, clearance, world,
+                                             D, px, need):
             j -= 1
         keep[m] = j
         m += 1
@@ -82,7 +67,9 @@ def shortcut_field(path: np.ndarray, D: np.ndarray, world_size: float, clearance
     exact re-check still has the last word)."""
     P = np.ascontiguousarray(path, dtype=np.float64)
     need = field_need(world_size, D.shape[0], clearance)
-    return P[_shortcut_field(P, np.ascontiguousarray(D, dtype=np.float64), world_size / D.shape[0], need)]
+    keep = _shortcut(P, 1, np.zeros((0, 3)), clearance, world_size, np.ascontiguousarray(D, dtype=np.float64),
+                     world_size / D.shape[0], need)
+    return P[keep]
 
 
 def shortcut(path: np.ndarray, checker) -> np.ndarray:
@@ -105,34 +92,21 @@ def repair(path: np.ndarray, checker, step: float, margin: float = 0.05, iters: 
     numerical gradient of the obstacle distance by its deficit; start and goal stay fixed. This
     undoes the half-pixel snapping of a pixel path, which matters where the label is taut
     against an obstacle at exactly the clearance. Compiled for both checkers (each vertex moves
-    on its own, so the loop runs per vertex); other checkers take the numpy loop.
+    on its own, so the loop runs per vertex; ``tests/test_geometry.py`` holds it to the
+    all-vertices-at-once numpy loop).
     """
     P = densify(np.asarray(path, dtype=np.float64), step).copy()
     c = checker.clearance + margin
     h = 0.25 * step
-    if isinstance(checker, (CircleChecker, GridChecker)):
-        grid = isinstance(checker, GridChecker)
-        if grid and checker.empty:
-            return P
-        circles = np.zeros((0, 3)) if grid else np.ascontiguousarray(checker.circles, dtype=np.float64)
-        feat = checker._feat if grid else np.zeros((2, 1, 1), np.int32)
-        _repair(P, c, h, iters, checker.world_size, int(grid), circles, feat, checker.n if grid else 1,
-                checker.px if grid else 1.0)
+    if not isinstance(checker, (CircleChecker, GridChecker)):
+        raise ValueError(f"repair needs a CircleChecker or GridChecker, got {type(checker).__name__}")
+    grid = isinstance(checker, GridChecker)
+    if grid and checker.empty:
         return P
-    ex, ey = np.array([h, 0.0]), np.array([0.0, h])
-    for _ in range(iters):
-        d = checker.point_clearance(P)
-        bad = d < c
-        bad[0] = bad[-1] = False
-        if not bad.any():
-            break
-        Q = P[bad]
-        gx = checker.point_clearance(Q + ex) - checker.point_clearance(Q - ex)
-        gy = checker.point_clearance(Q + ey) - checker.point_clearance(Q - ey)
-        g = np.stack([gx, gy], 1)
-        norm = np.linalg.norm(g, axis=1, keepdims=True)
-        g = np.where(norm > 1e-12, g / np.maximum(norm, 1e-12), 0.0)
-        P[bad] = np.clip(Q + g * (c - d[bad])[:, None], 0.0, checker.world_size)
+    circles = np.zeros((0, 3)) if grid else np.ascontiguousarray(checker.circles, dtype=np.float64)
+    feat = checker._feat if grid else np.zeros((2, 1, 1), np.int32)
+    _repair(P, c, h, iters, checker.world_size, int(grid), circles, feat, checker.n if grid else 1,
+            checker.px if grid else 1.0)
     return P
 
 

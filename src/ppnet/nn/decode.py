@@ -10,7 +10,7 @@ search; safe cells and line of sight come from :mod:`ppnet.geometry.fields`.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 
 import numba
 import numpy as np
@@ -152,13 +152,6 @@ class ExtractConfig:
 
     def to_dict(self) -> dict:
         return asdict(self)
-
-    @classmethod
-    def from_dict(cls, d: dict) -> "ExtractConfig":
-        unknown = set(d) - {f.name for f in fields(cls)}
-        if unknown:
-            raise ValueError(f"unknown ExtractConfig keys: {sorted(unknown)}")
-        return cls(**d)
 
 
 def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None,
