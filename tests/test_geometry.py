@@ -285,3 +285,16 @@ def test_compiled_repair_matches_the_numpy_loop():
             chk = GridChecker(_random_map(rng), 50.0, 1.0)
         path = np.vstack([[1.0, rng.uniform(5, 45)], rng.uniform(5, 45, (4, 2)), [49.0, rng.uniform(5, 45)]])
         np.testing.assert_allclose(repair(path, chk, 0.4), _repair_reference(path, chk, 0.4), atol=1e-12)
+
+
+def test_feature_transform_is_shared_by_map_content():
+    from ppnet.geometry.validity import feature_transform
+
+    rng = np.random.default_rng(8)
+    g = _random_map(rng, 40)
+    a, b = GridChecker(g, 50.0, 1.0), GridChecker(g.copy(), 50.0, 2.0)  # same content, other clearance
+    assert a._feat is b._feat
+    g2 = g.copy()
+    g2[0, 0] = not g2[0, 0]
+    assert feature_transform(g2)[0] is not a._feat
+    np.testing.assert_array_equal(a.point_clearance(np.array([[25.0, 25.0]])), b.point_clearance(np.array([[25.0, 25.0]])))

@@ -110,14 +110,35 @@ class CircleChecker(_Checker):
         return circle_segments_clearance(a, b, self.circles)
 
 
+_FEATURES: dict = {}  # recent maps' feature transforms, by content: queries on one map share one
+_FEATURES_MAX = 8
+
+
+def feature_transform(grid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(nearest blocked (row, col) per pixel as (2, N, N) int32, centre distance to it (N, N)) of a
+    bool grid: scipy's Euclidean feature transform, computed once per map content (the last
+    few maps are kept: many queries on one map, as in a MovingAI scenario, pay for it once).
+    The arrays are shared between checkers: never write to them."""
+    import hashlib
+
+    from scipy.ndimage import distance_transform_edt
+
+    key = (grid.shape, hashlib.blake2b(np.packbits(grid).tobytes(), digest_size=16).digest())
+    if key not in _FEATURES:
+        dist, idx = distance_transform_edt(~grid, return_indices=True)
+        feat = idx.astype(np.int32)
+        if len(_FEATURES) >= _FEATURES_MAX:
+            _FEATURES.pop(next(iter(_FEATURES)))
+        _FEATURES[key] = (feat, dist)
+    return _FEATURES[key]
+
+
 class GridChecker(_Checker):
     """Checker on an occupancy grid (True = blocked) covering [0, S]^2."""
 
     SAMPLE = 0.25  # segment sampling step, in pixels
 
     def __init__(self, grid: np.ndarray, world_size: float, clearance: float):
-        from scipy.ndimage import distance_transform_edt
-
         g = np.asarray(grid, dtype=bool)
         if g.ndim != 2 or g.shape[0] != g.shape[1]:
             raise ValueError(f"grid must be square, got shape {g.shape}")
@@ -128,9 +149,8 @@ class GridChecker(_Checker):
         self.px = self.world_size / self.n
         self.empty = not g.any()
         if not self.empty:
-            dist, idx = distance_transform_edt(~g, return_indices=True)
-            self._feat = idx.astype(np.int32)  # (2, N, N): nearest blocked (row, col)
-            self._centre_dist = dist  # (N, N): pixel-centre distance to the nearest blocked centre, pixels
+            # (2, N, N) nearest blocked (row, col) and (N, N) centre distance to it, in pixels
+            self._feat, self._centre_dist = feature_transform(g)
 
     def point_clearance(self, pts: np.ndarray) -> np.ndarray:
         pts = np.ascontiguousarray(pts, dtype=np.float64).reshape(-1, 2)
