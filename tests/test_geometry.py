@@ -298,3 +298,25 @@ def test_feature_transform_is_shared_by_map_content():
     g2[0, 0] = not g2[0, 0]
     assert feature_transform(g2)[0] is not a._feat
     np.testing.assert_array_equal(a.point_clearance(np.array([[25.0, 25.0]])), b.point_clearance(np.array([[25.0, 25.0]])))
+
+
+def test_training_renders_other_sizes_like_the_planner(tmp_path):
+    """A dataset read at another model size is rendered as the planner renders problems."""
+    from ppnet.data.dataset import GenerateJob, generate_dataset
+    from ppnet.data.edage import EdageConfig
+    from ppnet.nn.data import DataConfig, DirSamples
+    from ppnet.problem import read_problems
+    from ppnet.render import problem_image
+
+    for obstacles in ("circles", "mixed"):
+        out = tmp_path / obstacles
+        generate_dataset(GenerateJob(out=out, cfg=EdageConfig(image_size=64, obstacles=obstacles), seed=3, count=2),
+                         progress=False)
+        ds = DirSamples(DataConfig(source=str(out), image_size=48))
+        p = read_problems(out / "problems.jsonl", check=False)[1]
+        item = ds[1]
+        want = problem_image(p.occupancy(48), p.start, p.goal, p.world_size).transpose(2, 0, 1) / 255.0
+        np.testing.assert_allclose(item["image"].numpy(), want, atol=1e-7)
+        assert item["space"].shape == (48, 48) and item["space"].sum() > 0
+        same = DirSamples(DataConfig(source=str(out), image_size=64))[1]  # own size: the PNGs as written
+        assert same["image"].shape == (3, 64, 64)

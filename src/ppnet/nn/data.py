@@ -83,15 +83,13 @@ class OnlineSamples(torch.utils.data.Dataset):
         return to_item(s.image, s.space, s.waypoints, self.s, i)
 
 
-def _nearest(a: np.ndarray, n: int) -> np.ndarray:
-    if a.shape[0] == n:
-        return a
-    idx = ((np.arange(n) + 0.5) * a.shape[0] / n).astype(np.int64)
-    return a[idx][:, idx]
-
-
 class DirSamples(torch.utils.data.Dataset):
-    """Records of a dataset folder (``problems.jsonl`` + PNGs), resampled to the model size."""
+    """Records of a dataset folder (``problems.jsonl`` + PNGs). At the dataset's own size the
+    PNGs are used as they are; at another model size the sample is rendered again from its
+    record the way the planner renders problems (``Problem.occupancy(N)``: circles rasterised
+    at N, maps by ``ppnet.render.resample_grid``, blocked if any covered pixel is), with the
+    path space and waypoint line drawn around the record's path at N. Training and planning
+    thus see one resampling rule."""
 
     def __init__(self, cfg: DataConfig):
         from ppnet.data.dataset import read_records
@@ -108,11 +106,24 @@ class DirSamples(torch.utils.data.Dataset):
     def __getitem__(self, i):
         from ppnet.data.sample import load_sample_arrays
 
-        img, space, wp = load_sample_arrays(self.root, self.records[i])
+        rec = self.records[i]
+        img, space, wp = load_sample_arrays(self.root, rec)
+        if img.shape[0] != self.n:
+            img, space, wp = render_sample(rec, self.root, self.n)
         if img.ndim == 2:
             img = np.repeat(img[..., None], 3, axis=2)
-        return to_item(_nearest(img[..., :3], self.n), _nearest(space, self.n), _nearest(wp, self.n), self.s,
-                       self.records[i].get("index", i))
+        return to_item(img[..., :3], space, wp, self.s, rec.get("index", i))
+
+
+def render_sample(rec: dict, root, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(image, path space, waypoints) of a dataset record at n x n, rendered like a planned problem."""
+    from ppnet.problem import problem_from_dict
+    from ppnet.render import problem_image, tube_mask, waypoint_mask
+
+    p = problem_from_dict(rec, base_dir=root, check=False)
+    path = np.asarray(rec["path"], dtype=np.float64)
+    img = problem_image(p.occupancy(n), p.start, p.goal, p.world_size)
+    return img, tube_mask(path, p.clearance, p.world_size, n), waypoint_mask(path, p.world_size, n)
 
 
 def make_dataset(cfg: DataConfig) -> torch.utils.data.Dataset:
