@@ -1,6 +1,6 @@
 """Parameters, FLOPs and batch-1 CPU forward time of every SpaceSegNet / WaypointGenNet preset.
 
-    python benchmarks/bench_ppnet_models.py [--threads 1] [--presets nat-mini conv-mini] [--skip-base]
+    python benchmarks/bench_ppnet_models.py [--threads 1] [--presets nat-mini conv-mini] [--skip-base] [--onnx]
 
 Base (~100 M) presets are timed at 224 px and take seconds each on a CPU.
 """
@@ -10,6 +10,7 @@ from __future__ import annotations
 import argparse
 import time
 
+import numpy as np
 import torch
 
 from ppnet.nn.checkpoint import build_model, count_flops, input_channels
@@ -29,15 +30,42 @@ def forward_ms(model, reps: int) -> float:
     return (time.perf_counter() - t) / reps * 1e3
 
 
+def onnx_ms(model, reps: int) -> float:
+    """Batch-1 onnxruntime time (1 thread), through the planner's own export and session."""
+    import tempfile
+    from pathlib import Path
+
+    from ppnet.nn.checkpoint import save_model
+    from ppnet.nn.runtime import OnnxNet
+
+    with tempfile.TemporaryDirectory() as tmp:
+        f = Path(tmp) / "m.pt"
+        save_model(f, model, {})
+        from ppnet.nn.export import export_onnx
+
+        export_onnx(f, check=False)  # m.onnx beside m.pt: OnnxNet uses it, the user cache stays untouched
+        net = OnnxNet(f, 1)
+        n = model.cfg.image_size
+        x = np.random.default_rng(0).random((1, input_channels(model), n, n), dtype=np.float32)
+        for _ in range(3):
+            net(x)
+        t = time.perf_counter()
+        for _ in range(reps):
+            net(x)
+    return (time.perf_counter() - t) / reps * 1e3
+
+
 def main() -> None:
     ap = argparse.ArgumentParser()
     ap.add_argument("--threads", type=int, default=1)
     ap.add_argument("--presets", nargs="*", default=None)
     ap.add_argument("--skip-base", action="store_true", help="skip the ~100 M parameter presets")
+    ap.add_argument("--onnx", action="store_true", help="also time onnxruntime (1 thread, batch 1)")
     args = ap.parse_args()
     torch.set_num_threads(args.threads)
     rows = [("seg", k, v) for k, v in SEG.items()] + [("gen", k, v) for k, v in GEN.items()]
-    print(f"{'kind':4s} {'preset':16s} {'size':>4s} {'params M':>9s} {'GMACs':>7s} {'fwd ms':>8s}")
+    print(f"{'kind':4s} {'preset':16s} {'size':>4s} {'params M':>9s} {'GMACs':>7s} {'fwd ms':>8s}"
+          + (f" {'onnx ms':>8s}" if args.onnx else ""))
     for kind, name, cfg in rows:
         if args.presets and name not in args.presets:
             continue
@@ -47,7 +75,8 @@ def main() -> None:
         p = sum(t.numel() for t in m.parameters()) / 1e6
         macs = count_flops(m, cfg.image_size) / 2e9
         ms = forward_ms(m, 3 if p > 20 else 20)
-        print(f"{kind:4s} {name:16s} {cfg.image_size:4d} {p:9.2f} {macs:7.2f} {ms:8.2f}")
+        ort = f" {onnx_ms(m, 50):8.2f}" if args.onnx else ""
+        print(f"{kind:4s} {name:16s} {cfg.image_size:4d} {p:9.2f} {macs:7.2f} {ms:8.2f}{ort}")
 
 
 if __name__ == "__main__":

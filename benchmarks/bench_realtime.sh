@@ -10,8 +10,8 @@
 #                                                              -> out/realtime/throughput.txt
 #   frontier    speed / accuracy of the variants (runtime, precision, model), A* in the same run
 #                                                              -> out/realtime/frontier_c1
-# STAGES selects (default "test maps throughput frontier"); OLD=DIR adds a variant (e.g. the
-# previous shipped model folder) to the frontier.
+# STAGES selects (default "test maps throughput frontier"); OLD=DIR adds the previous shipped
+# model folder to the frontier and to the c = 1 map suite (-> out/realtime/maps_c1_old).
 set -euo pipefail
 PPNET=${PPNET:-.venv/bin/ppnet}
 PY=${PY:-.venv/bin/python}
@@ -35,7 +35,11 @@ for stage in $STAGES; do
       for c in 1 3; do
         $PPNET bench --problems data/maps_c$c/problems.jsonl --planners ppnet,ppnet_astar,astar --workers 1 --quiet \
           --out $OUT/maps_c$c
-      done ;;
+      done
+      if [ -n "${OLD:-}" ]; then  # the previous model on the c = 1 suite, A* beside it
+        $PPNET bench --problems data/maps_c1/problems.jsonl --planners ppnet,astar --model "$OLD" --workers 1 --quiet \
+          --out $OUT/maps_c1_old
+      fi ;;
     throughput)
       $PY benchmarks/bench_ppnet_throughput.py --model ppnet-c1 --problems data/test_c1/problems.jsonl --count 1000 \
         --batch 1 16 64 --workers 1 2 | tee $OUT/throughput.txt ;;

@@ -39,23 +39,12 @@ def circle_free_mask(circles, world_size: float, n: int, threshold: float) -> np
     return ~circles_mask(C, float(threshold), int(n), float(world_size) / n, True)
 
 
-def clearance_field(grid: np.ndarray, world_size: float, n: int) -> np.ndarray:
-    """(n, n) float for a map: distance of each cell centre to the blocked squares (the
-    Euclidean feature transform of :class:`ppnet.geometry.validity.GridChecker`)."""
-    return GridChecker(grid, world_size, 0.0).centre_clearance(n)
-
-
-def exact_free_mask_grid(grid: np.ndarray, world_size: float, n: int, threshold: float) -> np.ndarray:
-    """(n, n) bool for a map: cell centre at distance >= ``threshold`` from the blocked squares."""
-    return clearance_field(grid, world_size, n) >= threshold
-
-
 def free_mask(problem, n: int, margin: float) -> np.ndarray:
     """(n, n) bool: cell centres at least clearance + ``margin`` from the obstacles of a problem
     (circles: closed form; maps: the feature-transform distance)."""
     if problem.circles is not None:
         return circle_free_mask(problem.circles, problem.world_size, n, problem.clearance + margin)
-    return exact_free_mask_grid(problem.grid, problem.world_size, n, problem.clearance + margin)
+    return GridChecker(problem.grid, problem.world_size, 0.0).centre_clearance(n) >= problem.clearance + margin
 
 
 def safe_cells(problem, n: int, checker) -> np.ndarray:

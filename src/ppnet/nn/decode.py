@@ -137,7 +137,7 @@ BRIDGE_MIN_INSIDE = 0.5  # ... and its path must have at least this fraction of 
 @dataclass(frozen=True)
 class ExtractConfig:
     decoder: str = "hybrid"  # greedy (the paper's walk on M) | astar (corridor search in the space) |
-    #                          hybrid (greedy, then astar, then bridge when given P(space)) | bridge
+    #                          hybrid (see extract_path) | bridge
     repair: bool = True  # push vertices of an invalid raw path off the obstacles (undoes pixel snapping)
     shortcut: bool = True  # line-of-sight shortcut of the raw path
     taut: bool = True  # pull-taut after the shortcut (beyond the paper; needs shortcut)
@@ -145,6 +145,7 @@ class ExtractConfig:
     centre_weight: float = 4.0  # corridor search: extra cost of a step at the corridor's edge
     safe: bool = True  # decoders step only on safe cells first (beyond the paper; see safe_cells)
     smooth_px: float = 1.0  # the walk runs on M blurred by a Gaussian of this sigma (0 = off; beyond the paper)
+    bridge: bool = True  # hybrid: the bridge decoder as the last stage (needs P(space); beyond the paper)
 
     def __post_init__(self):
         if self.decoder not in DECODERS:
@@ -161,8 +162,10 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None,
 
     ``config``: an :class:`ExtractConfig`, or a decoder name with the other defaults. With
     ``safe``, a decoder that finds no path on the safe cells runs again unrestricted. "hybrid"
-    tries greedy, then astar, then (when ``space_prob`` = P(space) is given) the bridge, and
-    keeps the first valid path. ``smooth_px``: pixel-level noise on a flat-topped ridge
+    runs the walk and the corridor search on the safe cells and keeps the shorter valid path;
+    failing that, each unrestricted (with repair), then the bridge (``cfg.bridge`` and
+    ``space_prob`` = P(space) given); the first valid path ends it. ``space_prob`` also keeps
+    the corridor search central. ``smooth_px``: pixel-level noise on a flat-topped ridge
     otherwise turns the walk back on itself (150 held-out c = 3 problems: 113 walks arrive
     unblurred, 143 at 1 px; benchmarks/bench_extraction.py).
     Figures: cost_raw (the decoder's polyline), waypoints_raw, repaired, decoder_used, safe.
@@ -191,13 +194,13 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None,
             path, figs, valid = _extract_one(problem, maps, decoder, cfg, chk, free)
             figs = {**figs, "safe": True}
             if valid:
-                found.append((path_length(path), decoder, path, figs))
+                found.append((path_length(path), path, figs))
             elif first is None and path is not None:
                 first = (path, figs)
         if found:
-            _, _, path, figs = min(found, key=lambda f: f[0])
+            _, path, figs = min(found, key=lambda f: f[0])
             return path, figs
-    stages = [("greedy", None), ("astar", None)] + ([("bridge", free)] if space_prob is not None else [])
+    stages = [("greedy", None), ("astar", None)] + ([("bridge", free)] if cfg.bridge and space_prob is not None else [])
     for decoder, cells in stages:
         path, figs, valid = _extract_one(problem, maps, decoder, cfg, chk, cells)
         figs = {**figs, "safe": cells is not None}

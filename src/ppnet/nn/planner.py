@@ -97,8 +97,9 @@ class PPNetPlanner:
         self.size = self.seg.size
         if self.gen is not None and self.gen.size != self.size:
             raise ValueError(f"seg and gen resolutions differ: {self.size} vs {self.gen.size}")
-        self.backend, self.bridge = backend, bridge
-        self.extract = ExtractConfig(decoder=decoder, repair=repair, shortcut=shortcut, goal_radius=goal_radius)
+        self.backend = backend
+        self.extract = ExtractConfig(decoder=decoder, repair=repair, shortcut=shortcut, goal_radius=goal_radius,
+                                     bridge=bridge)
         self.corridor_logit = float(np.log(corridor_threshold / (1.0 - corridor_threshold)))
         self._pool = None
         z = np.zeros((1, 3, self.size, self.size), np.float32)  # warm-up: allocations, kernels
@@ -150,10 +151,10 @@ class PPNetPlanner:
 
     def _extract(self, problem, maps: PPNetMaps, t0, seg_ms, gen_ms) -> PlanResult:
         t = time.perf_counter()
-        bridge = self.bridge and self.extract.decoder == "hybrid"
+        hybrid = self.extract.decoder == "hybrid"  # P(space) guides its corridor search and its bridge
         chk = make_checker(problem)  # one exact checker for the extraction and the re-check
         path, figs = extract_path(problem, maps.corridor, maps.prob, self.extract, checker=chk,
-                                  space_prob=maps.space_prob if bridge else None)
+                                  space_prob=maps.space_prob if hybrid else None)
         extras = {"seg_ms": seg_ms, "gen_ms": gen_ms, "decoder": self.extract.decoder, "backend": self.backend,
                   "model_size": self.size, **figs}
         t_check = time.perf_counter()
