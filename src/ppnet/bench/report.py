@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from ppnet.bench.run import BenchRow, RunConfig, planner_options, run_planner, write_rows
+from ppnet.bench.run import BenchRow, RunConfig, planner_options, resolve_planner, run_planner, write_rows
 from ppnet.bench.stats import add_ratios, optimal_costs, summarize
 from ppnet.io import atomic_write_text
 from ppnet.planners import PLANNERS, PPNET_PLANNERS, make_planner_local
@@ -97,9 +97,9 @@ def run_bench(problems: list[Problem], planners: list[str], cfg: RunConfig, out_
               progress: bool = True) -> dict:
     """Run every planner on every problem and write the files; returns summary.json's content."""
     for name in planners:
-        if ":" not in name and name not in PLANNERS:
-            raise ValueError(f"unknown planner {name!r}; known: {', '.join(PLANNERS)}")
-        planner_options(name, cfg)  # bad options fail before any work
+        if ":" not in name and name not in PLANNERS and name not in cfg.variants:
+            raise ValueError(f"unknown planner {name!r}; known: {', '.join(PLANNERS)} (or a --variant label)")
+        resolve_planner(name, cfg)  # bad options fail before any work
     if not problems:
         raise ValueError("no problems to benchmark")
     out_dir = Path(out_dir)

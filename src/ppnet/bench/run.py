@@ -153,6 +153,7 @@ class RunConfig:
     batch: int = 1  # in-process: problems per plan_batch(problems, batch) call where the planner has one
     options: dict = field(default_factory=dict)  # planner-specific options (checked by the planner)
     options_for: dict = field(default_factory=dict)  # {planner name: options for that planner only}
+    variants: dict = field(default_factory=dict)  # {label: (planner name, options)}: a planner run as "label"
 
     def __post_init__(self):
         if not (self.time_limit > 0 and math.isfinite(self.time_limit)):
@@ -165,6 +166,11 @@ class RunConfig:
             raise ValueError(f"timeout must be > 0 seconds, got {self.timeout_s!r}")
         if not (isinstance(self.batch, int) and self.batch >= 1):
             raise ValueError(f"batch must be an integer >= 1, got {self.batch!r}")
+        for label, (name, _opts) in self.variants.items():
+            if label in PLANNERS:
+                raise ValueError(f"variant label {label!r} is a planner's name; choose another")
+            if ":" not in name:
+                get_spec(name)
 
     def hard_timeout(self) -> float:
         return self.timeout_s if self.timeout_s is not None else 2 * self.time_limit + 30.0
@@ -184,6 +190,18 @@ def planner_options(name: str, cfg: RunConfig) -> dict:
     if spec is not None:
         check_options(name, opts)
     return opts
+
+
+def resolve_planner(label: str, cfg: RunConfig) -> tuple[str, dict]:
+    """(planner name, options) of a ``--planners`` entry: a planner, or a variant label of
+    ``cfg.variants`` (a planner under another name, with its fixed options)."""
+    if label not in cfg.variants:
+        return label, planner_options(label, cfg)
+    name, fixed = cfg.variants[label]
+    opts = {**planner_options(name, cfg), **cfg.options_for.get(label, {}), **fixed}
+    if ":" not in name:
+        check_options(name, opts)
+    return name, opts
 
 
 def needs_isolation(name: str, cfg: RunConfig) -> bool:
@@ -214,12 +232,13 @@ def run_planner(name: str, problems: list[Problem], cfg: RunConfig, progress: bo
     problems at a time when ``cfg.batch > 1``, and a learned planner its ``cfg.workers`` worker
     processes (:func:`batch_workers`); otherwise worker processes plan one by one.
     """
-    opts = planner_options(name, cfg)
+    label = name
+    name, opts = resolve_planner(label, cfg)
     bar = None
     if progress:
         from tqdm import tqdm
 
-        bar = tqdm(total=len(problems), desc=name, unit="problem", leave=True)
+        bar = tqdm(total=len(problems), desc=label, unit="problem", leave=True)
     lock = threading.Lock()
 
     def tick(_k=None, _res=None, n=1):
@@ -231,7 +250,7 @@ def run_planner(name: str, problems: list[Problem], cfg: RunConfig, progress: bo
         if needs_isolation(name, cfg):
             res = run_isolated(name, problems, opts, workers=cfg.workers, timeout_s=cfg.hard_timeout(),
                                python=python_for(name), on_result=tick)
-            return [BenchRow.from_dict({"planner": name, **r}) for r in res]
+            return [BenchRow.from_dict({"planner": label, **r}) for r in res]
         planner = make_planner_local(name, **opts)
         try:
             planner.plan(warmup_problem())  # compilation and first-call set-up stay out of the timings
@@ -244,7 +263,7 @@ def run_planner(name: str, problems: list[Problem], cfg: RunConfig, progress: bo
         try:
             for a in range(0, len(problems), chunk_len):
                 chunk = problems[a:a + chunk_len]
-                rows += [BenchRow.from_dict({"planner": name, **res})
+                rows += [BenchRow.from_dict({"planner": label, **res})
                          for res in _plan_chunk(planner, chunk, step, workers)]
                 tick(n=len(chunk))
         finally:

@@ -1,7 +1,8 @@
-"""``ppnet train``, ``ppnet export``, ``ppnet model-info``, ``ppnet model-eval``, ``ppnet pack-model``.
+"""``ppnet train seg|gen|mpnet``, ``ppnet export``, ``ppnet model-info``, ``ppnet model-eval``, ``ppnet pack-model``.
 
-``train`` flags are generated from :class:`ppnet.nn.train.TrainConfig`, one per field, with the
-field's comment as help: the dataclass stays the one home of every setting.
+``train`` flags are generated from :class:`ppnet.nn.train.TrainConfig` (seg, gen) and
+:class:`ppnet.nn.mpnet_train.MPNetTrainConfig` (mpnet), one per field, with the field's comment as
+help: the dataclass stays the one home of every setting.
 """
 
 from __future__ import annotations
@@ -19,16 +20,11 @@ def _field_comments(cls) -> dict[str, str]:
     return {m.group(1): m.group(2).strip() for m in re.finditer(r"^\s+(\w+): [^=]+=[^#\n]*#(.*)$", src, re.M)}
 
 
-def register(sub) -> None:
-    from ppnet.nn.train import TrainConfig
-
-    p = sub.add_parser("train", help="train SpaceSegNet (seg) or WaypointGenNet (gen)",
-                       description="Train or resume (same --out, same settings) a network. Defaults follow the "
-                                   "paper: SGD momentum 0.9, poly LR with warm-up, lr 0.08, batch 8.")
-    p.add_argument("task", choices=["seg", "gen"])
-    helps = _field_comments(TrainConfig)
-    for f in fields(TrainConfig):
-        if f.name == "task":
+def _dataclass_flags(p, cls, skip=()) -> None:
+    """One flag per field of ``cls``, its comment as help."""
+    helps = _field_comments(cls)
+    for f in fields(cls):
+        if f.name in skip:
             continue
         flag = "--" + f.name.replace("_", "-")
         default = f.default if f.default is not MISSING else f.default_factory()
@@ -37,7 +33,24 @@ def register(sub) -> None:
         else:
             p.add_argument(flag, type=type(default), default=None, metavar=f.name.upper(),
                            help=f"{helps.get(f.name, '')} (default {default!r})")
-    p.set_defaults(func=cmd_train)
+
+
+def register(sub) -> None:
+    from ppnet.nn.mpnet_train import MPNetTrainConfig
+    from ppnet.nn.train import TrainConfig
+
+    p = sub.add_parser("train", help="train SpaceSegNet (seg), WaypointGenNet (gen) or the MPNet baseline (mpnet)",
+                       description="Train or resume (same --out, same settings) a network.")
+    tasks = p.add_subparsers(dest="task", required=True, metavar="{seg,gen,mpnet}")
+    for task, cls, about in (
+            ("seg", TrainConfig, "SpaceSegNet. Defaults follow the paper: SGD momentum 0.9, poly LR with warm-up, "
+                                 "lr 0.08, batch 8."),
+            ("gen", TrainConfig, "WaypointGenNet (AdamW by default)."),
+            ("mpnet", MPNetTrainConfig, "MPNet (Table IV baseline): Enet (contractive autoencoder of obstacle "
+                                        "point clouds), then Pnet on the labels' waypoint pairs.")):
+        t = tasks.add_parser(task, help=about.split(".")[0], description=about)
+        _dataclass_flags(t, cls, skip=("task",))
+        t.set_defaults(func=cmd_train)
 
     p = sub.add_parser("export", help="export model files to ONNX (checked against eager torch)")
     p.add_argument("model", type=Path, help="a model folder (seg.pt, gen.pt) or one model .pt file")
@@ -71,6 +84,14 @@ def register(sub) -> None:
 
 
 def cmd_train(args) -> int:
+    if args.task == "mpnet":
+        from ppnet.nn.mpnet_train import MPNetTrainConfig, train_mpnet
+
+        d = {f.name: getattr(args, f.name) for f in fields(MPNetTrainConfig) if getattr(args, f.name, None) is not None}
+        cfg = MPNetTrainConfig.from_dict(d)
+        figs = train_mpnet(cfg)
+        print(json.dumps({"out": cfg.out, **figs}))
+        return 0
     from ppnet.nn.train import TrainConfig, train
 
     d = {f.name: getattr(args, f.name) for f in fields(TrainConfig) if getattr(args, f.name, None) is not None}

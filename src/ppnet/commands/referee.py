@@ -24,7 +24,22 @@ def _run_args(p: argparse.ArgumentParser) -> None:
                    help="planner option (VALUE parsed as JSON when it can be), repeatable")
     p.add_argument("--model", default=None,
                    help="ppnet: model folder or shipped name (default: shipped model of the nearest clearance)")
+    p.add_argument("--variant", action="append", default=[], metavar="LABEL=PLANNER:KEY=VALUE[,KEY=VALUE]",
+                   help="a planner run under LABEL with fixed options (e.g. mpnet_rrt=mpnet:model=runs/mp_rrt); "
+                        "name LABEL in --planners; repeatable")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+
+
+def _variants(items: list[str]) -> dict:
+    """--variant LABEL=PLANNER:K=V,K=V -> {label: (planner, options)}."""
+    out = {}
+    for item in items:
+        label, sep, rest = item.partition("=")
+        name, _, opts = rest.partition(":")
+        if not sep or not label or not name:
+            raise ValueError(f"--variant expects LABEL=PLANNER[:KEY=VALUE,...], got {item!r}")
+        out[label] = (name, _options([o for o in opts.split(",") if o]))
+    return out
 
 
 def register(sub) -> None:
@@ -89,7 +104,7 @@ def _config(args):
     return RunConfig(time_limit=args.time_limit, until=args.target_ratio, seed=args.seed, workers=args.workers,
                      timeout_s=args.timeout, batch=getattr(args, "batch", 1),
                      reference="target_cost" if getattr(args, "targets", None) is not None else "optimal_cost",
-                     options=_options(args.option), options_for=options_for)
+                     options=_options(args.option), options_for=options_for, variants=_variants(args.variant))
 
 
 def _single_problem(args):

@@ -2,7 +2,8 @@
 
 A model file ``NAME.pt`` holds ``{"format", "kind", "config" (JSON string), "meta" (JSON string),
 "state_dict"}``; ``NAME.json`` beside it holds the same minus the weights, for people and
-tools. ``kind`` is "seg" (SpaceSegNet) or "gen" (WaypointGenNet). Both are written atomically.
+tools. ``kind`` is "seg" (SpaceSegNet), "gen" (WaypointGenNet) or "mpnet" (the MPNet baseline,
+:mod:`ppnet.nn.mpnet`). Both are written atomically.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ import torch
 from ppnet.io import atomic_write_bytes, atomic_write_text
 
 FORMAT = "ppnet-model-1"
-KINDS = ("seg", "gen")
+KINDS = ("seg", "gen", "mpnet")
 
 
 def git_commit() -> str:
@@ -32,12 +33,15 @@ def git_commit() -> str:
 
 def model_kind(model) -> str:
     from ppnet.nn.gennet import WaypointGenNet
+    from ppnet.nn.mpnet import MPNet
     from ppnet.nn.segnet import SpaceSegNet
 
     if isinstance(model, SpaceSegNet):
         return "seg"
     if isinstance(model, WaypointGenNet):
         return "gen"
+    if isinstance(model, MPNet):
+        return "mpnet"
     raise ValueError(f"not a ppnet network: {type(model).__name__}")
 
 
@@ -64,6 +68,10 @@ def build_model(kind: str, config: dict):
         from ppnet.nn.gennet import GenConfig, WaypointGenNet
 
         return WaypointGenNet(GenConfig.from_dict(config))
+    if kind == "mpnet":
+        from ppnet.nn.mpnet import MPNet, MPNetConfig
+
+        return MPNet(MPNetConfig.from_dict(config))
     raise ValueError(f"unknown model kind {kind!r}; valid: {', '.join(KINDS)}")
 
 

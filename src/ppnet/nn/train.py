@@ -193,7 +193,7 @@ def _atomic_torch_save(path: Path, obj) -> None:
     atomic_write_bytes(path, torch_bytes(obj))
 
 
-def _truncate_log(path: Path, upto: int) -> None:
+def truncate_log(path: Path, upto: int) -> None:
     if not path.exists():
         return
     rows = list(csv.reader(path.read_text().splitlines()))
@@ -259,7 +259,7 @@ def train(cfg: TrainConfig, stop_after: int | None = None) -> dict:
             torch.cuda.set_rng_state(state["rng_cuda"], device)
         best = state.get("val", {})
         if main:
-            _truncate_log(out / "log.csv", start)
+            truncate_log(out / "log.csv", start)
     elif cfg.init:
         init_model, _ = load_model(cfg.init, map_location="cpu")
         if init_model.cfg.to_dict() != model.cfg.to_dict():

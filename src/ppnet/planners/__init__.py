@@ -70,6 +70,12 @@ def _ppnet(**kw):
     return PPNetPlanner(**kw)
 
 
+def _mpnet(**kw):
+    from ppnet.nn.mpnet_planner import MPNetPlanner
+
+    return MPNetPlanner(**kw)
+
+
 PLANNERS: dict[str, PlannerSpec] = {
     "astar": PlannerSpec(_astar, "main", ("resolution", "connectivity", "shortcut", "seed_radius", "retry_unpadded"),
                          "8-connected grid A* at 224^2 + line-of-sight shortcut (numba)"),
@@ -88,6 +94,9 @@ PLANNERS: dict[str, PlannerSpec] = {
                          learned=True),
     "ppnet_astar": PlannerSpec(lambda **kw: _ppnet(**{"fallback": "astar", **kw}), "main", None,
                                "PPNet, then grid A* when PPNet's path fails (extras: fallback_used)", learned=True),
+    "mpnet": PlannerSpec(_mpnet, "main", ("model", "seed", "plan_steps", "replan_steps"),
+                         "MPNetPath:NP(B), neural planning + neural replanning (learned baseline; "
+                         "--option model=DIR, default the shipped MPNet)"),
 }
 
 PPNET_PLANNERS = tuple(n for n, s in PLANNERS.items() if s.learned)  # model options, figures with maps
