@@ -56,3 +56,24 @@ def test_training_maps_are_valid_deterministic_and_verify(tmp_path):
     generate_dataset(GenerateJob(root, cfg, seed=4, count=5), progress=False)
     n, errs = verify_dataset(root, progress=False)
     assert n == 5 and errs == []
+
+
+def test_suite_extra_kinds_narrow_doorways_and_large_maps(tmp_path):
+    from ppnet.data.mapkind import LARGE_SIZE, LARGE_WORLD, SUITE_KINDS, narrow
+
+    assert SUITE_KINDS[:len(KINDS)] == KINDS  # the original kinds keep their seeds
+    n, S, c = 256, 50.0, 1.0
+    g = narrow(np.random.default_rng(3), n, c, S)
+    # every gap in a full-length wall line is a doorway of 2c + 0.1 .. 0.6 units (pixel rounding aside)
+    px = S / n
+    rows = [r for r in range(n) if g[r].sum() > 0.5 * n]
+    assert rows
+    line = ~g[rows[0]]
+    edges = np.flatnonzero(np.diff(np.concatenate([[0], line.astype(int), [0]])))
+    widths = (edges[1::2] - edges[::2]) * px
+    inner = [w for a, w in zip(edges[::2], widths) if a > 0 and a + w / px < n]
+    assert inner and all(2 * c + 0.1 - 2 * px <= w <= 2 * c + 0.6 + 2 * px for w in inner)
+    recs = map_suite(tmp_path, per_kind=1, clearance=1.0, seed=1, kinds=("narrow", "large_forest"))
+    probs = {p.family: p for p in read_problems(tmp_path / "problems.jsonl")}
+    assert len(recs) == 2 and probs["large_forest"].grid.shape == (LARGE_SIZE, LARGE_SIZE)
+    assert probs["large_forest"].world_size == LARGE_WORLD and probs["narrow"].grid.shape == (256, 256)

@@ -164,3 +164,39 @@ def test_safe_cells_make_raw_paths_valid_and_pull_taut_shortens():
                 longer = pull_taut(np.vstack([path[:1], (path[:1] + path[1:2]) / 2, path[1:]]), chk)
                 assert check_path(s.problem, longer).valid and len(longer) <= len(path) + 1
     assert repaired <= 2
+
+
+def _doorway_problem(gap: float, n: int = 256, S: float = 50.0, c: float = 1.0):
+    """A wall across the world at x = 25 with one doorway of ``gap`` world units at y = 30.45
+    (between two cell centres of a 64 px grid)."""
+    grid = np.zeros((n, n), dtype=bool)
+    px = S / n
+    c0, c1 = int(24.5 / px), int(25.5 / px)
+    grid[:, c0:c1] = True
+    r0, r1 = int(round((30.45 - gap / 2) / px)), int(round((30.45 + gap / 2) / px))
+    grid[r0:r1, c0:c1] = False
+    return Problem("door", S, (10.0, 30.45), (40.0, 30.45), c, grid=grid)
+
+
+def test_fine_search_finds_a_doorway_the_model_grid_loses():
+    from ppnet.geometry.fields import safe_cells
+    from ppnet.geometry.validity import check_path
+    from ppnet.nn.decode import ExtractConfig, extract_path, fine_search
+
+    p = _doorway_problem(2.45)  # 2c + 0.45: open on the 256 px map, no safe cell on a 64 px grid
+    chk = make_checker(p)
+    n = 64
+    assert not safe_cells(p, n, chk)[:, int(25 * n / 50)].any()
+    band = np.zeros((n, n))
+    r = int(30 * n / 50)
+    band[r - 3:r + 4, :] = 1.0  # the predicted space: a band along y = 30
+    path, figs = fine_search(p, band, chk, ExtractConfig())
+    assert path is not None and check_path(p, path).valid and figs["decoder_used"] == "fine"
+    assert figs["fine_grid"] == 256
+    got, figs = extract_path(p, band > 0.5, band, ExtractConfig(), checker=chk, space_prob=band)
+    assert got is not None and check_path(p, got).valid and figs["decoder_used"] == "fine"
+    # off, or the doorway too narrow for the clearance: no fine path
+    got, figs = extract_path(p, band > 0.5, band, ExtractConfig(fine=0, bridge=False), checker=chk, space_prob=band)
+    assert figs["decoder_used"] != "fine"
+    closed = _doorway_problem(1.9)
+    assert fine_search(closed, band, make_checker(closed), ExtractConfig())[0] is None

@@ -153,3 +153,16 @@ def test_bridge_closes_a_gap_in_the_predicted_space(model_dir):
     assert extract_path(p, space, walk, ExtractConfig(smooth_px=0))[0] is None
     far = np.zeros((n, n))  # nothing predicted: the bridge refuses
     assert extract_path(p, far > 0, np.full((n, n), -np.inf), ExtractConfig(smooth_px=0), space_prob=far)[0] is None
+
+
+def test_view_side_follows_the_clearance_when_asked(model_dir):
+    pl = PPNetPlanner(model=model_dir, decoder="astar", threads=1, view="auto", backend="torch")  # 64 px, c = 1 over 50 units
+    big = Problem("big", 100.0, (5.0, 5.0), (95.0, 95.0), 1.0, grid=np.zeros((256, 256), bool))
+    assert pl.view_size(big) == 128  # 100 units x (1 x 64 / 50) px per unit
+    assert pl.view_size(_problem()) == 64
+    assert pl.view_size(Problem("c3", 50.0, (5, 5), (45, 45), 3.0, circles=np.zeros((0, 3)))) == 64  # never below
+    r, maps = pl.plan_with_maps(big)
+    assert maps.space.shape == (128, 128) and r.extras["view"] == 128
+    assert PPNetPlanner(model=model_dir, decoder="astar", threads=1, backend="torch").view_size(big) == 64  # default: the model's
+    with pytest.raises(ValueError, match="view must be"):
+        PPNetPlanner(model=model_dir, view=100, backend="torch")

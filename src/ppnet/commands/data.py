@@ -39,7 +39,10 @@ def register(sub) -> None:
     p.add_argument("--per-kind", type=int, default=20, help="problems per kind")
     p.add_argument("--clearance", type=float, default=1.0, help="required clearance c")
     p.add_argument("--seed", type=int, default=0, help="seed")
-    p.add_argument("--size", type=int, default=256, help="map side in pixels")
+    p.add_argument("--size", type=int, default=256, help="map side in pixels (the large kinds: 1024)")
+    p.add_argument("--kinds", default=None,
+                   help="comma-separated kinds (default: maze, bugtrap, rooms, rectangles, walls; more: narrow, "
+                        "forest, large_rooms, large_maze, large_forest; 'all' for every kind)")
     p.set_defaults(func=cmd_map_suite)
 
     p = sub.add_parser("merge", help="join shard folders into one dataset")
@@ -94,11 +97,13 @@ def cmd_generate(args) -> int:
 
 
 def cmd_map_suite(args) -> int:
-    from ppnet.data.mapkind import map_suite
+    from ppnet.data.mapkind import KINDS, SUITE_KINDS, map_suite
 
     if args.per_kind < 1 or not args.clearance > 0:
         raise ValueError(f"--per-kind must be >= 1 and --clearance > 0, got {args.per_kind}, {args.clearance}")
-    recs = map_suite(args.out, args.per_kind, args.clearance, args.seed, args.size)
+    kinds = KINDS if args.kinds is None else SUITE_KINDS if args.kinds == "all" else tuple(
+        k.strip() for k in args.kinds.split(",") if k.strip())
+    recs = map_suite(args.out, args.per_kind, args.clearance, args.seed, args.size, kinds=kinds)
     print(f"{args.out}: {len(recs)} reachable map problems in problems.jsonl")
     return 0
 

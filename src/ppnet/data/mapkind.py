@@ -23,6 +23,11 @@ import numpy as np
 from ppnet.data.sample import Sample, labelled_sample
 
 KINDS = ("maze", "bugtrap", "rooms", "rectangles", "walls")
+# the map suite's further families (issue 12): doorways only slightly wider than 2c, forests of
+# discs, and large maps (1024 px, 200 world units: the 256 px suite's scale, 16 times the area)
+SUITE_EXTRA = ("narrow", "forest", "large_rooms", "large_maze", "large_forest")
+SUITE_KINDS = KINDS + SUITE_EXTRA
+LARGE_SIZE, LARGE_WORLD = 1024, 200.0
 
 
 def _rect(g: np.ndarray, x0: float, y0: float, x1: float, y1: float) -> None:
@@ -133,6 +138,63 @@ def walls(rng, n: int) -> tuple[np.ndarray, None]:
 MAKERS = {"maze": maze, "bugtrap": bugtrap, "rooms": rooms, "rectangles": rectangles, "walls": walls}
 
 
+def narrow(rng, n: int, clearance: float, world_size: float, k: tuple = (2, 4)) -> np.ndarray:
+    """Rooms whose doorways are only 2c + 0.1..0.6 world units wide (one or two per wall):
+    the passages a coarse view loses first."""
+    g = np.zeros((n, n), dtype=bool)
+    rooms_per_side = int(rng.integers(k[0], k[1]))
+    t = 0.02
+    for i in range(1, rooms_per_side):
+        p = i / rooms_per_side + rng.uniform(-0.3, 0.3) / rooms_per_side
+        for vertical in (True, False):
+            segs = [(0.0, 1.0)]
+            for _ in range(int(rng.integers(1, 3))):
+                d = rng.uniform(0.05, 0.95)
+                wdt = (2 * clearance + rng.uniform(0.1, 0.6)) / world_size
+                segs = [s for a, b in segs for s in ((a, max(a, d - wdt / 2)), (min(b, d + wdt / 2), b)) if s[1] > s[0]]
+            for a, b in segs:
+                if vertical:
+                    _rect(g, p - t / 2, a, p + t / 2, b)
+                else:
+                    _rect(g, a, p - t / 2, b, p + t / 2)
+    return g
+
+
+def forest(rng, n: int, world_size: float, density: float = 0.012) -> np.ndarray:
+    """Discs ("trees") of radius 0.4..2.5 world units, Poisson(``density`` x area) of them (a
+    50-unit world: about 30)."""
+    g = np.zeros((n, n), dtype=bool)
+    count = int(rng.poisson(density * world_size ** 2))
+    px = world_size / n
+    yy, xx = (np.mgrid[0:n, 0:n] + 0.5) * px
+    for _ in range(count):
+        x, y = rng.uniform(0, world_size, 2)
+        r = rng.uniform(0.4, 2.5)
+        r0, r1 = max(int((y - r) / px), 0), min(int((y + r) / px) + 1, n)
+        c0, c1 = max(int((x - r) / px), 0), min(int((x + r) / px) + 1, n)
+        g[r0:r1, c0:c1] |= (xx[r0:r1, c0:c1] - x) ** 2 + (yy[r0:r1, c0:c1] - y) ** 2 <= r * r
+    return g
+
+
+def suite_map(kind: str, rng, n: int, clearance: float, world_size: float) -> tuple[np.ndarray, tuple | None, int, float]:
+    """(grid, start hint, side, world size) of one map-suite map of ``kind`` (SUITE_KINDS)."""
+    if kind in MAKERS:
+        grid, hint = MAKERS[kind](rng, n)
+        return grid, hint, n, world_size
+    if kind == "narrow":
+        return narrow(rng, n, clearance, world_size), None, n, world_size
+    if kind == "forest":
+        return forest(rng, n, world_size), None, n, world_size
+    N, S = LARGE_SIZE, LARGE_WORLD
+    if kind == "large_rooms":
+        return narrow(rng, N, clearance, S, k=(4, 8)), None, N, S
+    if kind == "large_maze":
+        return maze(rng, N, cells=int(rng.integers(10, 17)), wall=0.006)[0], None, N, S
+    if kind == "large_forest":
+        return forest(rng, N, S), None, N, S
+    raise ValueError(f"unknown map-suite kind {kind!r}; valid: {', '.join(SUITE_KINDS)}")
+
+
 def hand_made_walls(n: int = 224) -> np.ndarray:
     """The demo's hand-made map: a wall from the top with a gap below, a U-trap, two blocks."""
     g = np.zeros((n, n), dtype=bool)
@@ -160,7 +222,13 @@ def _astar_label(problem, cfg=None) -> np.ndarray | None:
 
 def map_suite(out: str | os.PathLike, per_kind: int = 20, clearance: float = 1.0, seed: int = 0,
               n: int = 256, world_size: float = 50.0, kinds=KINDS) -> list[dict]:
-    """Write ``out/maps/<kind>_<i>.png`` and ``out/problems.jsonl`` (reachable problems)."""
+    """Write ``out/maps/<kind>_<i>.png`` and ``out/problems.jsonl`` (reachable problems).
+
+    ``kinds``: any of ``SUITE_KINDS``; the large ones are 1024 px over 200 units whatever ``n``.
+    Reachability: grid A* at 224 cells for the original five kinds (as before: their problems
+    stay the same bytes), at the map's own resolution for the others (narrow doorways vanish
+    on a coarser grid), its path passing the exact checker."""
+    from ppnet.geometry.gridpath import AStarConfig
     from ppnet.maps import save_map_png
     from ppnet.problem import Problem, write_problems
     from ppnet.geometry.validity import GridChecker
@@ -168,27 +236,30 @@ def map_suite(out: str | os.PathLike, per_kind: int = 20, clearance: float = 1.0
     out = Path(out)
     recs = []
     for kind in kinds:
+        if kind not in SUITE_KINDS:
+            raise ValueError(f"unknown map-suite kind {kind!r}; valid: {', '.join(SUITE_KINDS)}")
         for i in range(per_kind):
-            rng = np.random.default_rng([seed, KINDS.index(kind), i])
+            rng = np.random.default_rng([seed, SUITE_KINDS.index(kind), i])
             for _ in range(50):
-                grid, hint = MAKERS[kind](rng, n)
-                chk = GridChecker(grid, world_size, clearance)
-                pts = rng.uniform(0, world_size, (400, 2))
+                grid, hint, side, S = suite_map(kind, rng, n, clearance, world_size)
+                chk = GridChecker(grid, S, clearance)
+                pts = rng.uniform(0, S, (400, 2))
                 pts = pts[chk.points_valid(pts)]
                 if len(pts) < 2:
                     continue
                 s = pts[0]
                 if hint is not None:  # e.g. start inside the bug trap
-                    inner = np.hypot(*(pts / world_size - np.array(hint)).T)
+                    inner = np.hypot(*(pts / S - np.array(hint)).T)
                     s = pts[int(np.argmin(inner))]
-                far = np.hypot(*(pts - s).T) >= 0.4 * world_size
+                far = np.hypot(*(pts - s).T) >= 0.4 * S
                 if not far.any():
                     continue
                 g = pts[np.nonzero(far)[0][0]]
                 pid = f"{kind}_{i:03d}"
-                p = Problem(pid, world_size, tuple(map(float, s)), tuple(map(float, g)), clearance,
+                p = Problem(pid, S, tuple(map(float, s)), tuple(map(float, g)), clearance,
                             grid=grid, map_path=f"maps/{pid}.png", extra={"map_kind": kind})
-                if _astar_label(p) is not None:
+                cfg = None if kind in KINDS else AStarConfig(resolution=side)
+                if _astar_label(p, cfg) is not None:
                     save_map_png(out / p.map_path, grid)
                     recs.append(p.to_dict())
                     break
@@ -199,6 +270,11 @@ def map_suite(out: str | os.PathLike, per_kind: int = 20, clearance: float = 1.0
 # ---------------------------------------------------------------- training maps ("maps" obstacles)
 
 TRAIN_KINDS = ("maze", "bugtrap", "rooms", "rectangles", "walls")
+# the map suite's further families (issue 12): doorways only slightly wider than 2c, forests of
+# discs, and large maps (1024 px, 200 world units: the 256 px suite's scale, 16 times the area)
+SUITE_EXTRA = ("narrow", "forest", "large_rooms", "large_maze", "large_forest")
+SUITE_KINDS = KINDS + SUITE_EXTRA
+LARGE_SIZE, LARGE_WORLD = 1024, 200.0
 TRAIN_WEIGHTS = (0.25, 0.25, 0.2, 0.15, 0.15)  # mazes and traps need the most examples
 
 

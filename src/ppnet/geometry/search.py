@@ -188,11 +188,12 @@ def _seeds(point, free, world_size, radius_cells, checker):
 
 
 def seeded_search(free: np.ndarray, start, goal, world_size: float, connectivity: int = 8,
-                  checker=None, seed_radius: float = 2.5, stats: dict | None = None) -> np.ndarray | None:
+                  checker=None, seed_radius: float = 2.5, stats: dict | None = None,
+                  pen: np.ndarray | None = None) -> np.ndarray | None:
     """Search over free cell centres from the point ``start`` to the point ``goal`` (xy): both
     join the grid through the free centres within ``seed_radius`` cells that they see
-    (``checker.segments_valid``; None: all). Returns the (k, 2) xy path start, centres...,
-    goal, or None."""
+    (``checker.segments_valid``; None: all); ``pen``: a step's cost multiplier per cell (None: 1).
+    Returns the (k, 2) xy path start, centres..., goal, or None."""
     n = free.shape[0]
     px = world_size / n
     start = np.asarray(start, dtype=np.float64)
@@ -201,7 +202,7 @@ def seeded_search(free: np.ndarray, start, goal, world_size: float, connectivity
     t_idx, t_g = _seeds(goal, free, world_size, seed_radius, checker)
     if len(s_idx) == 0 or len(t_idx) == 0:
         return None
-    seq = search(free, s_idx, s_g, t_idx, t_g, (int(goal[1] // px), int(goal[0] // px)),
+    seq = search(free, s_idx, s_g, t_idx, t_g, (int(goal[1] // px), int(goal[0] // px)), pen,
                  connectivity=connectivity, stats=stats)
     if seq is None:
         return None

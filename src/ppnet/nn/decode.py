@@ -15,9 +15,9 @@ from dataclasses import asdict, dataclass
 import numba
 import numpy as np
 
-from ppnet.geometry.fields import safe_cells
-from ppnet.geometry.paths import pull_taut, repair, shortcut
-from ppnet.geometry.search import corridor_search
+from ppnet.geometry.fields import move_margin, safe_cells
+from ppnet.geometry.paths import pull_taut, repair, shortcut, shortcut_field
+from ppnet.geometry.search import corridor_search, seeded_search
 from ppnet.geometry.validity import make_checker, path_length
 from ppnet.render import rc_to_xy, xy_to_rc
 
@@ -130,6 +130,8 @@ def start_goal_rc(problem, n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 DECODERS = ("greedy", "astar", "hybrid", "bridge")
+# fine corridor search: (P(space) threshold, corridor dilation in model pixels), tried in order
+FINE_CORRIDORS = ((0.1, 2), (0.02, 6))
 BRIDGE_WEIGHT = 10.0  # bridge decoder: a step outside the predicted space costs 11x one inside
 BRIDGE_MIN_INSIDE = 0.5  # ... and its path must have at least this fraction of cells inside it
 
@@ -146,6 +148,8 @@ class ExtractConfig:
     safe: bool = True  # decoders step only on safe cells first (beyond the paper; see safe_cells)
     smooth_px: float = 1.0  # the walk runs on M blurred by a Gaussian of this sigma (0 = off; beyond the paper)
     bridge: bool = True  # hybrid: the bridge decoder as the last stage (needs P(space); beyond the paper)
+    fine: int = 2048  # hybrid, maps finer than the model: the corridor search again on the map's own grid
+    #                   (at most this side; 0 = off), inside the upsampled predicted space (beyond the paper)
 
     def __post_init__(self):
         if self.decoder not in DECODERS:
@@ -163,7 +167,8 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None,
     ``config``: an :class:`ExtractConfig`, or a decoder name with the other defaults. With
     ``safe``, a decoder that finds no path on the safe cells runs again unrestricted. "hybrid"
     runs the walk and the corridor search on the safe cells and keeps the shorter valid path;
-    failing that, each unrestricted (with repair), then the bridge (``cfg.bridge`` and
+    failing that, on maps finer than the model, the corridor search at the map's resolution
+    (:func:`fine_search`, ``cfg.fine``); then each unrestricted (with repair), then the bridge (``cfg.bridge`` and
     ``space_prob`` = P(space) given); the first valid path ends it. ``space_prob`` also keeps
     the corridor search central. ``smooth_px``: pixel-level noise on a flat-topped ridge
     otherwise turns the walk back on itself (150 held-out c = 3 problems: 113 walks arrive
@@ -200,6 +205,10 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None,
         if found:
             _, path, figs = min(found, key=lambda f: f[0])
             return path, figs
+    if cfg.fine and space_prob is not None and problem.grid is not None:
+        path, figs = fine_search(problem, space_prob, chk, cfg)
+        if path is not None:
+            return path, figs
     stages = [("greedy", None), ("astar", None)] + ([("bridge", free)] if cfg.bridge and space_prob is not None else [])
     for decoder, cells in stages:
         path, figs, valid = _extract_one(problem, maps, decoder, cfg, chk, cells)
@@ -209,6 +218,48 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None,
         if first is None and path is not None:
             first = (path, figs)  # no valid path at all: report the first one found (the re-check says why)
     return first if first is not None else (None, figs)
+
+
+def fine_search(problem, space_prob: np.ndarray, chk, cfg: ExtractConfig) -> tuple[np.ndarray | None, dict]:
+    """The corridor search at the map's own resolution m (capped at ``cfg.fine``; maps only, and
+    only when m exceeds the model's n): 8-connected, over the cells whose centres keep the
+    clearance plus the move margin (every move between them is then valid, as in grid A*),
+    inside P(space) > t dilated by k model pixels and upsampled to m, each step costing
+    1 + centre_weight x (1 - P(space)). The corridors of ``FINE_CORRIDORS`` are tried in order.
+    Passages narrower than a model pixel survive here: the model's coarse view only has to say
+    which way to go. Returns (valid path or None, figures)."""
+    from scipy.ndimage import binary_dilation
+
+    n = space_prob.shape[0]
+    m = min(problem.grid.shape[0], cfg.fine)
+    if m <= n:
+        return None, {}
+    S, c = problem.world_size, problem.clearance
+    px = S / m
+    need = c + move_margin(px, 8, c)
+    up = np.minimum((np.arange(m) * n) // m, n - 1)  # fine row / col -> model row / col
+    P = space_prob[np.ix_(up, up)]
+    pen = 1.0 + cfg.centre_weight * (1.0 - P)
+    D = np.zeros((m, m))  # centre clearance, computed only inside the corridors (0 elsewhere: blocked)
+    known = np.zeros((m, m), dtype=bool)
+    figs = {"decoder_used": "fine", "fine_grid": m, "safe": True, "repaired": False}
+    for k, (thr, dil) in enumerate(FINE_CORRIDORS):
+        corridor = binary_dilation(space_prob > thr, iterations=dil)[np.ix_(up, up)]
+        rr, cc = np.nonzero(corridor & ~known)
+        D[rr, cc] = chk.point_clearance(np.stack([(cc + 0.5) * px, (rr + 0.5) * px], axis=1))
+        known |= corridor
+        path = seeded_search(corridor & (D >= need), problem.start, problem.goal, S, 8, chk, 2.5, None, pen)
+        if path is None:
+            continue
+        figs.update(cost_raw=path_length(path), waypoints_raw=len(path), fine_corridor=k)
+        if cfg.shortcut:
+            path = shortcut_field(path, D, S, c)
+            if cfg.taut and len(path) > 2:
+                taut = pull_taut(path, chk)
+                path = taut if chk.check_path(taut).valid else path
+        if chk.check_path(path).valid:
+            return path, figs
+    return None, figs
 
 
 def _extract_safe(problem, maps, decoder, cfg, chk, free):

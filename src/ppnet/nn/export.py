@@ -1,7 +1,8 @@
 """ONNX export of both networks (torch's dynamo exporter), checked against eager torch.
 
 ``export_onnx(model.pt)`` writes ``model.onnx`` beside it: input ``x`` with a dynamic batch and
-the model's fixed resolution; output the logits only (seg: (B, 2, N, N), gen: (B, N, N)).
+a fixed resolution (the model's own unless ``size`` says otherwise); output the logits only
+(seg: (B, 2, N, N), gen: (B, N, N)).
 """
 
 from __future__ import annotations
@@ -24,21 +25,22 @@ class _LogitsOnly(torch.nn.Module):
         return self.net(x)[0]
 
 
-def example_input(model, batch: int = 1) -> torch.Tensor:
-    n = model.cfg.image_size
+def example_input(model, batch: int = 1, size: int | None = None) -> torch.Tensor:
+    n = size or model.cfg.image_size
     c = input_channels(model)
     g = torch.Generator().manual_seed(0)
     return (torch.rand(batch, c, n, n, generator=g) > 0.5).float() if c == 1 else torch.rand(batch, c, n, n, generator=g)
 
 
 def export_onnx(model_path: str | Path, out: str | Path | None = None, check: bool = True,
-                opset: int | None = None) -> dict:
-    """Export a model file to ONNX; returns {"path", "max_abs_diff", "torch_ms", "onnx_ms"}."""
+                opset: int | None = None, size: int | None = None) -> dict:
+    """Export a model file to ONNX; returns {"path", "max_abs_diff", "torch_ms", "onnx_ms"}.
+    ``size``: the input side of the graph (default the model's own)."""
     model_path = Path(model_path)
     out = Path(out) if out else model_path.with_suffix(".onnx")
     model, _ = load_model(model_path)
     wrap = _LogitsOnly(model).eval()
-    x = example_input(model, 2)
+    x = example_input(model, 2, size)
     kw = {"opset_version": opset} if opset else {}
     batch = torch.export.Dim("batch", min=1, max=1024)
     prog = torch.onnx.export(wrap, (x,), dynamo=True, dynamic_shapes={"x": {0: batch}}, input_names=["x"],

@@ -2,7 +2,9 @@
 
 Pipeline, in the order it runs (each stage timed in ``extras``):
 
-1. problem image (``ppnet.render.problem_tensor``) rendered directly at the model's resolution N;
+1. problem image (``ppnet.render.problem_tensor``) rendered directly at the view side N: the
+   model's own, or larger where the problem's clearance spans fewer pixels than the model was
+   trained on (``view="auto"``, :meth:`PPNetPlanner.view_size`; large maps);
 2. SpaceSegNet -> logits -> the arg-max path space Y, the looser corridor P(space) > 0.3 and
    P(space) itself (``seg_ms``);
 3. WaypointGenNet(Y) -> the probability map M (``gen_ms``);
@@ -37,9 +39,12 @@ from ppnet.planners.base import PlanResult, finish
 from ppnet.render import problem_tensor
 
 
+VIEW_STEP = 32  # network input sides are multiples of this (the U-Nets halve the side five times)
+
+
 @dataclass
 class PPNetMaps:
-    """One problem's intermediate maps, (N, N) at the model's resolution."""
+    """One problem's intermediate maps, (N, N) at the view side (:meth:`PPNetPlanner.view_size`)."""
 
     space: np.ndarray  # bool: the arg-max path space Y (WaypointGenNet's input)
     corridor: np.ndarray  # bool: P(space) > corridor_threshold (the corridor search runs in it)
@@ -54,10 +59,12 @@ class PPNetPlanner:
                  gen: str | Path | None = None, device: str = "cpu", backend: str = "auto",
                  decoder: str = "hybrid", shortcut: bool = True, repair: bool = True, threads: int | None = None,
                  goal_radius: float = 1.5, corridor_threshold: float = 0.3,
-                 fallback: str | None = None, bridge: bool = True):
+                 fallback: str | None = None, bridge: bool = True, view: str | int = "model",
+                 view_max: int = 512, fine: int = 2048):
         self.options = dict(model=model, seg=seg, gen=gen, device=device, backend=backend, decoder=decoder,
                             shortcut=shortcut, repair=repair, threads=threads, goal_radius=goal_radius,
-                            corridor_threshold=corridor_threshold, fallback=fallback, bridge=bridge)
+                            corridor_threshold=corridor_threshold, fallback=fallback, bridge=bridge, view=view,
+                            view_max=view_max, fine=fine)
         auto = backend == "auto"  # onnxruntime when installed (faster here, see the README), else torch
         backend = resolve_backend(backend, device)
         if decoder not in DECODERS:
@@ -98,8 +105,13 @@ class PPNetPlanner:
         if self.gen is not None and self.gen.size != self.size:
             raise ValueError(f"seg and gen resolutions differ: {self.size} vs {self.gen.size}")
         self.backend = backend
+        if not (view in ("auto", "model") or (isinstance(view, int) and view >= 32 and view % VIEW_STEP == 0)):
+            raise ValueError(f"view must be 'auto', 'model' or a multiple of {VIEW_STEP}, got {view!r}")
+        self.view, self.view_max = view, int(view_max)
+        data = self.seg.meta.get("data", {})  # the training problems' scale: the model's clearance in pixels
+        self.clearance_px = float(data.get("clearance", 1.0)) * self.size / float(data.get("world_size", 50.0))
         self.extract = ExtractConfig(decoder=decoder, repair=repair, shortcut=shortcut, goal_radius=goal_radius,
-                                     bridge=bridge)
+                                     bridge=bridge, fine=int(fine))
         self.corridor_logit = float(np.log(corridor_threshold / (1.0 - corridor_threshold)))
         self._pool = None
         z = np.zeros((1, 3, self.size, self.size), np.float32)  # warm-up: allocations, kernels
@@ -128,9 +140,39 @@ class PPNetPlanner:
             pull_taut(np.array([[1.0, 25.0], [25.0, 24.0], [49.0, 25.0]]), chk)
             extract_path(p, space, prob, "hybrid", space_prob=prob)
 
+    def view_size(self, problem) -> int:
+        """The networks' input side for ``problem``. ``view="model"`` (the default): the model's
+        own side. ``view="auto"``: the side at which the problem's clearance spans as many pixels
+        as the model's training clearance did (a map of a 200-unit world at c = 1 is seen at
+        384 px by a model trained at 96 px on 50-unit worlds), in steps of 32, at least the
+        model's own side, at most ``view_max`` and the map's own side (rounded up). An int: that
+        side. "auto" is measured, not the default: the shipped models, trained at one scale,
+        solve fewer large maps at 192 or 384 px than at their own 96 (README, "Any map")."""
+        if self.view == "model":
+            return self.size
+        if isinstance(self.view, int):
+            return self.view
+        want = problem.world_size * self.clearance_px / problem.clearance
+        cap = self.view_max
+        if problem.grid is not None:
+            cap = min(cap, -(-problem.grid.shape[0] // VIEW_STEP) * VIEW_STEP)
+        n = -(-int(np.ceil(want - 1e-9)) // VIEW_STEP) * VIEW_STEP
+        return int(max(self.size, min(n, cap)))
+
     def maps(self, problems) -> tuple[list[PPNetMaps], float, float]:
-        """The networks on a batch: (one PPNetMaps per problem, seg_ms, gen_ms) for the batch."""
-        n = self.size
+        """The networks on a batch: (one PPNetMaps per problem, seg_ms, gen_ms) for the batch.
+        Problems seen at different sides (:meth:`view_size`) run as separate batches."""
+        sizes = [self.view_size(p) for p in problems]
+        if len(set(sizes)) > 1:
+            out, seg_ms, gen_ms = [None] * len(problems), 0.0, 0.0
+            for n in sorted(set(sizes)):
+                idx = [i for i, m in enumerate(sizes) if m == n]
+                part, a, b = self.maps([problems[i] for i in idx])
+                seg_ms, gen_ms = seg_ms + a, gen_ms + b
+                for i, m in zip(idx, part):
+                    out[i] = m
+            return out, seg_ms, gen_ms
+        n = sizes[0]
         x = np.empty((len(problems), 3, n, n), np.float32)  # (B, 3, N, N): problem images / 255
         for k, p in enumerate(problems):
             problem_tensor(p.occupancy(n), p.start, p.goal, p.world_size, out=x[k])
@@ -156,7 +198,7 @@ class PPNetPlanner:
         path, figs = extract_path(problem, maps.corridor, maps.prob, self.extract, checker=chk,
                                   space_prob=maps.space_prob if hybrid else None)
         extras = {"seg_ms": seg_ms, "gen_ms": gen_ms, "decoder": self.extract.decoder, "backend": self.backend,
-                  "model_size": self.size, **figs}
+                  "model_size": self.size, "view": int(maps.space.shape[0]), **figs}
         t_check = time.perf_counter()
         extras["extract_ms"] = (t_check - t) * 1e3
         res = finish(problem, path, t0, extras, reason_if_none="no path extracted", checker=chk)

@@ -23,23 +23,29 @@ def onnx_available() -> bool:
     return all(importlib.util.find_spec(m) is not None for m in ("onnxruntime", "onnx", "onnxscript"))
 
 
-def onnx_file(path: Path) -> Path:
+def onnx_file(path: Path, size: int | None = None) -> Path:
     """``NAME.onnx`` beside ``NAME.pt``; else one exported once into the user cache
-    (``$PPNET_CACHE`` or ~/.cache/ppnet, keyed by the .pt's hash): shipped weights stay small."""
+    (``$PPNET_CACHE`` or ~/.cache/ppnet, keyed by the .pt's hash): shipped weights stay small.
+    ``size``: an input side other than the model's own (exported once per side, cached)."""
     import hashlib
     import os
 
     beside = path.with_suffix(".onnx")
-    if beside.exists():
+    if beside.exists() and size is None:
         return beside
     digest = hashlib.sha256(path.read_bytes()).hexdigest()[:16]
-    cache = Path(os.environ.get("PPNET_CACHE", Path.home() / ".cache" / "ppnet")) / f"{path.stem}-{digest}.onnx"
+    tag = "" if size is None else f"-{size}px"
+    cache = Path(os.environ.get("PPNET_CACHE", Path.home() / ".cache" / "ppnet")) / f"{path.stem}-{digest}{tag}.onnx"
     if not cache.exists():
         from ppnet.nn.export import export_onnx
 
+        import contextlib
+        import io
+
         cache.parent.mkdir(parents=True, exist_ok=True)
         tmp = cache.with_suffix(f".tmp{os.getpid()}.onnx")
-        export_onnx(path, tmp, check=False)
+        with contextlib.redirect_stdout(io.StringIO()):  # the exporter's progress lines are not ours to print
+            export_onnx(path, tmp, check=False, size=size)
         os.replace(tmp, cache)
     return cache
 
@@ -103,25 +109,38 @@ class TorchNet:
 
 
 class OnnxNet:
+    """onnxruntime sessions of one model file: the model's own input side, and any other side a
+    caller asks for (an export per side, made once and cached; int8 only at the model's side)."""
+
     def __init__(self, path: Path, threads: int | None, int8: bool = False):
         import json
 
+        info = json.loads(path.with_suffix(".json").read_text())
+        self.path, self.threads, self.int8 = path, threads, int8
+        self.meta = info.get("meta", {})
+        self.size = info["config"]["image_size"]
+        onnx_path = int8_file(path, self.size) if int8 else onnx_file(path)
+        self.sessions = {self.size: self._session(onnx_path)}
+
+    def _session(self, onnx_path: Path):
         import onnxruntime as ort
 
-        info = json.loads(path.with_suffix(".json").read_text())
-        onnx_path = int8_file(path, info["config"]["image_size"]) if int8 else onnx_file(path)
         so = ort.SessionOptions()
         # default 1 thread: on this 2-core machine 2 intra-op threads made these small nets slower
         # (c = 1: 31.6 against 20.9 ms median per problem; README, benchmarks/bench_shipped.sh)
-        so.intra_op_num_threads = threads or 1
+        so.intra_op_num_threads = self.threads or 1
         so.inter_op_num_threads = 1
-        self.sess = ort.InferenceSession(str(onnx_path), so, providers=["CPUExecutionProvider"])
-        self.input = self.sess.get_inputs()[0].name
-        self.meta = info.get("meta", {})
-        self.size = info["config"]["image_size"]
+        sess = ort.InferenceSession(str(onnx_path), so, providers=["CPUExecutionProvider"])
+        return sess, sess.get_inputs()[0].name
 
     def __call__(self, x: np.ndarray) -> np.ndarray:
-        return self.sess.run(None, {self.input: x})[0]
+        n = x.shape[-1]
+        if n not in self.sessions:
+            if self.int8:
+                raise ValueError(f"the onnx-int8 backend runs at the model's side {self.size} only, got {n}")
+            self.sessions[n] = self._session(onnx_file(self.path, n))
+        sess, name = self.sessions[n]
+        return sess.run(None, {name: x})[0]
 
 
 def make_net(path, backend: str, device: str = "cpu", threads: int | None = None):
