@@ -209,12 +209,13 @@ def hand_made_walls(n: int = 224) -> np.ndarray:
 
 def _astar_label(problem, cfg=None) -> np.ndarray | None:
     """Grid A* + shortcut (:func:`ppnet.geometry.gridpath.grid_astar`), kept only when the exact
-    checker passes it: the map-kind label, and the map suite's reachability test."""
-    from ppnet.geometry.gridpath import grid_astar
+    checker passes it: the map-kind label, and the map suite's reachability test. Default grid:
+    224 cells (what these labels and the original suite were made with: same bytes)."""
+    from ppnet.geometry.gridpath import AStarConfig, grid_astar
     from ppnet.geometry.validity import check_path, make_checker
 
     chk = make_checker(problem)
-    path, _ = grid_astar(problem, cfg, chk)
+    path, _ = grid_astar(problem, cfg or AStarConfig(resolution=224), chk)
     if path is None or not check_path(problem, path, chk).valid:
         return None
     return np.asarray(path, dtype=np.float64)

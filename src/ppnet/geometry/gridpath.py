@@ -2,8 +2,9 @@
 an unpadded retry, line-of-sight shortcut. The planner ``astar`` (:mod:`ppnet.planners.astar`)
 and the map-kind data labels both run :func:`grid_astar`.
 
-The world is cut into ``resolution`` x ``resolution`` cells (224, the model's input size,
-by default). A cell is free when its centre's exact distance to the obstacles is at least
+The world is cut into ``resolution`` x ``resolution`` cells; by default (0) a map's own
+grid (a user's map is searched on its own cells: a doorway a few pixels wide stays open) and
+224 cells on circle worlds. A cell is free when its centre's exact distance to the obstacles is at least
 ``clearance + margin`` with ``margin = sqrt(c^2 + L^2/4) - c`` for the longest move L
 (``px sqrt 2`` for the 8-connected grid, ``px sqrt 5`` for 16): then every move between free
 centres keeps the clearance (proof in :func:`ppnet.geometry.fields.move_margin`; 0.012 world units for c = 1 at
@@ -31,9 +32,12 @@ from ppnet.geometry.search import seeded_search
 from ppnet.geometry.validity import make_checker
 
 
+CIRCLE_RESOLUTION = 224  # grid side on circle worlds (the paper's image size)
+
+
 @dataclass
 class AStarConfig:
-    resolution: int = 224  # cells per side (the model's input size)
+    resolution: int = 0  # cells per side; 0: a map's own side, 224 on circle worlds
     connectivity: int = 8  # 8 (king moves) or 16 (adds knight moves)
     shortcut: bool = True  # greedy line-of-sight shortcut of the cell path
     seed_radius: float = 2.5  # cells: how far start/goal look for grid centres to join
@@ -43,8 +47,14 @@ class AStarConfig:
     def __post_init__(self):
         if self.connectivity not in (8, 16):
             raise ValueError(f"connectivity must be 8 or 16, got {self.connectivity!r}")
-        if not isinstance(self.resolution, int) or self.resolution < 4:
-            raise ValueError(f"resolution must be an int >= 4, got {self.resolution!r}")
+        if not isinstance(self.resolution, int) or not (self.resolution == 0 or self.resolution >= 4):
+            raise ValueError(f"resolution must be 0 (native) or an int >= 4, got {self.resolution!r}")
+
+    def side(self, problem) -> int:
+        """The grid side for ``problem``."""
+        if self.resolution:
+            return self.resolution
+        return CIRCLE_RESOLUTION if problem.grid is None else int(problem.grid.shape[0])
 
 
 def grid_astar(problem, cfg: AStarConfig | None = None, checker=None) -> tuple:
@@ -53,7 +63,7 @@ def grid_astar(problem, cfg: AStarConfig | None = None, checker=None) -> tuple:
     reused for the cell field). stats: grid, unpadded, expanded, mask_ms, search_ms, shortcut_ms."""
     cfg = cfg or AStarConfig()
     t0 = time.perf_counter()
-    n = cfg.resolution
+    n = cfg.side(problem)
     px = problem.world_size / n
     checker = checker if checker is not None else make_checker(problem)
     margin = move_margin(px, cfg.connectivity, problem.clearance)

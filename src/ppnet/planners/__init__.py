@@ -78,7 +78,7 @@ def _mpnet(**kw):
 
 PLANNERS: dict[str, PlannerSpec] = {
     "astar": PlannerSpec(_astar, "main", ("resolution", "connectivity", "shortcut", "seed_radius", "retry_unpadded"),
-                         "8-connected grid A* at 224^2 + line-of-sight shortcut (numba)"),
+                         "8-connected grid A* on the map's own grid (circle worlds: 224^2) + line-of-sight shortcut (numba)"),
     "optimum": PlannerSpec(_optimum, "main", (), "reference optimum: exact tangent graph (circles), fine grid (maps)"),
     "rrtstar": PlannerSpec(_ompl("rrtstar"), "main", OMPL_OPTIONS, "OMPL 2.0 RRT*", "rrtstar"),
     "informed_rrtstar": PlannerSpec(_ompl("informed_rrtstar"), "main", OMPL_OPTIONS, "OMPL 2.0 Informed RRT*", "informed_rrtstar"),
