@@ -185,3 +185,20 @@ def test_cli_train_plan_and_bench_variants(tmp_path, dataset, trained):
                               str(tmp_path / "c"), "--variant", f"mpnet_a=mpnet:model={trained},bogus=1", "--quiet"],
                        capture_output=True, text=True)
     assert r.returncode != 0 and "bogus" in r.stderr
+
+
+def test_packed_model_plans_without_the_decoder(tmp_path, dataset, trained):
+    from ppnet.nn.zoo import pack_mpnet
+
+    card = pack_mpnet(trained, tmp_path / "pk", half=False)
+    small, _ = load_model(tmp_path / "pk" / "mpnet.pt")
+    full, _ = load_model(trained / "mpnet.pt")
+    assert small.decoder is None and card["mpnet"]["params"] < sum(p.numel() for p in full.parameters())
+    with pytest.raises(ValueError, match="without Enet's decoder"):
+        small.cae_forward(torch.zeros(1, 2 * small.cfg.points))
+    from ppnet.problem import read_problems
+
+    probs = read_problems(dataset / "problems.jsonl")[:6]
+    a = [MPNetPlanner(model=tmp_path / "pk").plan(p).path for p in probs]
+    b = [MPNetPlanner(model=trained).plan(p).path for p in probs]
+    assert a == b  # same weights (float32 here), same masks: the same paths

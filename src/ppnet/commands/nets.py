@@ -75,9 +75,11 @@ def register(sub) -> None:
     p.add_argument("--json", type=Path, default=None, help="also write the figures here")
     p.set_defaults(func=cmd_eval)
 
-    p = sub.add_parser("pack-model", help="assemble a model folder (seg.pt + gen.pt) from two runs")
-    p.add_argument("--seg", type=Path, required=True, help="SpaceSegNet model.pt (or its run folder)")
-    p.add_argument("--gen", type=Path, required=True, help="WaypointGenNet model.pt (or its run folder)")
+    p = sub.add_parser("pack-model", help="assemble a model folder: seg.pt + gen.pt from two runs, or an MPNet",
+                       description="PPNet: --seg RUN --gen RUN; MPNet: --mpnet RUN (Enet's decoder left out).")
+    p.add_argument("--seg", type=Path, help="SpaceSegNet model.pt (or its run folder)")
+    p.add_argument("--gen", type=Path, help="WaypointGenNet model.pt (or its run folder)")
+    p.add_argument("--mpnet", type=Path, help="an MPNet run (ppnet train mpnet) or its mpnet.pt")
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--half", action="store_true", help="store weights as float16 (half the size, for shipping)")
     p.set_defaults(func=cmd_pack)
@@ -161,8 +163,16 @@ def _model_file(p: Path) -> Path:
 
 
 def cmd_pack(args) -> int:
-    from ppnet.nn.zoo import pack_model
+    from ppnet.nn.zoo import pack_model, pack_mpnet
 
+    if args.mpnet is not None:
+        if args.seg is not None or args.gen is not None:
+            raise ValueError("give --mpnet, or --seg and --gen, not both")
+        card = pack_mpnet(args.mpnet, args.out, half=args.half)
+        print(f"wrote {args.out}: mpnet.pt ({card['mpnet']['params']} parameters), card.json")
+        return 0
+    if args.seg is None or args.gen is None:
+        raise ValueError("pack-model needs --seg and --gen (PPNet) or --mpnet")
     pack_model(_model_file(args.seg), _model_file(args.gen), args.out, half=args.half)
     print(f"wrote {args.out}: seg.pt, gen.pt, card.json")
     return 0

@@ -34,6 +34,7 @@ class MPNetConfig:
     pnet_widths: tuple = (512, 512, 384, 256, 128, 64)  # Pnet hidden layers
     dropout: float = 0.5  # Pnet dropout, every hidden layer but the last (MPNet: 0.5)
     contractive: float = 1e-3  # weight of the contractive term of Enet's loss (MPNet: 1e-3)
+    decoder: bool = True  # Enet's decoder (training only: a shipped model leaves it out)
 
     def __post_init__(self):
         self.enc_widths = tuple(int(w) for w in self.enc_widths)
@@ -132,7 +133,7 @@ class MPNet(nn.Module):
         self.cfg = cfg
         d = 2 * cfg.points
         self.encoder = _mlp([d, *cfg.enc_widths, cfg.latent])
-        self.decoder = _mlp([cfg.latent, *reversed(cfg.enc_widths), d])
+        self.decoder = _mlp([cfg.latent, *reversed(cfg.enc_widths), d]) if cfg.decoder else None
         self.pnet = _mlp([cfg.latent + 4, *cfg.pnet_widths, 2], cfg.dropout)
 
     def encode(self, cloud: torch.Tensor) -> torch.Tensor:
@@ -140,6 +141,8 @@ class MPNet(nn.Module):
 
     def cae_forward(self, cloud: torch.Tensor):
         """(reconstruction, loss): MSE + contractive x ||dz/dcloud||_F^2 (batch mean)."""
+        if self.decoder is None:
+            raise ValueError("this MPNet was packed without Enet's decoder (planning only)")
         x = cloud.detach().requires_grad_(True)  # (B, 2P)
         z = self.encoder(x)  # (B, latent)
         recon = self.decoder(z)
@@ -199,3 +202,12 @@ class MPNetNumpy:
     def step(self, z, x, g, rng: np.random.Generator | None) -> np.ndarray:
         """Next state(s) in [-1, 1] units; ``rng`` draws the dropout masks (None: dropout off)."""
         return self._run(self.pnet, pnet_input(z, x, g).astype(np.float32), rng, self.cfg.dropout)
+
+
+def planning_copy(model: MPNet) -> MPNet:
+    """The same MPNet without Enet's decoder (what planning needs; a third smaller)."""
+    cfg = MPNetConfig.from_dict({**model.cfg.to_dict(), "decoder": False})
+    out = MPNet(cfg)
+    out.encoder.load_state_dict(model.encoder.state_dict())
+    out.pnet.load_state_dict(model.pnet.state_dict())
+    return out.eval()

@@ -96,3 +96,26 @@ def pack_model(seg, gen, out, half: bool = False) -> dict:
                       "preset": meta.get("train_config", {}).get("preset")}
     atomic_write_text(out / "card.json", json.dumps(card, indent=2) + "\n")
     return card
+
+
+def pack_mpnet(src, out, half: bool = True) -> dict:
+    """Write an MPNet model folder ``out`` (``mpnet.pt`` without Enet's decoder, ``card.json``)
+    from a training run's ``mpnet.pt`` (or its folder). Returns the card."""
+    from ppnet.io import atomic_write_text
+    from ppnet.nn.checkpoint import load_model, model_kind, save_model
+    from ppnet.nn.mpnet import planning_copy
+
+    src = Path(src)
+    src = src / "mpnet.pt" if src.is_dir() else src
+    model, meta = load_model(src)
+    if model_kind(model) != "mpnet":
+        raise ValueError(f"{src} is a {model_kind(model)} model, not an MPNet")
+    small = planning_copy(model)
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    save_model(out / "mpnet.pt", small, meta, half=half)
+    card = {"mpnet": {"source": str(src), "params": sum(p.numel() for p in small.parameters()),
+                      "iter": meta.get("iter"), "val": meta.get("val"), "data": meta.get("data"),
+                      "waypoints": meta.get("train_config", {}).get("waypoints")}}
+    atomic_write_text(out / "card.json", json.dumps(card, indent=2) + "\n")
+    return card
