@@ -25,7 +25,10 @@ Any other keys (``path``, ``cost``, ``files``, ``optimal_cost`` ...) are kept in
 ``Problem.extra`` and written back unchanged. One of them has a meaning for benchmarks:
 ``map_kind``, the family a problem was drawn from (maze, bugtrap, ...; written by the map
 suite and the "maps" datasets), read as :attr:`Problem.family`; summaries report success
-per family.
+per family. A MovingAI scenario's problems (:mod:`ppnet.scenario`) have a ``bucket`` instead,
+and that is their family. ``map_frame`` (a :class:`ppnet.maps.MapFrame` as a dict, set for ROS
+``map_server`` maps by :func:`map_problem`) says how the world relates to the map's own frame, in
+metres: :attr:`Problem.frame`.
 """
 
 from __future__ import annotations
@@ -46,6 +49,8 @@ REQUIRED = ("id", "world_size", "start", "goal", "clearance")
 OBSTACLE_KEYS = ("circles", "map")
 INLINE_GRID_KEYS = ("grid_shape", "grid_bits")  # a map's grid carried in the record itself
 FAMILY_KEY = "map_kind"  # extra key naming the family a problem was drawn from
+BUCKET_KEY = "bucket"  # extra key of a MovingAI scenario query's bucket (its family when no map_kind)
+FRAME_KEY = "map_frame"  # extra key: the ROS map frame of the world (MapFrame.to_dict())
 
 
 class ProblemError(ValueError):
@@ -54,6 +59,7 @@ class ProblemError(ValueError):
     def __init__(self, problem_id: Any, field_name: str, message: str):
         self.problem_id = problem_id
         self.field_name = field_name
+        self.message = message
         super().__init__(f"problem {problem_id!r}: field {field_name!r}: {message}")
 
 
@@ -77,9 +83,23 @@ class Problem:
 
     @property
     def family(self) -> str | None:
-        """The family the problem was drawn from (``extra["map_kind"]``), None when unnamed."""
+        """The family the problem was drawn from: ``extra["map_kind"]``, else a scenario query's
+        ``"bucket K"``; None when unnamed."""
         v = self.extra.get(FAMILY_KEY)
+        if v is None and self.extra.get(BUCKET_KEY) is not None:
+            return f"bucket {self.extra[BUCKET_KEY]}"
         return None if v is None else str(v)
+
+    @property
+    def frame(self):
+        """The :class:`ppnet.maps.MapFrame` of a ROS map problem (world <-> map frame, metres),
+        None for every other problem."""
+        d = self.extra.get(FRAME_KEY)
+        if d is None:
+            return None
+        from ppnet.maps import MapFrame
+
+        return MapFrame.from_dict(d)
 
     def to_dict(self, inline_grid: bool = False) -> dict:
         """The problems.jsonl record. ``inline_grid``: a map problem carries its grid in the
@@ -121,6 +141,13 @@ def _finite_number(pid, name, value) -> float:
     return v
 
 
+def _clearance(pid, value) -> float:
+    c = _finite_number(pid, "clearance", value)
+    if c <= 0:
+        raise ProblemError(pid, "clearance", f"must be > 0, got {c}")
+    return c
+
+
 def _point(pid, name, value) -> tuple[float, float]:
     if not isinstance(value, (list, tuple)) or len(value) != 2:
         raise ProblemError(pid, name, f"expected [x, y], got {value!r}")
@@ -141,9 +168,7 @@ def problem_from_dict(d: Any, base_dir: str | os.PathLike | None = None,
     S = _finite_number(pid, "world_size", d["world_size"])
     if S <= 0:
         raise ProblemError(pid, "world_size", f"must be > 0, got {S}")
-    c = _finite_number(pid, "clearance", d["clearance"])
-    if c <= 0:
-        raise ProblemError(pid, "clearance", f"must be > 0, got {c}")
+    c = _clearance(pid, d["clearance"])
     start = _point(pid, "start", d["start"])
     goal = _point(pid, "goal", d["goal"])
     inline = "grid_bits" in d  # the grid in the record ("map", if any, is then only its name)
@@ -205,13 +230,15 @@ def validate_problem(p: Problem) -> None:
     from ppnet.geometry.validity import make_checker
 
     checker = make_checker(p)
+    frame = p.frame
     for name, pt in (("start", p.start), ("goal", p.goal)):
         x, y = pt
+        shown = f"{list(pt)}" if frame is None else "[{:.6g}, {:.6g}] (map frame, m)".format(*frame.to_map([pt])[0])
         if not (0.0 <= x <= p.world_size and 0.0 <= y <= p.world_size):
-            raise ProblemError(p.id, name, f"{list(pt)} is outside the world [0, {p.world_size}]^2")
+            raise ProblemError(p.id, name, f"{shown} is outside the world [0, {p.world_size}]^2")
         d = float(checker.point_clearance(np.array([pt]))[0])
         if d < p.clearance:
-            raise ProblemError(p.id, name, f"{list(pt)} is {d:.3f} from an obstacle, "
+            raise ProblemError(p.id, name, f"{shown} is {d:.3f} from an obstacle, "
                                f"closer than the clearance {p.clearance}")
 
 
@@ -251,13 +278,42 @@ def read_problem(path: str | os.PathLike) -> Problem:
     return problem_from_dict(rec, base_dir=path.parent)
 
 
-def map_problem(map_file: str | os.PathLike, start, goal, clearance: float, world_size: float = 50.0) -> Problem:
-    """One problem on a map file (image or MovingAI .map) covering [0, world_size]^2; its id
-    is the file's stem."""
+def map_problem(map_file: str | os.PathLike, start, goal, clearance: float,
+                world_size: float | None = None) -> Problem:
+    """One problem on a map file; its id is the file's stem.
+
+    An image or MovingAI ``.map`` covers [0, world_size]^2 (default 50); start, goal and clearance
+    are world units. A ROS ``map_server`` YAML sets the world itself (S = N x resolution, no
+    ``world_size``): start, goal and clearance are metres in the map frame, converted through its
+    :class:`ppnet.maps.MapFrame` (kept in ``extra["map_frame"]``: :attr:`Problem.frame`); a start
+    or goal off the map image is a ProblemError."""
+    from ppnet.maps import ROS_SUFFIXES, load_ros_map
+
     map_file = Path(map_file)
-    rec = {"id": map_file.stem, "world_size": world_size, "start": list(start), "goal": list(goal),
-           "clearance": clearance, "map": str(map_file.resolve())}
-    return problem_from_dict(rec)
+    if map_file.suffix.lower() not in ROS_SUFFIXES:
+        rec = {"id": map_file.stem, "world_size": 50.0 if world_size is None else world_size,
+               "start": list(start), "goal": list(goal), "clearance": clearance, "map": str(map_file.resolve())}
+        return problem_from_dict(rec)
+    pid = map_file.stem
+    if world_size is not None:
+        raise ProblemError(pid, "world_size", f"a ROS map ({map_file}) sets its own size "
+                           f"(cells x resolution); world_size is for images and .map files")
+    grid, frame = load_ros_map(map_file)
+    c = _clearance(pid, clearance)
+    pts = []
+    for name, value in (("start", start), ("goal", goal)):
+        xy = _point(pid, name, value.tolist() if isinstance(value, np.ndarray) else value)
+        w = frame.to_world([xy])
+        if not frame.in_image(w)[0]:
+            (x0, y0), (x1, y1) = frame.origin, frame.to_map([[frame.width * frame.resolution, 0.0]])[0]
+            raise ProblemError(pid, name, f"{list(xy)} (map frame, m) is outside the map {map_file}: "
+                               f"{frame.width} x {frame.height} cells of {frame.resolution:g} m, lower-left "
+                               f"corner ({x0:g}, {y0:g}), upper-right ({x1:g}, {y1:g}), yaw {frame.yaw:g}")
+        pts.append((float(w[0, 0]), float(w[0, 1])))
+    p = Problem(pid, frame.world_size, pts[0], pts[1], c, None, str(map_file.resolve()), grid,
+                {FRAME_KEY: frame.to_dict()})
+    validate_problem(p)
+    return p
 
 
 def iter_records(path: str | os.PathLike) -> Iterable[dict]:

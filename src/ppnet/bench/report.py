@@ -19,7 +19,7 @@ from pathlib import Path
 import numpy as np
 
 from ppnet.bench.run import BenchRow, RunConfig, planner_options, resolve_planner, run_planner, write_rows
-from ppnet.bench.stats import add_ratios, optimal_costs, summarize
+from ppnet.bench.stats import add_labels, add_ratios, optimal_costs, summarize
 from ppnet.io import atomic_write_text
 from ppnet.planners import PLANNERS, PPNET_PLANNERS, make_planner_local
 from ppnet.problem import Problem
@@ -58,11 +58,32 @@ def summary_markdown(summary: dict, meta: dict) -> str:
     solved = {n: s["solved_by"] for n, s in summary["planners"].items() if s.get("solved_by")}
     if solved:
         lines += ["", "Successes by stage: " + "; ".join(f"{n}: {f}" for n, f in solved.items())]
+    proven = {n: s for n, s in summary["planners"].items() if "no_path" in s}
+    if proven:
+        lines += ["", "Proven 'no path exists' (failures; on problems with a finite optimum, i.e. solvable, it "
+                  "would be a false proof): " + "; ".join(
+                      f"{n}: {s['no_path']} ({s['no_path_on_solvable']} on solvable)" for n, s in proven.items())]
     kinds = {n: s["by_kind"] for n, s in summary["planners"].items() if s.get("by_kind")}
     if kinds:
         lines += ["", "Success by map kind: " + "; ".join(
             f"{n}: " + ", ".join(f"{k} {v['successes']}/{v['problems']}" for k, v in f.items())
             for n, f in kinds.items())]
+        octile = any("octile_ratio_mean" in v for f in kinds.values() for v in f.values())
+        lines += ["", "| family | planner | success | no path | cost ratio mean | "
+                  + ("octile ratio mean | " if octile else "") + "time median ms |",
+                  "|---|---|---|---|---|" + ("---|" if octile else "") + "---|"]
+        for fam in dict.fromkeys(k for f in kinds.values() for k in f):
+            for n, f in kinds.items():
+                v = f.get(fam)
+                if v is not None:
+                    lines.append(f"| {fam} | {n} | {v['successes']}/{v['problems']} | {v['no_path']} "
+                                 f"| {_fmt(v['cost_ratio_mean'], 4)} | "
+                                 + (f"{_fmt(v.get('octile_ratio_mean'), 4)} | " if octile else "")
+                                 + f"{_fmt(v['time_ms_median'], 2)} |")
+        if octile:
+            lines += ["", "Octile ratio = cost / the scenario's octile optimum: a grid length (8 moves, no corner "
+                      "cutting) of a point agent, not the optimum of this problem (any angle, with a clearance): "
+                      "below 1 where going any-angle saves more than the clearance costs."]
     return "\n".join(lines) + "\n"
 
 
@@ -107,7 +128,7 @@ def run_bench(problems: list[Problem], planners: list[str], cfg: RunConfig, out_
     families = [p.family for p in problems]
     rows_by = {}
     for name in planners:
-        rows = add_ratios(run_planner(name, problems, cfg, progress), optima)
+        rows = add_labels(add_ratios(run_planner(name, problems, cfg, progress), optima), problems)
         rows_by[name] = rows
         safe = name.replace(":", "_").replace("/", "_")
         write_rows(out_dir / f"{safe}.jsonl", rows)
@@ -122,35 +143,56 @@ def run_bench(problems: list[Problem], planners: list[str], cfg: RunConfig, out_
 
 
 def draw_result(problem: Problem, result: BenchRow, path) -> None:
-    """PNG of one problem: obstacles, inflated outlines (circles), path, start and goal."""
+    """PNG of one problem (atomic write): obstacles, inflated outlines (circles), path, start and
+    goal; a ROS map problem is drawn in its map frame (metres, y up; with a non-zero yaw, along
+    the image's own axes from its lower-left corner), only the image, not its padding."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
     from matplotlib.patches import Circle
 
+    from ppnet.figures import _save
+
     S = problem.world_size
+    frame = problem.frame
+
+    def axes_xy(P):  # world -> the drawing's coordinates
+        P = np.asarray(P, dtype=np.float64).reshape(-1, 2)
+        if frame is None:
+            return P
+        return np.stack([frame.origin[0] + P[:, 0], frame.origin[1] + frame.height * frame.resolution - P[:, 1]], 1)
+
     fig, ax = plt.subplots(figsize=(5, 5), dpi=120)
     if problem.circles is not None:
         for x, y, r in problem.circles:
             ax.add_patch(Circle((x, y), r, color="0.15"))
             ax.add_patch(Circle((x, y), r + problem.clearance, fill=False, ls=":", lw=0.6, color="0.4"))
     else:
-        ax.imshow(~problem.grid, cmap="gray", extent=(0, S, S, 0), vmin=0, vmax=1, interpolation="nearest")
-    P = np.asarray(result.path or [], dtype=np.float64).reshape(-1, 2)
+        (x0, y1), (x1, y0) = axes_xy([[0.0, 0.0], [S, S]])
+        ax.imshow(~problem.grid, cmap="gray", extent=(x0, x1, y0, y1), vmin=0, vmax=1, interpolation="nearest")
+    P = axes_xy(result.path or [])
     if len(P):
         ax.plot(P[:, 0], P[:, 1], "-", color="tab:blue" if result.success else "tab:orange", lw=1.5)
-    ax.plot(*problem.start, "o", color="tab:green", ms=7, label="start")
-    ax.plot(*problem.goal, "*", color="tab:red", ms=11, label="goal")
-    ax.set_xlim(0, S)
-    ax.set_ylim(S, 0)  # y runs down, as in the map image
+    (sx, sy), (gx, gy) = axes_xy([problem.start, problem.goal])
+    ax.plot(sx, sy, "o", color="tab:green", ms=7, label="start")
+    ax.plot(gx, gy, "*", color="tab:red", ms=11, label="goal")
+    if frame is None:
+        ax.set_xlim(0, S)
+        ax.set_ylim(S, 0)  # y runs down, as in the map image
+    else:
+        (x0, y0), (x1, y1) = frame.origin, axes_xy([[frame.width * frame.resolution, 0.0]])[0]
+        ax.set_xlim(x0, x1)
+        ax.set_ylim(y0, y1)  # map frame: y up
+        along = "" if frame.yaw == 0 else f" (image axes; yaw {frame.yaw:g} not drawn)"
+        ax.set_xlabel(f"x, m{along}", fontsize=8)
+        ax.set_ylabel(f"y, m{along}", fontsize=8)
     ax.set_aspect("equal")
     cost = result.cost
     status = f"cost {cost:.3f}" if result.success and cost is not None else f"failed: {result.reason}"
     ax.set_title(f"{result.planner}: {status}, {result.time_ms:.1f} ms", fontsize=9)
     fig.tight_layout()
-    Path(path).parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
+    _save(fig, path)
     plt.close(fig)
 
 

@@ -291,14 +291,23 @@ def _plan_chunk(planner, chunk: list[Problem], batch: int, workers: int = 1) -> 
         return [failure(p, f"planner error: {type(e).__name__}: {e}") for p in chunk]
 
 
-def bench_problems(path, limit: int | None = None, targets=None) -> tuple[list[Problem], dict]:
-    """The problems of a benchmark: the first ``limit`` of ``path``; with ``targets`` (another
-    planner's results) each gets ``extra["target_cost"]`` and the ones it did not solve are
-    left out. Returns (problems, what summary.json's meta records about them)."""
+def bench_problems(path, limit: int | None = None, targets=None,
+                   scen_clearance: float | None = None) -> tuple[list[Problem], dict]:
+    """The problems of a benchmark: the first ``limit`` of ``path`` (a problems .jsonl, or with
+    ``scen_clearance`` a MovingAI .scen: one problem per query at that clearance, in cells, see
+    :mod:`ppnet.scenario`); with ``targets`` (another planner's results) each gets
+    ``extra["target_cost"]`` and the ones it did not solve are left out. Returns (problems, what
+    summary.json's meta records about them)."""
     if limit is not None and limit < 1:
         raise ValueError(f"--limit must be >= 1, got {limit}")
-    problems = read_problems(path)[:limit]
     meta = {"problems_file": str(path)}
+    if scen_clearance is not None:
+        from ppnet.scenario import read_scenario
+
+        problems = read_scenario(path, scen_clearance)[:limit]
+        meta.update(scenario=str(path), clearance=scen_clearance)
+    else:
+        problems = read_problems(path)[:limit]
     if targets is not None:
         problems, left_out = attach_targets(problems, targets)
         meta.update(targets=str(targets), left_out_without_target=left_out)

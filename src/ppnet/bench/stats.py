@@ -2,8 +2,12 @@
 
 The summary reads only the rows' generic fields (:class:`ppnet.bench.run.BenchRow`) and
 extras any planner may report: ``solved_by`` (the stage that produced a success),
+``no_path`` (a failure proven to have no path: ``ppnet.geometry.reach``),
 ``threshold_reached`` / ``threshold_ms`` (until mode: when the cost first reached the
-target). Groups come from the problems, not from their ids: ``Problem.family``.
+target). Groups come from the problems, not from their ids: ``Problem.family`` (a map kind, or a
+MovingAI scenario's bucket). A proven "no path" is a failure like any other; on a problem whose
+reference optimum is finite (so a path exists) it is also counted as ``no_path_on_solvable``, which
+should always be 0.
 """
 
 from __future__ import annotations
@@ -14,6 +18,9 @@ import numpy as np
 
 from ppnet.bench.run import BenchRow
 from ppnet.problem import Problem
+from ppnet.scenario import OCTILE_KEY
+
+ROW_LABELS = ("bucket", OCTILE_KEY)  # problem extras a benchmark copies into its rows
 
 
 def optimal_costs(problems: list[Problem]) -> list[float]:
@@ -34,6 +41,20 @@ def add_ratios(rows: list[BenchRow], optima: list[float]) -> list[BenchRow]:
         ok = row.success and row.cost is not None and math.isfinite(opt) and opt > 0
         row.optimal_cost = opt if math.isfinite(opt) else None
         row.cost_ratio = row.cost / opt if ok else None
+    return rows
+
+
+def add_labels(rows: list[BenchRow], problems: list[Problem]) -> list[BenchRow]:
+    """Copy the problems' :data:`ROW_LABELS` into their rows' extras; with a scenario's octile
+    optimum, ``octile_ratio`` = cost / octile optimum for successes (not a ratio to the optimum:
+    the octile length is a grid length of a point agent, see ppnet.scenario)."""
+    for row, p in zip(rows, problems):
+        for k in ROW_LABELS:
+            if k in p.extra:
+                row.extras[k] = p.extra[k]
+        octile = p.extra.get(OCTILE_KEY)
+        if octile:
+            row.extras["octile_ratio"] = row.cost / octile if row.success and row.cost is not None else None
     return rows
 
 
@@ -67,6 +88,12 @@ def summarize(rows: list[BenchRow], families: list[str | None] | None = None) ->
          "cost": stats([r.cost for r in ok]), "cost_ratio": stats([r.cost_ratio for r in ok]),
          "time_ms": stats([r.time_ms for r in rows if r.time_ms is not None]),
          "failures": reasons}
+    if any("no_path" in r.extras for r in rows):
+        proven = [r for r in rows if r.extras.get("no_path")]
+        s["no_path"] = len(proven)
+        s["no_path_on_solvable"] = sum(r.optimal_cost is not None for r in proven)
+    if any("octile_ratio" in r.extras for r in rows):
+        s["octile_ratio"] = stats([r.extras.get("octile_ratio") for r in ok])
     stages: dict[str, int] = {}  # which stage produced each success (planners that say)
     for r in ok:
         key = r.extras.get("solved_by")
@@ -77,14 +104,11 @@ def summarize(rows: list[BenchRow], families: list[str | None] | None = None) ->
     if families is not None and any(f is not None for f in families):
         if len(families) != n:
             raise ValueError(f"{len(families)} families for {n} rows")
-        by: dict[str, list[int]] = {}
+        by: dict[str, list[BenchRow]] = {}
         for fam, r in zip(families, rows):
-            if fam is None:
-                continue
-            by.setdefault(fam, [0, 0])
-            by[fam][0] += bool(r.success)
-            by[fam][1] += 1
-        s["by_kind"] = {k: {"successes": a, "problems": b} for k, (a, b) in by.items()}
+            if fam is not None:
+                by.setdefault(fam, []).append(r)
+        s["by_kind"] = {k: _group(g) for k, g in by.items()}
     if any("threshold_reached" in r.extras for r in rows):
         reached = [r.success and bool(r.extras.get("threshold_reached")) for r in rows]
         hit = [r.extras["threshold_ms"] for r, y in zip(rows, reached) if y]
@@ -95,3 +119,15 @@ def summarize(rows: list[BenchRow], families: list[str | None] | None = None) ->
                        "time_ms_p90": quantile(allv, 0.9) if n else None,
                        "time_ms_of_reached": stats(hit)}
     return s
+
+
+def _group(rows: list[BenchRow]) -> dict:
+    """One family's figures: successes, problems, proven no-paths, median time, mean cost ratio
+    (and mean octile ratio for scenario problems)."""
+    ok = [r for r in rows if r.success]
+    g = {"successes": len(ok), "problems": len(rows), "no_path": sum(bool(r.extras.get("no_path")) for r in rows),
+         "time_ms_median": stats([r.time_ms for r in rows])["median"],
+         "cost_ratio_mean": stats([r.cost_ratio for r in ok])["mean"]}
+    if any("octile_ratio" in r.extras for r in rows):
+        g["octile_ratio_mean"] = stats([r.extras.get("octile_ratio") for r in ok])["mean"]
+    return g

@@ -11,6 +11,9 @@ import json
 import sys
 from pathlib import Path
 
+from ppnet.planners import DEFAULT_PLANNER
+from ppnet.scenario import DEFAULT_CLEARANCE
+
 
 def _run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--time-limit", type=float, default=1.0,
@@ -44,19 +47,30 @@ def _variants(items: list[str]) -> dict:
 
 def register(sub) -> None:
     p = sub.add_parser("plan", help="solve one problem, or every problem of a file, with one planner",
-                       description="Solve problems with a planner. A file: --problems P.jsonl --out R.jsonl. "
-                                   "One problem: --problem FILE, or --map/--start/--goal/--clearance "
-                                   "(prints the result as JSON).")
+                       description="Solve problems with a planner. A file: --problems P.jsonl (or --scen S.scen) "
+                                   "--out R.jsonl. One problem: --problem FILE, or --map/--start/--goal/--clearance "
+                                   "(prints the result as JSON; --out R.json, --csv R.csv, --png R.png write it). "
+                                   "Exit code: 0 solved, 1 not solved, 2 bad input.")
     p.add_argument("--list-planners", action="store_true", help="print the planners that can run here and exit")
-    p.add_argument("--planner", default="astar", help="planner name (see --list-planners; default astar)")
+    p.add_argument("--planner", default=None,
+                   help=f"planner name (see --list-planners; default {DEFAULT_PLANNER}: PPNet, then the no-path "
+                        f"proof, then grid A*)")
     p.add_argument("--problems", type=Path, help="problems.jsonl to solve")
-    p.add_argument("--out", type=Path, help="results .jsonl (with --problems)")
+    p.add_argument("--scen", type=Path, help="MovingAI .scen to solve: one problem per query, one cell = one world "
+                                             "unit, at --clearance cells (default 0.5)")
+    p.add_argument("--out", type=Path, help="results .jsonl (with --problems / --scen); one problem: its result "
+                                            "as JSON (the path in the map frame for a ROS map)")
+    p.add_argument("--csv", type=Path, help="one problem: the path as x,y rows (the map frame for a ROS map)")
     p.add_argument("--problem", type=Path, help="one problem: a .json record or a .jsonl with one line")
-    p.add_argument("--map", type=Path, help="map image or MovingAI .map (one problem)")
-    p.add_argument("--start", type=float, nargs=2, metavar=("X", "Y"), help="start xy (world units)")
-    p.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), help="goal xy (world units)")
-    p.add_argument("--clearance", type=float, help="clearance c (world units)")
-    p.add_argument("--world-size", type=float, default=50.0, help="S: the map covers [0, S]^2 (default 50)")
+    p.add_argument("--map", type=Path, help="one problem on a map: image (PNG ...), MovingAI .map, or ROS map_server "
+                                            ".yaml (then start, goal, clearance and the path are metres in the "
+                                            "map frame)")
+    p.add_argument("--start", type=float, nargs=2, metavar=("X", "Y"), help="start xy (world units; metres in "
+                                                                            "the map frame for a .yaml map)")
+    p.add_argument("--goal", type=float, nargs=2, metavar=("X", "Y"), help="goal xy (as --start)")
+    p.add_argument("--clearance", type=float, help="clearance c (as --start; cells with --scen)")
+    p.add_argument("--world-size", type=float, default=None,
+                   help="S: an image or .map covers [0, S]^2 (default 50; not for .yaml maps, which set their own)")
     p.add_argument("--png", type=Path, help="one problem: draw map, path, start and goal to this PNG")
     p.add_argument("--target-ratio", type=float, default=None,
                    help="OMPL: stop once cost <= RATIO x optimum (e.g. 1.05); default: use the whole budget")
@@ -70,7 +84,12 @@ def register(sub) -> None:
     p = sub.add_parser("bench", help="benchmark planners on a problem file",
                        description="Run planners on every problem; write DIR/<planner>.jsonl, summary.json, "
                                    "summary.md and time_vs_ratio.png.")
-    p.add_argument("--problems", type=Path, required=True, help="problems.jsonl")
+    src = p.add_mutually_exclusive_group(required=True)
+    src.add_argument("--problems", type=Path, help="problems.jsonl")
+    src.add_argument("--scen", type=Path, help="MovingAI .scen: one problem per query (one cell = one world unit; "
+                                               "summaries by bucket, with the octile ratio)")
+    p.add_argument("--clearance", type=float, default=None,
+                   help=f"with --scen: clearance in cells (default {DEFAULT_CLEARANCE})")
     p.add_argument("--planners", required=True, help="comma-separated planner names")
     p.add_argument("--out", type=Path, required=True, help="output folder")
     p.add_argument("--target-ratio", type=float, default=None,
@@ -121,34 +140,52 @@ def _single_problem(args):
     return map_problem(args.map, args.start, args.goal, args.clearance, args.world_size)
 
 
+def _scen_clearance(args) -> float:
+    return DEFAULT_CLEARANCE if args.clearance is None else args.clearance
+
+
 def cmd_plan(args) -> int:
     from ppnet.bench.run import available_planners, run_planner
 
     if args.list_planners:
         for name, doc in available_planners().items():
-            print(f"{name:18s} {doc}")
+            print(f"{name:18s} {doc}{'  [default]' if name == DEFAULT_PLANNER else ''}")
         return 0
+    planner = args.planner or DEFAULT_PLANNER
     cfg = _config(args)
-    if args.problems is not None:
+    if args.problems is not None or args.scen is not None:
         from ppnet.bench.run import write_rows
         from ppnet.problem import read_problems
+        from ppnet.scenario import read_scenario
 
+        flag = "--problems" if args.scen is None else "--scen"
+        if args.problems is not None and args.scen is not None:
+            raise ValueError("give either --problems or --scen, not both")
         if args.out is None:
-            raise ValueError("--problems needs --out R.jsonl")
-        if args.png is not None:
-            raise ValueError("--png draws one problem; use --problem or --map")
-        rows = run_planner(args.planner, read_problems(args.problems), cfg, progress=not args.quiet)
+            raise ValueError(f"{flag} needs --out R.jsonl")
+        if args.png is not None or args.csv is not None:
+            raise ValueError("--png and --csv are for one problem; use --problem or --map")
+        problems = (read_problems(args.problems) if args.scen is None
+                    else read_scenario(args.scen, _scen_clearance(args)))
+        rows = run_planner(planner, problems, cfg, progress=not args.quiet)
         write_rows(args.out, rows, ratios=False)
-        print(f"{args.out}: {sum(r.success for r in rows)}/{len(rows)} solved by {args.planner}")
+        print(f"{args.out}: {sum(r.success for r in rows)}/{len(rows)} solved by {planner}")
         return 0
+    from ppnet.bench.export import result_record, write_csv, write_json
+
     problem = _single_problem(args)
     if args.png is not None:
         from ppnet.bench.report import plan_and_draw
 
-        row = plan_and_draw(args.planner, problem, cfg, args.png)
+        row = plan_and_draw(planner, problem, cfg, args.png)
     else:
-        [row] = run_planner(args.planner, [problem], cfg, progress=False)
-    json.dump(row.to_dict(ratios=False), sys.stdout)
+        [row] = run_planner(planner, [problem], cfg, progress=False)
+    record = result_record(problem, row)
+    if args.out is not None:
+        write_json(args.out, record)
+    if args.csv is not None:
+        write_csv(args.csv, record)
+    json.dump(record, sys.stdout)
     sys.stdout.write("\n")
     return 0 if row.success else 1
 
@@ -161,7 +198,10 @@ def cmd_bench(args) -> int:
     if not names:
         raise ValueError(f"--planners needs at least one name, got {args.planners!r}")
     cfg = _config(args)
-    problems, meta = bench_problems(args.problems, args.limit, args.targets)
+    if args.clearance is not None and args.scen is None:
+        raise ValueError("--clearance is for --scen (a problems file holds its own clearances)")
+    problems, meta = bench_problems(args.problems if args.scen is None else args.scen, args.limit, args.targets,
+                                    None if args.scen is None else _scen_clearance(args))
     if args.targets is not None:
         print(f"targets from {args.targets}: {len(problems)} problems, {meta['left_out_without_target']} left out "
               f"(unsolved there)", file=sys.stderr)

@@ -19,6 +19,9 @@ shortcut greedily (from each vertex, jump to the farthest vertex in line of sigh
 checker on circle worlds; on maps a compiled conservative test on the clearance field, see
 :func:`ppnet.geometry.paths.shortcut_field`) and left to the caller to re-check (the planner does so through
 :func:`ppnet.planners.base.finish`).
+
+When the padded search finds nothing, :func:`ppnet.geometry.reach.no_path_exists` tries to prove
+that no path exists at all (``stats["no_path"]``); only when it cannot does the unpadded retry run.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from dataclasses import dataclass
 
 from ppnet.geometry.fields import free_mask, move_margin
 from ppnet.geometry.paths import shortcut_exact, shortcut_field
+from ppnet.geometry.reach import no_path_exists
 from ppnet.geometry.search import seeded_search
 from ppnet.geometry.validity import make_checker
 
@@ -43,6 +47,7 @@ class AStarConfig:
     seed_radius: float = 2.5  # cells: how far start/goal look for grid centres to join
     retry_unpadded: bool = True  # no path? search again with margin 0 and twice the seed radius
     #                              (moves then unproven; the exact re-check decides)
+    prove_no_path: bool = True  # no path? first try to prove none exists (geometry.reach; no retry then)
 
     def __post_init__(self):
         if self.connectivity not in (8, 16):
@@ -60,7 +65,8 @@ class AStarConfig:
 def grid_astar(problem, cfg: AStarConfig | None = None, checker=None) -> tuple:
     """(path or None, stats) for a problem (start, goal, clearance, circles or grid, world_size).
     ``checker``: the problem's exact checker if built already (maps: its feature transform is
-    reused for the cell field). stats: grid, unpadded, expanded, mask_ms, search_ms, shortcut_ms."""
+    reused for the cell field). stats: grid, unpadded, expanded, no_path (proven: no path exists),
+    mask_ms, search_ms, shortcut_ms (and reach_ms, reach_cells when the proof ran)."""
     cfg = cfg or AStarConfig()
     t0 = time.perf_counter()
     n = cfg.side(problem)
@@ -77,14 +83,17 @@ def grid_astar(problem, cfg: AStarConfig | None = None, checker=None) -> tuple:
     stats: dict = {}
     path = seeded_search(free, problem.start, problem.goal, problem.world_size, cfg.connectivity,
                          checker, cfg.seed_radius, stats)
-    if path is None and cfg.retry_unpadded:
+    no_path = path is None and cfg.prove_no_path and no_path_exists(problem, checker, stats)
+    if path is None and cfg.retry_unpadded and not no_path:
         free = free_mask(problem, n, 0.0) if D is None else D >= problem.clearance
         path = seeded_search(free, problem.start, problem.goal, problem.world_size, cfg.connectivity,
                              checker, 2 * cfg.seed_radius, stats)
         stats["unpadded"] = True
     t2 = time.perf_counter()
     out = {"grid": n, "unpadded": stats.get("unpadded", False), "expanded": stats.get("expanded", 0),
-           "mask_ms": (t1 - t0) * 1e3, "search_ms": (t2 - t1) * 1e3}
+           "no_path": bool(no_path), "mask_ms": (t1 - t0) * 1e3, "search_ms": (t2 - t1) * 1e3}
+    if "reach_ms" in stats:
+        out.update(reach_ms=stats["reach_ms"], reach_cells=stats["reach_cells"])
     if path is not None and cfg.shortcut:
         path = (shortcut_exact(path, checker) if D is None
                 else shortcut_field(path, D, problem.world_size, problem.clearance))

@@ -77,8 +77,10 @@ def _mpnet(**kw):
 
 
 PLANNERS: dict[str, PlannerSpec] = {
-    "astar": PlannerSpec(_astar, "main", ("resolution", "connectivity", "shortcut", "seed_radius", "retry_unpadded"),
-                         "8-connected grid A* on the map's own grid (circle worlds: 224^2) + line-of-sight shortcut (numba)"),
+    "astar": PlannerSpec(_astar, "main", ("resolution", "connectivity", "shortcut", "seed_radius", "retry_unpadded",
+                                          "prove_no_path"),
+                         "8-connected grid A* on the map's own grid (circle worlds: 224^2) + line-of-sight shortcut "
+                         "(numba); proves 'no path exists'"),
     "optimum": PlannerSpec(_optimum, "main", (), "reference optimum: exact tangent graph (circles), fine grid (maps)"),
     "rrtstar": PlannerSpec(_ompl("rrtstar"), "main", OMPL_OPTIONS, "OMPL 2.0 RRT*", "rrtstar"),
     "informed_rrtstar": PlannerSpec(_ompl("informed_rrtstar"), "main", OMPL_OPTIONS, "OMPL 2.0 Informed RRT*", "informed_rrtstar"),
@@ -93,12 +95,14 @@ PLANNERS: dict[str, PlannerSpec] = {
                          "PPNet (learned): shipped model of the nearest clearance, or --option model=DIR",
                          learned=True),
     "ppnet_astar": PlannerSpec(lambda **kw: _ppnet(**{"fallback": "astar", **kw}), "main", None,
-                               "PPNet, then grid A* when PPNet's path fails (extras: fallback_used)", learned=True),
+                               "PPNet, then (when its path fails) the no-path proof, then grid A* (extras: fallback_used, "
+                               "no_path); the default of ppnet plan", learned=True),
     "mpnet": PlannerSpec(_mpnet, "main", ("model", "seed", "plan_steps", "replan_steps"),
                          "MPNetPath:NP(B), neural planning + neural replanning (learned baseline; "
                          "--option model=DIR, default the shipped MPNet)"),
 }
 
+DEFAULT_PLANNER = "ppnet_astar"  # what `ppnet plan` runs without --planner: an answer for every problem
 PPNET_PLANNERS = tuple(n for n, s in PLANNERS.items() if s.learned)  # model options, figures with maps
 # every OMPL algorithm once, under its own name (bitstar_ompl17 is BIT* again, for calibration):
 # the planners that label planner datasets (ppnet generate --method)

@@ -1,5 +1,7 @@
 """The planner ``astar``: grid A* (:func:`ppnet.geometry.gridpath.grid_astar`, where the
-method is described) behind the planner contract, every success re-checked exactly."""
+method is described) behind the planner contract, every success re-checked exactly. A failure
+is "no path exists" (``extras["no_path"]``) only when :mod:`ppnet.geometry.reach` proved it;
+otherwise it is the planner's failure ("no grid path")."""
 
 from __future__ import annotations
 
@@ -7,7 +9,7 @@ import time
 
 from ppnet.geometry.gridpath import AStarConfig, grid_astar
 from ppnet.geometry.validity import make_checker
-from ppnet.planners.base import PlanResult, finish
+from ppnet.planners.base import NO_PATH, PlanResult, finish
 from ppnet.problem import Problem
 
 
@@ -23,4 +25,5 @@ class AStarPlanner:
         t0 = time.perf_counter()
         checker = make_checker(problem)
         path, extras = grid_astar(problem, self.config, checker)
-        return finish(problem, path, t0, extras, reason_if_none="no grid path", checker=checker)
+        reason = NO_PATH if extras["no_path"] else "no grid path"
+        return finish(problem, path, t0, extras, reason_if_none=reason, checker=checker)

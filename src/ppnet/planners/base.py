@@ -3,6 +3,10 @@
 Every planner, classical or learned, returns a :class:`PlanResult`. A success is only
 reported after :func:`finish` has re-checked the path with the exact validity checker of
 the problem (``ppnet.geometry.validity``); an invalid path becomes a failure with its reason.
+
+A failure whose reason is :data:`NO_PATH` ("no path exists", with ``extras["no_path"]`` True) is
+a proof that the problem has no valid path (:mod:`ppnet.geometry.reach`), never a time-out or a
+planner giving up; such a result never carries a path.
 """
 
 from __future__ import annotations
@@ -15,6 +19,8 @@ import numpy as np
 
 from ppnet.problem import Problem
 from ppnet.geometry.validity import check_path
+
+NO_PATH = "no path exists"  # the reason of a failure proven by ppnet.geometry.reach
 
 
 @dataclass
