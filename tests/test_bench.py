@@ -117,7 +117,8 @@ def test_summary_groups_by_problem_family_and_reported_stage():
     rows = [row("maze_000", True, "greedy"), row("maze_001", False), row("x", True, "fallback astar"),
             row("walls_0", True)]
     s = summarize(rows, ["maze", "maze", "rooms", None])
-    assert s["by_kind"] == {"maze": {"successes": 1, "problems": 2}, "rooms": {"successes": 1, "problems": 1}}
+    assert {k: (v["successes"], v["problems"]) for k, v in s["by_kind"].items()} == {"maze": (1, 2), "rooms": (1, 1)}
+    assert s["by_kind"]["maze"]["time_ms_median"] == 1.0 and s["by_kind"]["maze"]["no_path"] == 0
     assert s["solved_by"] == {"greedy": 1, "fallback astar": 1}
     plain = summarize(rows)  # ids are not read: no families named, no groups
     assert "by_kind" not in plain and plain["failures"] == {"no path found": 1}
@@ -129,8 +130,8 @@ def test_bench_groups_map_problems_by_their_family(tmp_path):
     probs = [Problem(f"p{i}", 50.0, (5.0, 25.0), (45.0, 25.0), 1.0, None, None, grid,
                      {"map_kind": kind, "optimal_cost": 41.0}) for i, kind in enumerate(["walls", "rooms", "walls"])]
     summary = run_bench(probs, ["astar"], RunConfig(), tmp_path, progress=False)
-    assert summary["planners"]["astar"]["by_kind"] == {"walls": {"successes": 2, "problems": 2},
-                                                      "rooms": {"successes": 1, "problems": 1}}
+    by = summary["planners"]["astar"]["by_kind"]
+    assert {k: (v["successes"], v["problems"]) for k, v in by.items()} == {"walls": (2, 2), "rooms": (1, 1)}
     assert "Success by map kind: astar: walls 2/2, rooms 1/1" in (tmp_path / "summary.md").read_text()
 
 

@@ -7,6 +7,8 @@ a fixed resolution (the model's own unless ``size`` says otherwise); output the 
 
 from __future__ import annotations
 
+import contextlib
+import sys
 import time
 from pathlib import Path
 
@@ -43,8 +45,9 @@ def export_onnx(model_path: str | Path, out: str | Path | None = None, check: bo
     x = example_input(model, 2, size)
     kw = {"opset_version": opset} if opset else {}
     batch = torch.export.Dim("batch", min=1, max=1024)
-    prog = torch.onnx.export(wrap, (x,), dynamo=True, dynamic_shapes={"x": {0: batch}}, input_names=["x"],
-                             output_names=["logits"], **kw)
+    with contextlib.redirect_stdout(sys.stderr):  # its progress lines must not mix into a command's output
+        prog = torch.onnx.export(wrap, (x,), dynamo=True, dynamic_shapes={"x": {0: batch}}, input_names=["x"],
+                                 output_names=["logits"], **kw)
     prog.save(str(out))
     res = {"path": str(out)}
     if check:
