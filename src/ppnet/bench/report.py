@@ -81,9 +81,13 @@ def summary_markdown(summary: dict, meta: dict) -> str:
                                  + (f"{_fmt(v.get('octile_ratio_mean'), 4)} | " if octile else "")
                                  + f"{_fmt(v['time_ms_median'], 2)} |")
         if octile:
-            lines += ["", "Octile ratio = cost / the scenario's octile optimum: a grid length (8 moves, no corner "
-                      "cutting) of a point agent, not the optimum of this problem (any angle, with a clearance): "
-                      "below 1 where going any-angle saves more than the clearance costs."]
+            overall = "; ".join(f"{n} {_fmt(s['octile_ratio']['mean'], 4)} / {_fmt(s['octile_ratio']['median'], 4)}"
+                                f" / {_fmt(s['octile_ratio']['max'], 4)}"
+                                for n, s in summary["planners"].items() if "octile_ratio" in s)
+            lines += ["", f"Octile ratio mean / median / max over solved queries: {overall}. Octile ratio = cost / "
+                      "the scenario's octile optimum: a grid length (8 moves, no corner cutting) of a point agent, "
+                      "not the optimum of this problem (any angle, with a clearance): below 1 where going any-angle "
+                      "saves more than the clearance costs."]
     return "\n".join(lines) + "\n"
 
 
