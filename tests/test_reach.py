@@ -67,7 +67,7 @@ def test_ppnet_astar_says_no_path_exists_without_a_path_and_finds_the_open_gap()
     planner = make_planner_local("ppnet_astar")
     closed = planner.plan(_wall(3, 2.0))
     assert not closed.success and closed.reason == NO_PATH and closed.path == [] and closed.cost == math.inf
-    assert closed.extras["no_path"] and not closed.extras["fallback_used"] and closed.extras["ppnet_reason"]
+    assert closed.extras["no_path"] and closed.extras["fallback_used"] and closed.extras["ppnet_reason"]
     assert closed.extras["reach_cells"] >= 64
     opened = planner.plan(_wall(6, 2.0))
     assert opened.success and opened.extras["no_path"] is False

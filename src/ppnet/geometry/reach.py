@@ -5,8 +5,9 @@ A problem has no valid path when its goal cannot be reached from its start even 
 region larger than the free space. That region is made of *possibly free* cells of a grid over
 the world: cells that might hold a point the checker accepts (distance >= c). If no 8-connected
 chain of possibly free cells joins a cell holding the start to a cell holding the goal, no path
-exists: :func:`no_path_exists` says so, and only then. The chain is looked for with the one
-compiled grid search (:func:`ppnet.geometry.search.search`).
+exists: :func:`no_path_exists` says so, and only then. The chains are the 8-connected
+components of the possibly free cells (``scipy.ndimage.label``: a labelling, no path search, about
+20 x faster than the A* of :mod:`ppnet.geometry.search` exhausting a component).
 
 Why this never says "no path" of a problem that has one (soundness):
 
@@ -40,7 +41,6 @@ import time
 import numpy as np
 
 from ppnet.geometry.fields import circle_free_mask
-from ppnet.geometry.search import search
 from ppnet.geometry.validity import EPS, ENDPOINT_TOL, GridChecker, make_checker
 
 CELLS_PER_CLEARANCE = 4  # proof cells of side ~ c / 4: passages under ~1.65 c are proven closed
@@ -88,11 +88,13 @@ def no_path_exists(problem, checker=None, stats: dict | None = None) -> bool:
     n = free.shape[0]
     h = problem.world_size / n
     tol = ENDPOINT_TOL + 1e-9 * problem.world_size  # a path starts / ends within ENDPOINT_TOL of them
-    seeds = _cells_holding(problem.start, n, h, tol)
-    goals = _cells_holding(problem.goal, n, h, tol)
-    goal_rc = (min(int(problem.goal[1] // h), n - 1), min(int(problem.goal[0] // h), n - 1))
-    chain = search(free, seeds, np.zeros(len(seeds)), goals, np.zeros(len(goals)), goal_rc)
+    from scipy.ndimage import label
+
+    labels = label(free, structure=np.ones((3, 3), dtype=bool))[0].ravel()  # 8-connected components, 0 = left out
+    # a cell holding the start that is not possibly free holds no valid first vertex: it joins nothing
+    reached = {int(labels[i]) for i in _cells_holding(problem.start, n, h, tol)} - {0}
+    joined = any(int(labels[j]) in reached for j in _cells_holding(problem.goal, n, h, tol))
     if stats is not None:
         stats["reach_cells"] = n
         stats["reach_ms"] = (time.perf_counter() - t0) * 1e3
-    return chain is None
+    return not joined

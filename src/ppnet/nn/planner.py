@@ -13,10 +13,10 @@ Pipeline, in the order it runs (each stage timed in ``extras``):
    corridor mask and the bridge over the safe cells; shortcut, repair when invalid, pull-taut
    (``extract_ms``; ``decoder_used`` and ``safe`` say which stage produced the path);
 5. the exact re-check (``ppnet.planners.base.finish``; ``check_ms``);
-6. only with ``fallback="astar"`` (planner ``ppnet_astar``; beyond the paper): when PPNet's path
-   fails, first the proof that no path exists (:mod:`ppnet.geometry.reach`: reason "no path
-   exists", ``extras["no_path"]``, no path), else grid A* from scratch, flagged by
-   ``extras["fallback_used"]``.
+6. only with ``fallback="astar"`` (planner ``ppnet_astar``; beyond the paper): grid A* from
+   scratch when PPNet's path fails, flagged by ``extras["fallback_used"]``; when its search fails
+   too, it tries to prove that no path exists (:mod:`ppnet.geometry.reach`: reason "no path
+   exists", ``extras["no_path"]``, no path).
 
 ``time_ms`` is all of it, after a warm-up at construction. ``plan_with_maps`` also returns the
 intermediate maps (:class:`PPNetMaps`); ``plan_batch`` runs the networks on batches and, with
@@ -33,12 +33,11 @@ from pathlib import Path
 import numpy as np
 
 from ppnet.geometry.paths import pull_taut
-from ppnet.geometry.reach import no_path_exists
 from ppnet.geometry.validity import make_checker
 from ppnet.nn.decode import DECODERS, ExtractConfig, extract_path
 from ppnet.nn.runtime import make_net, resolve_backend
 from ppnet.nn.zoo import model_for_clearance, resolve_model
-from ppnet.planners.base import NO_PATH, PlanResult, finish
+from ppnet.planners.base import PlanResult, finish
 from ppnet.render import problem_tensor
 
 
@@ -80,7 +79,7 @@ class PPNetPlanner:
         if fallback:
             from ppnet.planners.astar import AStarPlanner
 
-            self.fallback = AStarPlanner(prove_no_path=False)  # the proof runs before it, here
+            self.fallback = AStarPlanner()
         if model is not None:
             d = resolve_model(model)
             seg = seg or d / "seg.pt"
@@ -208,15 +207,12 @@ class PPNetPlanner:
         res.extras["check_ms"] = (time.perf_counter() - t_check) * 1e3
         if self.fallback is not None:
             res.extras.update(fallback_used=False, no_path=False)
-            reach: dict = {}
-            if not res.success and no_path_exists(problem, chk, reach):  # proven: no path, no A*
-                res = PlanResult(problem.id, False, [], float("inf"), 0.0, NO_PATH,
-                                 {**res.extras, "no_path": True, "ppnet_reason": res.reason, **reach})
-            elif not res.success:  # grid A* from scratch; its own exact re-check decides
+            if not res.success:  # grid A* from scratch (its own exact re-check, its no-path proof)
                 fb = self.fallback.plan(problem)
+                reach = {k: fb.extras[k] for k in ("reach_ms", "reach_cells") if k in fb.extras}
                 res = PlanResult(problem.id, fb.success, fb.path, fb.cost, 0.0, fb.reason,
-                                 {**res.extras, "fallback_used": True, "ppnet_reason": res.reason,
-                                  "fallback_ms": fb.time_ms, **reach})
+                                 {**res.extras, "fallback_used": True, "no_path": fb.extras["no_path"],
+                                  "ppnet_reason": res.reason, "fallback_ms": fb.time_ms, **reach})
         stage = "fallback astar" if res.extras.get("fallback_used") else figs.get("decoder_used")
         if res.success and stage:  # the stage that produced the path (benchmark summaries count them)
             res.extras["solved_by"] = stage
