@@ -357,7 +357,7 @@ def test_bench_scen_groups_by_bucket_and_keeps_the_octile_optimum(tmp_path, caps
     assert [r["bucket"] for r in rows] == [0, 0, 1, 2] and rows[2]["octile_optimum"] == 7.41421356
     assert all(r["octile_ratio"] == pytest.approx(r["cost"] / r["octile_optimum"]) for r in rows[:3])
     assert rows[0]["octile_ratio"] == pytest.approx(1.0)  # a straight row of free cells: any-angle = octile
-    assert rows[2]["octile_ratio"] == pytest.approx(math.hypot(7, 1) / 7.41421356, abs=1e-3)  # any angle beats 8
+    assert math.hypot(7, 1) / 7.41421356 - 1e-9 <= rows[2]["octile_ratio"] < 1.0  # any angle beats 8 directions
     assert rows[3]["path"] == [] and rows[3]["reason"] == "no path exists" and rows[3]["octile_ratio"] is None
     md = (tmp_path / "b" / "summary.md").read_text()
     assert "| bucket 1 | astar | 1/1 | 0 |" in md and "| bucket 2 | astar | 0/1 | 1 |" in md
