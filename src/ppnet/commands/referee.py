@@ -53,8 +53,8 @@ def register(sub) -> None:
                                    "Exit code: 0 solved, 1 not solved, 2 bad input.")
     p.add_argument("--list-planners", action="store_true", help="print the planners that can run here and exit")
     p.add_argument("--planner", default=None,
-                   help=f"planner name (see --list-planners; default {DEFAULT_PLANNER}: PPNet, then the no-path "
-                        f"proof, then grid A*)")
+                   help=f"planner name (see --list-planners; default {DEFAULT_PLANNER}: PPNet, then grid A* with "
+                        f"its no-path proof)")
     p.add_argument("--problems", type=Path, help="problems.jsonl to solve")
     p.add_argument("--scen", type=Path, help="MovingAI .scen to solve: one problem per query, one cell = one world "
                                              "unit, at --clearance cells (default 0.5)")

@@ -95,8 +95,8 @@ PLANNERS: dict[str, PlannerSpec] = {
                          "PPNet (learned): shipped model of the nearest clearance, or --option model=DIR",
                          learned=True),
     "ppnet_astar": PlannerSpec(lambda **kw: _ppnet(**{"fallback": "astar", **kw}), "main", None,
-                               "PPNet, then (when its path fails) the no-path proof, then grid A* (extras: fallback_used, "
-                               "no_path); the default of ppnet plan", learned=True),
+                               "PPNet, then grid A* with its no-path proof when PPNet's path fails (extras: "
+                               "fallback_used, no_path); the default of ppnet plan", learned=True),
     "mpnet": PlannerSpec(_mpnet, "main", ("model", "seed", "plan_steps", "replan_steps"),
                          "MPNetPath:NP(B), neural planning + neural replanning (learned baseline; "
                          "--option model=DIR, default the shipped MPNet)"),
