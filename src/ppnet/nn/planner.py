@@ -14,7 +14,9 @@ Pipeline, in the order it runs (each stage timed in ``extras``):
    (``extract_ms``; ``decoder_used`` and ``safe`` say which stage produced the path);
 5. the exact re-check (``ppnet.planners.base.finish``; ``check_ms``);
 6. only with ``fallback="astar"`` (planner ``ppnet_astar``; beyond the paper): grid A* from
-   scratch when PPNet's path fails, flagged by ``extras["fallback_used"]``.
+   scratch when PPNet's path fails, flagged by ``extras["fallback_used"]``; when its search fails
+   too, it tries to prove that no path exists (:mod:`ppnet.geometry.reach`: reason "no path
+   exists", ``extras["no_path"]``, no path).
 
 ``time_ms`` is all of it, after a warm-up at construction. ``plan_with_maps`` also returns the
 intermediate maps (:class:`PPNetMaps`); ``plan_batch`` runs the networks on batches and, with
@@ -204,12 +206,13 @@ class PPNetPlanner:
         res = finish(problem, path, t0, extras, reason_if_none="no path extracted", checker=chk)
         res.extras["check_ms"] = (time.perf_counter() - t_check) * 1e3
         if self.fallback is not None:
-            res.extras["fallback_used"] = False
-            if not res.success:  # grid A* from scratch; its own exact re-check decides
+            res.extras.update(fallback_used=False, no_path=False)
+            if not res.success:  # grid A* from scratch (its own exact re-check, its no-path proof)
                 fb = self.fallback.plan(problem)
+                reach = {k: fb.extras[k] for k in ("reach_ms", "reach_cells") if k in fb.extras}
                 res = PlanResult(problem.id, fb.success, fb.path, fb.cost, 0.0, fb.reason,
-                                 {**res.extras, "fallback_used": True, "ppnet_reason": res.reason,
-                                  "fallback_ms": fb.time_ms})
+                                 {**res.extras, "fallback_used": True, "no_path": fb.extras["no_path"],
+                                  "ppnet_reason": res.reason, "fallback_ms": fb.time_ms, **reach})
         stage = "fallback astar" if res.extras.get("fallback_used") else figs.get("decoder_used")
         if res.success and stage:  # the stage that produced the path (benchmark summaries count them)
             res.extras["solved_by"] = stage
