@@ -20,6 +20,15 @@ def test_nearest_clearance():
     assert shipped_cards()["ppnet-c1"]["image_size"] == 96
 
 
+def test_model_follows_the_clearance_relative_to_the_world():
+    # what the network sees: c / S. 0.3 m on a 20 m floor plan is c = 0.75 of a 50-unit world
+    assert model_for_clearance(0.3, 20.0)[0] == "ppnet-c1"
+    assert model_for_clearance(3.0, 150.0)[0] == "ppnet-c1"  # 3 units, but 1 in a 50-unit world
+    assert model_for_clearance(12.0, 200.0)[0] == "ppnet-c3"
+    with pytest.raises(ValueError, match="must be > 0"):
+        model_for_clearance(1.0, 0.0)
+
+
 def _problem(c):
     return problem_from_dict({"id": "t", "world_size": 50.0, "start": [5.0, 25.0], "goal": [45.0, 25.0],
                               "clearance": c, "circles": [[25.0, 27.0, 6.0], [30.0, 10.0, 4.0]]})
@@ -40,8 +49,8 @@ def test_auto_planner_warns_for_other_clearances(capsys):
 
     p = _problem(1.2)
     res = AutoPPNetPlanner().plan(p)
-    assert "no shipped model for clearance 1.2; using ppnet-c1" in capsys.readouterr().err
-    assert res.extras["model_size"] > 0  # planned by the c = 1 model, judged at c = 1.2
+    assert "no shipped model for clearance 1.2 in a 50-unit world" in capsys.readouterr().err
+    assert res.extras["model"] == "ppnet-c1" and res.extras["model_size"] > 0  # c = 1 model, judged at 1.2
     if res.success:
         assert check_path(p, res.path).valid  # a success keeps the asked clearance, not the model's
     else:

@@ -210,8 +210,8 @@ def plan_and_draw(name: str, problem: Problem, cfg: RunConfig, png) -> BenchRow:
     from ppnet.figures import ppnet_figure
 
     planner = make_planner_local(name, **planner_options(name, cfg))
-    if hasattr(planner, "planner_for"):
-        planner = planner.planner_for(problem.clearance)
+    if hasattr(planner, "for_problem"):
+        planner = planner.for_problem(problem)
     res, maps = planner.plan_with_maps(problem)
     ppnet_figure(png, problem, res, maps, f"PPNet, problem {problem.id}")
     return BenchRow.from_result(name, res)

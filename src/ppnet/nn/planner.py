@@ -294,7 +294,8 @@ def _worker_plan(problems, batch) -> list[PlanResult]:  # pragma: no cover - run
 
 
 class AutoPPNetPlanner:
-    """PPNet with the shipped model chosen per problem by its clearance."""
+    """PPNet with the shipped model chosen per problem by its clearance relative to the world's
+    side (the clearance in the network's pixels); ``extras["model"]`` names it."""
 
     name = "ppnet"
 
@@ -303,27 +304,38 @@ class AutoPPNetPlanner:
         self._planners: dict[str, PPNetPlanner] = {}
         self._warned: set = set()
 
-    def planner_for(self, clearance: float) -> PPNetPlanner:
-        name, c = model_for_clearance(clearance)
-        if abs(c - clearance) > 1e-9 and clearance not in self._warned:
-            print(f"ppnet: warning: no shipped model for clearance {clearance:g}; using {name} "
-                  f"(trained for clearance {c:g})", file=sys.stderr)
-            self._warned.add(clearance)
+    def planner_for(self, clearance: float, world_size: float = 50.0) -> PPNetPlanner:
+        """The planner of the shipped model chosen for ``clearance`` in a world of side
+        ``world_size`` (:func:`ppnet.nn.zoo.model_for_clearance`: by the clearance relative to
+        the world, i.e. in the network's pixels); says so on stderr when the model was trained
+        for another relative clearance."""
+        name, c = model_for_clearance(clearance, world_size)
+        rel, key = 50.0 * clearance / world_size, (clearance, world_size)
+        if abs(c - rel) > 1e-9 and key not in self._warned:
+            print(f"ppnet: warning: no shipped model for clearance {clearance:g} in a {world_size:g}-unit world "
+                  f"(= {rel:.3g} in the 50-unit training worlds); using {name} (trained for {c:g})", file=sys.stderr)
+            self._warned.add(key)
         if name not in self._planners:
             self._planners[name] = PPNetPlanner(model=name, **self.options)
         return self._planners[name]
 
+    def for_problem(self, problem) -> PPNetPlanner:
+        return self.planner_for(problem.clearance, problem.world_size)
+
     def plan(self, problem):
-        return self.planner_for(problem.clearance).plan(problem)
+        res = self.for_problem(problem).plan(problem)
+        res.extras["model"] = model_for_clearance(problem.clearance, problem.world_size)[0]
+        return res
 
     def plan_batch(self, problems, batch: int = 16, workers: int = 1):
         out = [None] * len(problems)
         groups: dict[str, list[int]] = {}
         for i, p in enumerate(problems):
-            groups.setdefault(model_for_clearance(p.clearance)[0], []).append(i)
+            groups.setdefault(model_for_clearance(p.clearance, p.world_size)[0], []).append(i)
         for name, idx in groups.items():
-            pl = self.planner_for(problems[idx[0]].clearance)
+            pl = self.for_problem(problems[idx[0]])
             for i, r in zip(idx, pl.plan_batch([problems[i] for i in idx], batch, workers)):
+                r.extras["model"] = name
                 out[i] = r
         return out
 

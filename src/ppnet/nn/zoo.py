@@ -1,7 +1,7 @@
 """Shipped models: ``ppnet/weights/<name>/`` with ``seg.pt``, ``gen.pt`` and ``model_card.json``.
 
 The card's ``"clearance"`` says which problems a model was trained for;
-:func:`model_for_clearance` picks the nearest (``ppnet.nn.planner.AutoPPNetPlanner`` plans
+:func:`model_for_clearance` picks the nearest relative to the world's side (``ppnet.nn.planner.AutoPPNetPlanner`` plans
 with it). A model is a folder holding ``seg.pt`` and ``gen.pt`` (``ppnet.nn.checkpoint``
 files), or the name of such a folder shipped in ``ppnet/weights/``.
 """
@@ -9,6 +9,7 @@ files), or the name of such a folder shipped in ``ppnet/weights/``.
 from __future__ import annotations
 
 import json
+import math
 import shutil
 from pathlib import Path
 
@@ -45,15 +46,28 @@ def shipped_cards() -> dict[str, dict]:
     return out
 
 
-def model_for_clearance(clearance: float) -> tuple[str, float]:
-    """(model name, its clearance) of the shipped model whose clearance is nearest."""
+TRAIN_WORLD = 50.0  # world side of the training problems when a card does not say
+
+
+def model_for_clearance(clearance: float, world_size: float = TRAIN_WORLD) -> tuple[str, float]:
+    """(model name, its clearance) of the shipped model whose clearance, relative to its training
+    world's side, is nearest (by ratio) to ``clearance / world_size``: what matters is how many
+    pixels the clearance spans in the network's view, not its value in the user's units (c = 0.3 m
+    on a 20 m floor plan is the c = 0.75 of a 50-unit world). Among equals: the model whose card
+    does not say "default": false, then by name."""
     cards = shipped_cards()
     if not cards:
         raise ValueError("no trained model is shipped in this installation (ppnet/weights is empty); "
                          "pass --model FOLDER")
-    # nearest clearance; among equals the model whose card does not say "default": false, then by name
-    name = min(cards, key=lambda n: (abs(float(cards[n]["clearance"]) - clearance),
-                                     cards[n].get("default", True) is False, n))
+    if not (clearance > 0 and world_size > 0):
+        raise ValueError(f"clearance and world size must be > 0, got {clearance!r}, {world_size!r}")
+    rel = clearance / world_size
+
+    def gap(n: str) -> float:
+        c = float(cards[n]["clearance"]) / float(cards[n].get("world_size", TRAIN_WORLD))
+        return abs(math.log(c / rel))
+
+    name = min(cards, key=lambda n: (round(gap(n), 12), cards[n].get("default", True) is False, n))
     return name, float(cards[name]["clearance"])
 
 
