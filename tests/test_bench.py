@@ -207,3 +207,44 @@ def test_attach_targets_keeps_solved_problems_only(tmp_path):
     assert [p.id for p in kept] == ["a"] and left == 2 and kept[0].extra["target_cost"] == 12.5
     with pytest.raises(ValueError, match="no successful result"):
         attach_targets([_free("z")], res)
+
+
+def test_scaling_table_crossings_and_files(tmp_path):
+    """The scaling benchmark's figures per (planner, side, kind) and pooled, the side where two
+    planners' median times cross, and run_scaling's files (grid A* on three 64 px maps)."""
+    from ppnet.bench.scaling import POOLED, crossings, run_scaling, scaling_markdown, scaling_table
+    from ppnet.data.mapkind import scaling_suite
+
+    probs = [Problem(f"{k}_{s}", 10.0, (1, 1), (9, 9), 1.0, grid=np.zeros((s, s), bool),
+                     extra={"map_kind": k, "side": s}) for s in (128, 256, 512) for k in ("rooms", "maze")]
+    fast_small = {128: 10.0, 256: 40.0, 512: 160.0}  # grows with the area
+    flat = {128: 40.0, 256: 40.0, 512: 40.0}
+    rows = {"a": [BenchRow(p.id, "a", True, cost=2.0, time_ms=fast_small[p.extra["side"]]) for p in probs],
+            "b": [BenchRow(p.id, "b", p.family == "rooms", cost=3.0 if p.family == "rooms" else None,
+                           time_ms=flat[p.extra["side"]] * (1 if p.family == "rooms" else 3)) for p in probs]}
+    t = scaling_table(probs, rows)
+    assert list(t["a"]) == ["128", "256", "512"] and set(t["a"]["128"]) == {"rooms", "maze", POOLED}
+    b = t["b"]["256"]
+    assert b[POOLED]["problems"] == 2 and b[POOLED]["successes"] == 1 and b[POOLED]["success_rate"] == 0.5
+    assert b[POOLED]["time_ms_median"] == 80.0 and b[POOLED]["time_ms_median_solved"] == 40.0
+    assert b["maze"]["cost_median"] is None and b["rooms"]["cost_median"] == 3.0
+    (c,) = crossings(t)  # a: 10, 40, 160 ms; b pooled: 80 ms flat -> equal at 256 * 2^(1/2)
+    assert c["planners"] == ["a", "b"] and c["faster_above"] == "b" and abs(c["side"] - 256 * 2 ** 0.5) < 0.1
+    assert c["between"] == [256, 512] and c["success"] == {"a": [1.0, 1.0], "b": [0.5, 0.5]}
+    assert "cross near 362 px (b faster above; success at 256 -> 512 px: a 100 % -> 100 %, b 50 % -> 50 %)" in \
+        scaling_markdown({"meta": {"kinds": ["rooms", "maze"], "sides": [128, 256, 512], "world_units_per_px": 1.0,
+                                   "clearance": 1.0, "per_kind": 1, "seed": 0, "time_limit": 1.0},
+                          "planners": t, "crossings": [c]})
+    with pytest.raises(ValueError, match="rows for"):
+        scaling_table(probs[:-1], rows)
+
+    problems = scaling_suite(tmp_path, sides=(64,), per_kind=1, progress=False)
+    doc = run_scaling(problems, ["astar"], RunConfig(), tmp_path,
+                      {"sides": [64], "kinds": ["rooms", "maze", "forest"], "per_kind": 1, "clearance": 1.0,
+                       "seed": 0}, progress=False)
+    saved = json.loads((tmp_path / "scaling.json").read_text())
+    assert saved["planners"]["astar"]["64"][POOLED]["successes"] == 3 == doc["planners"]["astar"]["64"][POOLED]["problems"]
+    assert len(saved["meta"]["load_start"]) == 3 and saved["meta"]["world_units_per_px"] == 50 / 256
+    assert (tmp_path / "scaling.png").stat().st_size > 0 and len(read_rows(tmp_path / "astar.jsonl")) == 3
+    md = scaling_markdown(saved)
+    assert "| 64 | 12.5 | astar | 3/3 (100 %) | 1/1 | 1/1 | 1/1 |" in md

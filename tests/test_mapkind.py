@@ -77,3 +77,53 @@ def test_suite_extra_kinds_narrow_doorways_and_large_maps(tmp_path):
     probs = {p.family: p for p in read_problems(tmp_path / "problems.jsonl")}
     assert len(recs) == 2 and probs["large_forest"].grid.shape == (LARGE_SIZE, LARGE_SIZE)
     assert probs["large_forest"].world_size == LARGE_WORLD and probs["narrow"].grid.shape == (256, 256)
+
+
+def _doorways(g: np.ndarray, px: float) -> list[list[float]]:
+    """Widths (world units) of the free runs inside each full wall line of a rooms map (the
+    lines are the rows / columns more than a quarter blocked; the middle one of each wall)."""
+    out = []
+    for grid in (g, g.T):  # horizontal walls are rows; vertical walls rows of the transpose
+        full = np.flatnonzero(grid.sum(axis=1) > 0.25 * grid.shape[1])
+        assert len(full), "no wall line"
+        for group in np.split(full, np.flatnonzero(np.diff(full) > 1) + 1):
+            line = ~grid[group[len(group) // 2]]
+            edges = np.flatnonzero(np.diff(np.concatenate([[0], line.astype(int), [0]])))
+            out.append([float(w) * px for w in edges[1::2] - edges[::2]])
+    return out
+
+
+def test_scaled_maps_are_seeded_at_the_suite_scale_with_wide_enough_doorways():
+    from ppnet.data.mapkind import SCALING_DOOR, SCALING_KINDS, SCALING_PX, scaled_map
+
+    for kind in SCALING_KINDS:
+        for side in (128, 320, 512):
+            g, S = scaled_map(kind, np.random.default_rng([4, side]), side, 1.0)
+            again, _ = scaled_map(kind, np.random.default_rng([4, side]), side, 1.0)
+            assert g.shape == (side, side) and g.dtype == bool and 0.01 < g.mean() < 0.3, (kind, side)
+            assert S == side * 50 / 256 == side * SCALING_PX
+            assert np.array_equal(g, again)  # same seed, same bytes
+    for c in (1.0, 3.0):
+        for side in (128, 512):
+            g, S = scaled_map("rooms", np.random.default_rng(side), side, c)
+            walls = _doorways(g, S / side)
+            k = len(walls) // 2 + 1  # rooms per side: k - 1 walls each way
+            assert k >= max(2, round(side / 256 * 2)), (side, k)
+            for widths in walls:  # one doorway per wall between two rooms: k runs per wall line
+                assert len(widths) == k, (c, side, widths)
+                assert all(2 * c + SCALING_DOOR[0] <= w <= 2 * c + SCALING_DOOR[1] + S / side for w in widths), widths
+
+
+def test_scaling_suite_is_reachable_far_apart_and_reloads(tmp_path):
+    from ppnet.data.mapkind import SCALING_KINDS, scaling_suite
+
+    probs = scaling_suite(tmp_path, sides=(128,), per_kind=1, clearance=1.0, seed=2, progress=False)
+    again = read_problems(tmp_path / "problems.jsonl")
+    assert [p.id for p in probs] == [p.id for p in again] == [f"{k}_128_000" for k in SCALING_KINDS]
+    for p, q in zip(probs, again):
+        assert np.array_equal(p.grid, q.grid) and p.start == q.start and p.goal == q.goal
+        assert q.family == p.id.split("_")[0] and q.extra["side"] == 128 and q.world_size == 25.0
+        assert np.hypot(*np.subtract(q.goal, q.start)) >= 0.4 * q.world_size
+        assert AStarPlanner().plan(q).success
+    same = scaling_suite(None, sides=(128,), per_kind=1, clearance=1.0, seed=2, progress=False)
+    assert all(np.array_equal(p.grid, q.grid) and p.start == q.start for p, q in zip(probs, same))

@@ -5,7 +5,9 @@ contract (``plan(problem) -> PlanResult``).
   worker processes, the ompl 1.7.0 interpreter, time limits) into typed rows (``BenchRow``);
 * :mod:`ppnet.bench.stats`: ratios to the optimum, quantiles, the per-planner summary;
 * :mod:`ppnet.bench.report`: the benchmark's files (rows, summary.json, summary.md, figure)
-  and single-result figures.
+  and single-result figures;
+* :mod:`ppnet.bench.scaling`: the scaling benchmark's table, crossings, markdown and figure
+  (time and success vs map side).
 
 This file imports nothing: worker processes (``python -m ppnet.bench.run``) start light.
 """

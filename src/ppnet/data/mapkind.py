@@ -1,6 +1,6 @@
 """Map kinds: mazes, bug traps, rooms with doors, rectangles, walls (occupancy grids).
 
-The kinds of maps users bring, drawn by seeded makers (``MAKERS``), for two uses:
+The kinds of maps users bring, drawn by seeded makers (``MAKERS``), for three uses:
 
 * the held-out **map suite** (``map_suite``, ``ppnet map-suite``): a ``problems.jsonl`` of map
   problems whose start and goal are reachable with the clearance (checked with grid A*), for
@@ -8,13 +8,17 @@ The kinds of maps users bring, drawn by seeded makers (``MAKERS``), for two uses
 * **training data** (``map_sample``, ``ppnet generate --obstacles maps``): wider parameter
   ranges plus a random rotation / mirror (``training_map``), a start and goal, and the grid-A*
   path (+ shortcut) as the label. This is not EDaGe-PP: the obstacles come first and a
-  planner makes the label; the manifest names it ``map-kind-astar/1``.
+  planner makes the label; the manifest names it ``map-kind-astar/1``;
+* the **scaling benchmark** (``scaled_map``, ``scaling_suite``, ``benchmarks/bench_scaling.py``):
+  rooms, mazes and forests at any side (128 .. 2048 px) at the 256 px suite's scale (50/256
+  world units per pixel), with the same structure per pixel at every side.
 
-Both are pure functions of their seed (and index).
+All are pure functions of their seed (and index).
 """
 
 from __future__ import annotations
 
+import math
 import os
 from pathlib import Path
 
@@ -193,6 +197,141 @@ def suite_map(kind: str, rng, n: int, clearance: float, world_size: float) -> tu
     if kind == "large_forest":
         return forest(rng, N, S), None, N, S
     raise ValueError(f"unknown map-suite kind {kind!r}; valid: {', '.join(SUITE_KINDS)}")
+
+
+# ---------------------------------------------------------------- maps at any side (scaling benchmark)
+
+SCALING_KINDS = ("rooms", "maze", "forest")  # rooms: doorway_rooms (not MAKERS' rooms)
+SCALING_PX = 50.0 / 256  # world units per pixel at every side: the 256 px suite's scale
+SCALING_DOOR = (0.1, 0.6)  # a doorway is 2c + this much wider (world units), rounded up to whole pixels
+SCALING_WALL = 1.0  # wall thickness of rooms and mazes, world units (the suite's 2 % of a 50-unit world)
+SCALING_MAZE_CELLS = 6  # maze cells per 256 px (the suite's maze), limited by the clearance
+
+
+def doorway_rooms(rng, n: int, clearance: float, world_size: float, rooms_per_side: int,
+                  wall_px: int = 5) -> np.ndarray:
+    """``rooms_per_side`` x ``rooms_per_side`` rooms: walls ``wall_px`` thick on evenly spaced
+    lines jittered by up to a quarter room, and one doorway in every wall between two
+    neighbouring rooms, 2c + 0.1..0.6 world units wide rounded up to whole pixels (so never
+    narrower than 2c + 0.1), placed clear of the walls crossing it where the wall is long enough."""
+    if rooms_per_side < 1 or wall_px < 1:
+        raise ValueError(f"need rooms_per_side >= 1 and wall_px >= 1, got {rooms_per_side=}, {wall_px=}")
+    g = np.zeros((n, n), dtype=bool)
+    px = world_size / n
+    k, h = int(rooms_per_side), wall_px // 2
+
+    def lines() -> list[int]:  # pixel centres of the walls, with the map's borders at both ends
+        return [0] + [int(round((i + rng.uniform(-0.25, 0.25)) * n / k)) for i in range(1, k)] + [n]
+
+    xs, ys = lines(), lines()  # vertical walls at columns xs, horizontal walls at rows ys
+    for x in xs[1:-1]:
+        g[:, max(x - h, 0):x - h + wall_px] = True
+    for y in ys[1:-1]:
+        g[max(y - h, 0):y - h + wall_px, :] = True
+    for vertical, cuts, across in ((True, xs, ys), (False, ys, xs)):
+        for p in cuts[1:-1]:
+            for a, b in zip(across[:-1], across[1:]):  # the wall between two neighbouring rooms
+                w = int(math.ceil((2 * clearance + rng.uniform(*SCALING_DOOR)) / px))
+                lo = a + (wall_px - h if a > 0 else 0)  # first free pixel past the crossing wall
+                hi = b - (h if b < n else 0) - w  # last start that keeps the door before the next one
+                d = int(rng.integers(lo, hi + 1)) if hi >= lo else max((a + b - w) // 2, 0)
+                if vertical:
+                    g[d:d + w, max(p - h, 0):p - h + wall_px] = False
+                else:
+                    g[max(p - h, 0):p - h + wall_px, d:d + w] = False
+    return g
+
+
+def scaled_map(kind: str, rng, side: int, clearance: float) -> tuple[np.ndarray, float]:
+    """(grid, world size) of a ``side`` x ``side`` map of ``kind`` (SCALING_KINDS) at
+    ``SCALING_PX`` world units per pixel, with the same structure per pixel at every side:
+
+    * ``rooms``: :func:`doorway_rooms`, about one room per 73..128 px (``side`` / 256 x 2..3.5
+      rooms per side, at least 2), walls ``SCALING_WALL`` thick, doorways 2c + 0.1..0.6 wide;
+    * ``maze``: :func:`maze` with ``SCALING_MAZE_CELLS`` cells per 256 px (at least 2, and at
+      most what leaves corridors of 2c + 2 units), walls ``SCALING_WALL`` thick;
+    * ``forest``: :func:`forest` at its fixed density per unit area (0.012 trees per unit^2).
+    """
+    if kind not in SCALING_KINDS:
+        raise ValueError(f"unknown scaling map kind {kind!r}; valid: {', '.join(SCALING_KINDS)}")
+    if not (isinstance(side, (int, np.integer)) and side >= 16):
+        raise ValueError(f"map side must be an int >= 16 px, got {side!r}")
+    if not clearance > 0:
+        raise ValueError(f"clearance must be > 0, got {clearance!r}")
+    n, S = int(side), side * SCALING_PX
+    wall_px = max(int(round(SCALING_WALL / SCALING_PX)), 1)
+    if kind == "rooms":
+        k = max(2, int(round(n / 256 * rng.uniform(2.0, 3.5))))
+        return doorway_rooms(rng, n, clearance, S, k, wall_px), S
+    if kind == "maze":
+        most = int(S // (2 * clearance + 2 + SCALING_WALL))
+        cells = max(2, min(int(round(SCALING_MAZE_CELLS * n / 256)), most))
+        return maze(rng, n, cells=cells, wall=SCALING_WALL / S)[0], S
+    return forest(rng, n, S), S
+
+
+def scaled_problem(kind: str, side: int, index: int, clearance: float = 1.0, seed: int = 0,
+                   far: float = 0.4, draws: int = 50):
+    """Problem ``index`` of (``kind``, ``side``): a :func:`scaled_map`, a start and a goal at
+    least ``far`` x the world's side apart, reachable: grid A* on the map's own grid
+    (``AStarConfig(resolution=side)``, unshortcut) finds a path that passes the exact checker. Pure function
+    of its arguments; id ``<kind>_<side>_<index:03d>``, map ``maps/<id>.png``, extras
+    ``map_kind`` and ``side``. Raises ValueError when ``draws`` maps give no such problem."""
+    from ppnet.geometry.gridpath import AStarConfig
+    from ppnet.geometry.validity import GridChecker
+    from ppnet.problem import Problem
+
+    if kind not in SCALING_KINDS:
+        raise ValueError(f"unknown scaling map kind {kind!r}; valid: {', '.join(SCALING_KINDS)}")
+    rng = np.random.default_rng([int(seed), int(side), SCALING_KINDS.index(kind), int(index)])
+    pid = f"{kind}_{side}_{index:03d}"
+    for _ in range(draws):
+        grid, S = scaled_map(kind, rng, side, clearance)
+        pts = rng.uniform(0, S, (400, 2))
+        pts = pts[GridChecker(grid, S, clearance).points_valid(pts)]
+        if len(pts) < 2:
+            continue
+        s = pts[0]
+        apart = np.nonzero(np.hypot(*(pts - s).T) >= far * S)[0]
+        if len(apart) == 0:
+            continue
+        g = pts[apart[0]]
+        p = Problem(pid, S, tuple(map(float, s)), tuple(map(float, g)), float(clearance), grid=grid,
+                    map_path=f"maps/{pid}.png", extra={"map_kind": kind, "side": int(side)})
+        # no shortcut: the cell path is the proof, and shortcutting a long maze path on a
+        # 2048 grid takes seconds (the planner's shortcut scans back from the path's end)
+        if _astar_label(p, AStarConfig(resolution=int(side), shortcut=False)) is not None:
+            return p
+    raise ValueError(f"no reachable {kind} problem at side {side}, clearance {clearance} in {draws} draws")
+
+
+def scaling_suite(out: str | os.PathLike | None, sides=(128, 256, 512, 1024, 2048), kinds=SCALING_KINDS,
+                  per_kind: int = 20, clearance: float = 1.0, seed: int = 0, progress: bool = True) -> list:
+    """The scaling benchmark's problems: :func:`scaled_problem` ``0 .. per_kind - 1`` of every
+    (side, kind), in that order. With ``out``: ``out/maps/<id>.png`` and ``out/problems.jsonl``
+    (``ppnet bench --problems out/problems.jsonl`` repeats a run). Returns the problems."""
+    from ppnet.maps import save_map_png
+    from ppnet.problem import write_problems
+
+    bad = [k for k in kinds if k not in SCALING_KINDS]
+    if bad:
+        raise ValueError(f"unknown scaling map kind(s) {bad}; valid: {', '.join(SCALING_KINDS)}")
+    if per_kind < 1:
+        raise ValueError(f"per_kind must be >= 1, got {per_kind}")
+    jobs = [(side, kind, i) for side in sides for kind in kinds for i in range(per_kind)]
+    if progress:
+        from tqdm import tqdm
+
+        jobs = tqdm(jobs, desc="maps", unit="problem")
+    problems = []
+    for side, kind, i in jobs:
+        p = scaled_problem(kind, int(side), i, clearance, seed)
+        if out is not None:
+            save_map_png(Path(out) / p.map_path, p.grid)
+        problems.append(p)
+    if out is not None:
+        write_problems(Path(out) / "problems.jsonl", problems)
+    return problems
 
 
 def hand_made_walls(n: int = 224) -> np.ndarray:

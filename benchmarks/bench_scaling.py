@@ -1,0 +1,88 @@
+"""Scaling benchmark (issue 12, part 1): median time and verified success vs map side.
+
+    PYTHONPATH=src .venv/bin/python benchmarks/bench_scaling.py [--sides 128,256,512,1024,2048]
+        [--kinds rooms,maze,forest] [--per-kind 20] [--clearance 1] [--seed 0]
+        [--planners ppnet,astar,bitstar] [--time-limit 1] [--variant LABEL=PLANNER:K=V,...]
+        [--out out/scaling] [--quiet]
+
+Maps of each side at 50/256 world units per pixel (the 256 px map suite's scale: a side-N map
+covers N * 50/256 units): rooms with doorways 2c + 0.1..0.6 wide, mazes, forests, the same
+structure per pixel at every side (``ppnet.data.mapkind.scaled_map``); start and goal >= 0.4 of
+the side apart, reachable by grid A* on the map's own grid. Each planner runs through
+``ppnet.bench.run.run_planner`` (every success re-checked exactly), one after the other, one
+problem at a time; BIT* with a fixed budget (--time-limit). Writes OUT/scaling.json,
+OUT/scaling.png, OUT/<planner>.jsonl, OUT/problems.jsonl + OUT/maps/ (repeat a run with
+``ppnet bench --problems OUT/problems.jsonl``) and prints a markdown table.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import sys
+import time
+
+from ppnet.bench.run import RunConfig, resolve_planner
+from ppnet.bench.scaling import run_scaling, scaling_markdown
+from ppnet.data.mapkind import SCALING_KINDS, scaling_suite
+
+
+def _variants(items: list[str]) -> dict:
+    """--variant LABEL=PLANNER:K=V,K=V (as ``ppnet bench``) -> {label: (planner, options)}."""
+    out = {}
+    for item in items:
+        label, sep, rest = item.partition("=")
+        name, _, opts = rest.partition(":")
+        if not sep or not label or not name:
+            raise ValueError(f"--variant expects LABEL=PLANNER[:KEY=VALUE,...], got {item!r}")
+        kv = {}
+        for o in filter(None, opts.split(",")):
+            k, eq, v = o.partition("=")
+            if not eq:
+                raise ValueError(f"--variant option expects KEY=VALUE, got {o!r}")
+            try:
+                kv[k] = json.loads(v)
+            except json.JSONDecodeError:
+                kv[k] = v
+        out[label] = (name, kv)
+    return out
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap.add_argument("--sides", default="128,256,512,1024,2048", help="map sides in px, comma-separated")
+    ap.add_argument("--kinds", default=",".join(SCALING_KINDS), help="map kinds, comma-separated")
+    ap.add_argument("--per-kind", type=int, default=20, help="problems per (side, kind) (default 20)")
+    ap.add_argument("--clearance", type=float, default=1.0, help="clearance c, world units (default 1)")
+    ap.add_argument("--seed", type=int, default=0, help="problem seed (OMPL's seed too; default 0)")
+    ap.add_argument("--planners", default="ppnet,astar,bitstar", help="planners or --variant labels")
+    ap.add_argument("--time-limit", type=float, default=1.0, help="BIT*'s fixed budget per problem, s (default 1)")
+    ap.add_argument("--variant", action="append", default=[], metavar="LABEL=PLANNER:KEY=VALUE[,KEY=VALUE]",
+                    help="a planner run under LABEL with fixed options (e.g. ppnet_auto=ppnet:view=auto)")
+    ap.add_argument("--out", default="out/scaling", help="output folder (default out/scaling)")
+    ap.add_argument("--quiet", action="store_true", help="no progress bars")
+    a = ap.parse_args()
+    try:
+        sides = [int(s) for s in a.sides.split(",") if s]
+        kinds = [k for k in a.kinds.split(",") if k]
+        planners = [p for p in a.planners.split(",") if p]
+        cfg = RunConfig(time_limit=a.time_limit, seed=a.seed, variants=_variants(a.variant))
+        for name in planners:
+            resolve_planner(name, cfg)  # a bad name or option fails before the maps are made
+        t0 = time.perf_counter()
+        problems = scaling_suite(a.out, sides, kinds, a.per_kind, a.clearance, a.seed, progress=not a.quiet)
+        made_s = time.perf_counter() - t0
+        doc = run_scaling(problems, planners, cfg, a.out, {"sides": sides, "kinds": kinds, "per_kind": a.per_kind,
+                                                           "clearance": a.clearance, "seed": a.seed,
+                                                           "problems_s": round(made_s, 1)}, progress=not a.quiet)
+    except ValueError as e:
+        print(f"bench_scaling: {e}", file=sys.stderr)
+        return 2
+    print(scaling_markdown(doc))
+    print(f"problems {made_s:.0f} s, planners {doc['meta']['run_s']:.0f} s; wrote {a.out}/scaling.json, "
+          f"{a.out}/scaling.png")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
