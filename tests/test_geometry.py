@@ -320,3 +320,15 @@ def test_training_renders_other_sizes_like_the_planner(tmp_path):
         assert item["space"].shape == (48, 48) and item["space"].sum() > 0
         same = DirSamples(DataConfig(source=str(out), image_size=64))[1]  # own size: the PNGs as written
         assert same["image"].shape == (3, 64, 64)
+
+
+def test_shortcut_of_a_long_path_looks_a_window_ahead():
+    from ppnet.geometry.paths import SHORTCUT_WINDOW, shortcut_exact
+    from ppnet.geometry.validity import CircleChecker
+
+    chk = CircleChecker(np.array([[25.0, 40.0, 2.0]]), 50.0, 1.0)
+    t = np.linspace(0.0, 1.0, 3 * SHORTCUT_WINDOW)
+    P = np.stack([5 + 40 * t, 10 + 5 * np.sin(6 * t)], axis=1)  # 1536 vertices, all in sight of their neighbours
+    out = shortcut_exact(P, chk)
+    assert 2 <= len(out) <= 4 and np.array_equal(out[0], P[0]) and np.array_equal(out[-1], P[-1])
+    assert chk.check_path(out).valid

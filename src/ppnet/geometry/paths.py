@@ -20,10 +20,13 @@ from ppnet.geometry.validity import EPS, CircleChecker, GridChecker, _grid_point
 from ppnet.render import densify
 
 
+SHORTCUT_WINDOW = 512  # vertices: the farthest a shortcut looks ahead (paths on 256 px maps are shorter)
+
+
 def shortcut_exact(path: np.ndarray, checker) -> np.ndarray:
     """Greedy shortcut judged by the exact checker: from each kept vertex jump to the farthest
-    vertex in sight (``checker.segments_valid``; compiled for circle worlds, scanning back from
-    the last vertex, which finds the same farthest one)."""
+    vertex in sight among the next ``SHORTCUT_WINDOW`` (``checker.segments_valid``; compiled
+    for circle worlds, scanning back, which finds the same farthest one)."""
     P = np.ascontiguousarray(path, dtype=np.float64).reshape(-1, 2)
     circles = getattr(checker, "circles", None)
     if circles is not None:
@@ -34,7 +37,7 @@ def shortcut_exact(path: np.ndarray, checker) -> np.ndarray:
     i = 0
     last = len(P) - 1
     while i < last:
-        cand = P[i + 1:]
+        cand = P[i + 1:i + 1 + SHORTCUT_WINDOW]
         ok = checker.segments_valid(np.broadcast_to(P[i], cand.shape), cand)
         vis = np.nonzero(ok)[0]
         j = i + 1 + int(vis[-1]) if len(vis) else i + 1  # a grid move is always valid
@@ -46,13 +49,14 @@ def shortcut_exact(path: np.ndarray, checker) -> np.ndarray:
 @numba.njit(cache=True)
 def _shortcut(P, mode, circles, clearance, world, D, px, need):  # pragma: no cover - compiled
     """Kept vertex indices of the greedy shortcut; sight by :func:`_segment_ok` (mode 0: circles,
-    1: the clearance field), scanning back from the last vertex."""
+    1: the clearance field), scanning back from the last vertex, or from ``SHORTCUT_WINDOW``
+    vertices ahead on longer paths (a 2048 px maze's 6,000-cell path otherwise costs seconds)."""
     keep = np.zeros(P.shape[0], dtype=np.int64)
     m = 1
     i = 0
     last = P.shape[0] - 1
     while i < last:
-        j = last
+        j = min(last, i + SHORTCUT_WINDOW)
         while j > i + 1 and not _segment_ok(P[i, 0], P[i, 1], P[j, 0], P[j, 1], mode, circles, clearance, world,
                                              D, px, need):
             j -= 1
