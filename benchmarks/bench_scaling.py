@@ -18,34 +18,12 @@ OUT/scaling.png, OUT/<planner>.jsonl, OUT/problems.jsonl + OUT/maps/ (repeat a r
 from __future__ import annotations
 
 import argparse
-import json
 import sys
 import time
 
-from ppnet.bench.run import RunConfig, resolve_planner
+from ppnet.bench.run import RunConfig, parse_variants, resolve_planner
 from ppnet.bench.scaling import run_scaling, scaling_markdown
 from ppnet.data.mapkind import SCALING_KINDS, scaling_suite
-
-
-def _variants(items: list[str]) -> dict:
-    """--variant LABEL=PLANNER:K=V,K=V (as ``ppnet bench``) -> {label: (planner, options)}."""
-    out = {}
-    for item in items:
-        label, sep, rest = item.partition("=")
-        name, _, opts = rest.partition(":")
-        if not sep or not label or not name:
-            raise ValueError(f"--variant expects LABEL=PLANNER[:KEY=VALUE,...], got {item!r}")
-        kv = {}
-        for o in filter(None, opts.split(",")):
-            k, eq, v = o.partition("=")
-            if not eq:
-                raise ValueError(f"--variant option expects KEY=VALUE, got {o!r}")
-            try:
-                kv[k] = json.loads(v)
-            except json.JSONDecodeError:
-                kv[k] = v
-        out[label] = (name, kv)
-    return out
 
 
 def main() -> int:
@@ -66,7 +44,7 @@ def main() -> int:
         sides = [int(s) for s in a.sides.split(",") if s]
         kinds = [k for k in a.kinds.split(",") if k]
         planners = [p for p in a.planners.split(",") if p]
-        cfg = RunConfig(time_limit=a.time_limit, seed=a.seed, variants=_variants(a.variant))
+        cfg = RunConfig(time_limit=a.time_limit, seed=a.seed, variants=parse_variants(a.variant))
         for name in planners:
             resolve_planner(name, cfg)  # a bad name or option fails before the maps are made
         t0 = time.perf_counter()

@@ -192,6 +192,32 @@ def planner_options(name: str, cfg: RunConfig) -> dict:
     return opts
 
 
+def parse_options(items: list[str]) -> dict:
+    """``KEY=VALUE`` strings (``--option``) -> {key: value}, each value read as JSON when it can be."""
+    out = {}
+    for item in items:
+        key, sep, val = item.partition("=")
+        if not sep or not key:
+            raise ValueError(f"--option expects KEY=VALUE, got {item!r}")
+        try:
+            out[key] = json.loads(val)
+        except json.JSONDecodeError:
+            out[key] = val
+    return out
+
+
+def parse_variants(items: list[str]) -> dict:
+    """``LABEL=PLANNER[:K=V,K=V]`` strings (``--variant``) -> {label: (planner, options)}."""
+    out = {}
+    for item in items:
+        label, sep, rest = item.partition("=")
+        name, _, opts = rest.partition(":")
+        if not sep or not label or not name:
+            raise ValueError(f"--variant expects LABEL=PLANNER[:KEY=VALUE,...], got {item!r}")
+        out[label] = (name, parse_options([o for o in opts.split(",") if o]))
+    return out
+
+
 def resolve_planner(label: str, cfg: RunConfig) -> tuple[str, dict]:
     """(planner name, options) of a ``--planners`` entry: a planner, or a variant label of
     ``cfg.variants`` (a planner under another name, with its fixed options)."""

@@ -33,18 +33,6 @@ def _run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bar")
 
 
-def _variants(items: list[str]) -> dict:
-    """--variant LABEL=PLANNER:K=V,K=V -> {label: (planner, options)}."""
-    out = {}
-    for item in items:
-        label, sep, rest = item.partition("=")
-        name, _, opts = rest.partition(":")
-        if not sep or not label or not name:
-            raise ValueError(f"--variant expects LABEL=PLANNER[:KEY=VALUE,...], got {item!r}")
-        out[label] = (name, _options([o for o in opts.split(",") if o]))
-    return out
-
-
 def register(sub) -> None:
     p = sub.add_parser("plan", help="solve one problem, or every problem of a file, with one planner",
                        description="Solve problems with a planner. A file: --problems P.jsonl (or --scen S.scen) "
@@ -102,28 +90,16 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_bench)
 
 
-def _options(items: list[str]) -> dict:
-    out = {}
-    for item in items:
-        key, sep, val = item.partition("=")
-        if not sep or not key:
-            raise ValueError(f"--option expects KEY=VALUE, got {item!r}")
-        try:
-            out[key] = json.loads(val)
-        except json.JSONDecodeError:
-            out[key] = val
-    return out
-
-
 def _config(args):
-    from ppnet.bench.run import RunConfig
+    from ppnet.bench.run import RunConfig, parse_options, parse_variants
     from ppnet.planners import PPNET_PLANNERS
 
     options_for = {k: {"model": args.model} for k in PPNET_PLANNERS} if args.model is not None else {}
     return RunConfig(time_limit=args.time_limit, until=args.target_ratio, seed=args.seed, workers=args.workers,
                      timeout_s=args.timeout, batch=getattr(args, "batch", 1),
                      reference="target_cost" if getattr(args, "targets", None) is not None else "optimal_cost",
-                     options=_options(args.option), options_for=options_for, variants=_variants(args.variant))
+                     options=parse_options(args.option), options_for=options_for,
+                     variants=parse_variants(args.variant))
 
 
 def _single_problem(args):

@@ -101,21 +101,26 @@ def rooms(rng, n: int) -> tuple[np.ndarray, None]:
     """A grid of rooms separated by walls, each wall with one or two door gaps."""
     g = np.zeros((n, n), dtype=bool)
     k = int(rng.integers(2, 4))
-    t = 0.02
+    _walls_with_doors(g, rng, k, lambda: rng.uniform(-0.05, 0.05), lambda: rng.uniform(0.08, 0.14))
+    return g, None
+
+
+def _walls_with_doors(g, rng, k: int, shift, door, t: float = 0.02) -> None:
+    """k - 1 vertical and k - 1 horizontal walls (``t`` x side thick) across the map at i / k +
+    ``shift()``, each cut by one or two doors of ``door()`` (fractions of the side)."""
     for i in range(1, k):
-        p = i / k + rng.uniform(-0.05, 0.05)
+        p = i / k + shift()
         for vertical in (True, False):
             segs = [(0.0, 1.0)]
             for _ in range(int(rng.integers(1, 3))):
                 d = rng.uniform(0.05, 0.95)
-                wdt = rng.uniform(0.08, 0.14)
+                wdt = door()
                 segs = [s for a, b in segs for s in ((a, max(a, d - wdt / 2)), (min(b, d + wdt / 2), b)) if s[1] > s[0]]
             for a, b in segs:
                 if vertical:
                     _rect(g, p - t / 2, a, p + t / 2, b)
                 else:
                     _rect(g, a, p - t / 2, b, p + t / 2)
-    return g, None
 
 
 def rectangles(rng, n: int) -> tuple[np.ndarray, None]:
@@ -146,21 +151,9 @@ def narrow(rng, n: int, clearance: float, world_size: float, k: tuple = (2, 4)) 
     """Rooms whose doorways are only 2c + 0.1..0.6 world units wide (one or two per wall):
     the passages a coarse view loses first."""
     g = np.zeros((n, n), dtype=bool)
-    rooms_per_side = int(rng.integers(k[0], k[1]))
-    t = 0.02
-    for i in range(1, rooms_per_side):
-        p = i / rooms_per_side + rng.uniform(-0.3, 0.3) / rooms_per_side
-        for vertical in (True, False):
-            segs = [(0.0, 1.0)]
-            for _ in range(int(rng.integers(1, 3))):
-                d = rng.uniform(0.05, 0.95)
-                wdt = (2 * clearance + rng.uniform(0.1, 0.6)) / world_size
-                segs = [s for a, b in segs for s in ((a, max(a, d - wdt / 2)), (min(b, d + wdt / 2), b)) if s[1] > s[0]]
-            for a, b in segs:
-                if vertical:
-                    _rect(g, p - t / 2, a, p + t / 2, b)
-                else:
-                    _rect(g, a, p - t / 2, b, p + t / 2)
+    m = int(rng.integers(k[0], k[1]))
+    _walls_with_doors(g, rng, m, lambda: rng.uniform(-0.3, 0.3) / m,
+                      lambda: (2 * clearance + rng.uniform(0.1, 0.6)) / world_size)
     return g
 
 

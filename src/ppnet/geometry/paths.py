@@ -15,8 +15,8 @@ import numba
 import numpy as np
 
 from ppnet.geometry.distance import segment_point_sq
-from ppnet.geometry.fields import centre_clearance, field_need, los_field, visible
-from ppnet.geometry.validity import EPS, CircleChecker, GridChecker, _grid_point, path_length
+from ppnet.geometry.fields import centre_clearance, field_need, los_field
+from ppnet.geometry.validity import EPS, CircleChecker, GridChecker, _grid_point
 from ppnet.render import densify
 
 

@@ -6,7 +6,6 @@ by default, neither the training seed 0 nor the validation seed of ``ppnet.nn.da
 
 from __future__ import annotations
 
-import time
 
 import numpy as np
 
@@ -22,7 +21,6 @@ def evaluate(model, count: int = 200, seed: int = EVAL_SEED, clearance: float = 
     """Figures for both decoders on ``count`` fresh problems; ``model`` is a folder or name."""
     from ppnet.data.edage import EdageConfig
     from ppnet.data.registry import generate_sample
-    from ppnet.render import resample_grid
 
     planners = {d: PPNetPlanner(model, backend=backend, decoder=d, threads=threads)
                 for d in decoders}

@@ -6,7 +6,6 @@ boundary. Nothing here knows about a particular model.
 
 from __future__ import annotations
 
-import torch
 import torch.nn as nn
 import torch.nn.functional as F
 

@@ -18,16 +18,18 @@ torch forward pass).
 from __future__ import annotations
 
 import zlib
-from dataclasses import asdict, dataclass, fields
+from dataclasses import asdict, dataclass
 
 import numpy as np
 import torch
 import torch.nn as nn
 import torch.nn.functional as F
 
+from ppnet.config import DictConfig
+
 
 @dataclass
-class MPNetConfig:
+class MPNetConfig(DictConfig):
     points: int = 700  # obstacle points in Enet's input (MPNet's 2D worlds: 1400)
     latent: int = 28  # Enet latent size (MPNet: 28)
     enc_widths: tuple = (256, 128)  # Enet hidden layers (the decoder mirrors them)
@@ -45,12 +47,6 @@ class MPNetConfig:
         if not 0.0 <= self.dropout < 1.0:
             raise ValueError(f"dropout must be in [0, 1), got {self.dropout=}")
 
-    @classmethod
-    def from_dict(cls, d: dict) -> "MPNetConfig":
-        unknown = set(d) - {f.name for f in fields(cls)}
-        if unknown:
-            raise ValueError(f"unknown MPNetConfig keys: {sorted(unknown)}")
-        return cls(**d)
 
     def to_dict(self) -> dict:
         d = asdict(self)

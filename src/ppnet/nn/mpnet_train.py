@@ -24,12 +24,13 @@ import csv
 import json
 import math
 import time
-from dataclasses import asdict, dataclass, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
 
+from ppnet.config import DictConfig
 from ppnet.io import atomic_write_bytes, atomic_write_text
 from ppnet.nn.checkpoint import git_commit, save_model, torch_bytes
 from ppnet.nn.mpnet import MPNet, MPNetConfig, cloud_input, obstacle_cloud, to_unit
@@ -40,7 +41,7 @@ VAL_SEED = 900_002  # held-out problems of MPNet's validation (EDaGe-PP; disjoin
 
 
 @dataclass
-class MPNetTrainConfig:
+class MPNetTrainConfig(DictConfig):
     data: str = ""  # dataset folder(s), comma-separated (ppnet generate; any --method)
     out: str = "runs/mpnet"  # run folder: ckpt.pt, mpnet.pt, mpnet.json, log.csv, config.json
     waypoints: str = "raw"  # raw: the label's vertices; lsc: the label after lazy states contraction
@@ -74,15 +75,6 @@ class MPNetTrainConfig:
             raise ValueError(f"bad iteration / batch settings: {self.cae_iters=}, {self.pnet_iters=}, "
                              f"{self.cae_batch=}, {self.pnet_batch=}, {self.ckpt_every=}")
 
-    @classmethod
-    def from_dict(cls, d: dict) -> "MPNetTrainConfig":
-        unknown = set(d) - {f.name for f in fields(cls)}
-        if unknown:
-            raise ValueError(f"unknown MPNetTrainConfig keys: {sorted(unknown)}")
-        return cls(**d)
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
     def model_config(self) -> MPNetConfig:
         def widths(s):

@@ -18,13 +18,13 @@ import math
 import os
 import random
 import time
-from dataclasses import asdict, dataclass, field, fields
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
 import torch
-import torch.nn.functional as F
 
+from ppnet.config import DictConfig
 from ppnet.io import atomic_write_bytes, atomic_write_text
 from ppnet.nn.checkpoint import git_commit, load_model, save_model, torch_bytes
 from ppnet.nn.data import ONLINE, VAL_SEED, DataConfig, ResumableSampler, make_dataset, validation_samples
@@ -33,7 +33,7 @@ TASKS = ("seg", "gen")
 
 
 @dataclass
-class TrainConfig:
+class TrainConfig(DictConfig):
     task: str = "seg"  # seg (SpaceSegNet) | gen (WaypointGenNet)
     preset: str = "nat-mini"  # model preset (ppnet.nn.segnet / gennet PRESETS)
     data: str = ONLINE  # "online" (generated in loader workers), a dataset folder, or folders "a,b"
@@ -85,15 +85,6 @@ class TrainConfig:
             raise ValueError(f"iters, batch and ckpt_every must be positive, got {self.iters=}, {self.batch=}, "
                              f"{self.ckpt_every=}")
 
-    @classmethod
-    def from_dict(cls, d: dict) -> "TrainConfig":
-        unknown = set(d) - {f.name for f in fields(cls)}
-        if unknown:
-            raise ValueError(f"unknown TrainConfig keys: {sorted(unknown)}")
-        return cls(**d)
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 def lr_at(cfg: TrainConfig, it: int) -> float:
