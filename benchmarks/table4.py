@@ -16,7 +16,6 @@ PAPER = {  # Table IV: time s (mean +- std), cost (mean +- std), success %
     "mpnet_bitstar": ("MPNetPath-BIT*", (0.131, 0.141), (48.3, 13.7), 40.90),
     "mpnet_abitstar": ("MPNetPath-ABIT*", (0.126, 0.139), (47.3, 13.4), 40.35),
     "mpnet_edage": ("MPNetPath-EDaGe-PP", (0.115, 0.156), (42.8, 10.7), 24.48),
-    "mpnet_edage_lsc": ("MPNetPath-EDaGe-PP, lsc waypoints (ours)", None, None, None),
     "astar": ("grid A* (not in the paper)", None, None, None),
     "bitstar": ("BIT*, until 1.05 x optimum (not in the paper)", None, None, None),
 }
