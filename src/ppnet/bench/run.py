@@ -133,9 +133,14 @@ def failure(problem: Problem, reason: str, time_ms: float = float("nan"), **extr
     return d
 
 
-def warmup_problem() -> Problem:
-    """A tiny circle problem every planner solves before it is timed."""
-    return Problem("warmup", 10.0, (1.5, 1.5), (8.5, 8.5), 1.0, np.array([[5.0, 5.0, 1.0]]))  # c = a shipped clearance
+def warmup_problem(like: Problem | None = None) -> Problem:
+    """The untimed problem a planner solves before the timed ones: ``like`` under another id
+    (the run's first problem: the same world, map size and clearance, so the model it needs and
+    its kernels are loaded), or a small circle world."""
+    if like is not None:
+        return Problem("warmup", like.world_size, like.start, like.goal, like.clearance, like.circles,
+                       like.map_path, like.grid, {})
+    return Problem("warmup", 50.0, (7.5, 7.5), (42.5, 42.5), 1.0, np.array([[25.0, 25.0, 5.0]]))
 
 
 # ----------------------------------------------------------------------------- running
@@ -279,7 +284,7 @@ def run_planner(name: str, problems: list[Problem], cfg: RunConfig, progress: bo
             return [BenchRow.from_dict({"planner": label, **r}) for r in res]
         planner = make_planner_local(name, **opts)
         try:
-            planner.plan(warmup_problem())  # compilation and first-call set-up stay out of the timings
+            planner.plan(warmup_problem(problems[0] if problems else None))  # set-up stays out of the timings
         except Exception:
             pass  # a planner that cannot do the warm-up problem still gets the real ones
         step = cfg.batch if cfg.batch > 1 and hasattr(planner, "plan_batch") else 1
