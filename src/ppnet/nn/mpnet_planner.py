@@ -50,10 +50,13 @@ class MPNetPlanConfig:
                              f"{self.replan_steps=}")
 
 
-def resolve_mpnet(model: str | Path | None, clearance: float = 1.0) -> Path:
+def resolve_mpnet(model: str | Path | None, clearance: float = 1.0, world_size: float = 50.0) -> Path:
     """An MPNet model file from a folder holding ``mpnet.pt``, the file itself, a shipped name, or
-    (None) the shipped MPNet whose card's clearance is nearest ``clearance``."""
-    from ppnet.nn.zoo import weights_dir
+    (None) the shipped MPNet whose card's clearance relative to its world is nearest (by ratio)
+    ``clearance / world_size``, as PPNet's models are chosen."""
+    import math
+
+    from ppnet.nn.zoo import TRAIN_WORLD, weights_dir
 
     shipped = {p.name: p for p in sorted(weights_dir().glob("*")) if (p / MODEL_FILE).is_file()}
     if model is None:
@@ -61,9 +64,9 @@ def resolve_mpnet(model: str | Path | None, clearance: float = 1.0) -> Path:
             raise ValueError("no MPNet model is shipped in this installation; pass --option model=DIR")
 
         def gap(p: Path) -> float:
-            card = p / "model_card.json"
-            c = json.loads(card.read_text()).get("clearance", 1.0) if card.exists() else 1.0
-            return abs(float(c) - clearance)
+            card = json.loads((p / "model_card.json").read_text()) if (p / "model_card.json").exists() else {}
+            rel = float(card.get("clearance", 1.0)) / float(card.get("world_size", TRAIN_WORLD))
+            return round(abs(math.log(rel * world_size / clearance)), 12)
 
         return min(shipped.values(), key=lambda p: (gap(p), p.name)) / MODEL_FILE
     p = Path(model)
@@ -99,10 +102,10 @@ class MPNetPlanner:
         planner._fixed = (MPNetNumpy(model), Path("(in memory)") / MODEL_FILE)
         return planner
 
-    def net_for(self, clearance: float) -> tuple[MPNetNumpy, Path]:
+    def net_for(self, clearance: float, world_size: float = 50.0) -> tuple[MPNetNumpy, Path]:
         if self._fixed is not None:
             return self._fixed
-        path = resolve_mpnet(self._model_arg, clearance)
+        path = resolve_mpnet(self._model_arg, clearance, world_size)
         if path not in self._nets:
             model, _ = self._load(path)
             if self._kind(model) != "mpnet":
@@ -113,7 +116,7 @@ class MPNetPlanner:
     def plan(self, problem: Problem) -> PlanResult:
         t0 = time.perf_counter()
         cfg = self.config
-        net, path = self.net_for(problem.clearance)
+        net, path = self.net_for(problem.clearance, problem.world_size)
         chk = make_checker(problem)
         S = float(problem.world_size)
         start, goal = np.asarray(problem.start, float), np.asarray(problem.goal, float)
