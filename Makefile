@@ -18,16 +18,19 @@ $(VENV)/.installed: pyproject.toml constraints.txt
 # used only by ppnet's isolated planner workers (see docs/referee.md).
 venv-ompl17: .venv-ompl17/.installed
 
-.venv-ompl17/.installed:
+# ppnet itself is installed there (its dependencies from pyproject.toml, pinned by constraints.txt):
+# the worker imports ppnet, so that venv gets what ppnet needs from the one list, not a copy of it.
+.venv-ompl17/.installed: pyproject.toml constraints.txt
 	python3 -m venv .venv-ompl17
-	.venv-ompl17/bin/python -m pip install -q ompl==1.7.0 numpy scipy pillow numba
+	.venv-ompl17/bin/python -m pip install -q -c constraints.txt ompl==1.7.0 -e .
 	touch $@
 
 demo: venv
 	$(VENV)/bin/ppnet demo --out $(OUT)/demo
 
 # pytest exits 5 when it collects no tests; that is not a failure here.
-test: venv
+# the ompl 1.7 venv too, so that the ABIT* / AIT* / EIT* tests run here and in CI
+test: venv venv-ompl17
 	$(PY) -m pytest -q; rc=$$?; if [ $$rc -eq 5 ]; then exit 0; else exit $$rc; fi
 
 test-all: venv
