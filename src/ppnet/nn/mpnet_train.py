@@ -22,7 +22,6 @@ from __future__ import annotations
 
 import csv
 import json
-import math
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -34,7 +33,7 @@ from ppnet.config import DictConfig
 from ppnet.io import atomic_write_bytes, atomic_write_text
 from ppnet.nn.checkpoint import git_commit, save_model, torch_bytes
 from ppnet.nn.mpnet import MPNet, MPNetConfig, cloud_input, obstacle_cloud, to_unit
-from ppnet.nn.train import truncate_log
+from ppnet.nn.train import loss_value, truncate_log
 
 WAYPOINTS = ("raw", "lsc")
 VAL_SEED = 900_002  # held-out problems of MPNet's validation (EDaGe-PP; disjoint from training seeds)
@@ -275,10 +274,7 @@ def train_mpnet(cfg: MPNetTrainConfig, stop_after: int | None = None) -> dict:
             loss.backward()
             opt_pnet.step()
         it += 1
-        lv = float(loss.detach())
-        if not math.isfinite(lv):
-            raise FloatingPointError(f"loss is {lv} at iteration {it}; lower --lr")
-        loss_ema = lv if loss_ema is None else 0.95 * loss_ema + 0.05 * lv
+        lv, loss_ema = loss_value(loss, it, loss_ema, "lower --lr")
         row = None
         if it % cfg.log_every == 0 or it % cfg.ckpt_every == 0 or it == stop or it == cfg.cae_iters:
             row = {"iter": it, "stage": "enet" if stage == 0 else "pnet", "loss": f"{lv:.6f}", "lr": f"{lr:.6g}",

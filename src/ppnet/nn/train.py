@@ -184,6 +184,14 @@ def _atomic_torch_save(path: Path, obj) -> None:
     atomic_write_bytes(path, torch_bytes(obj))
 
 
+def loss_value(loss, it: int, ema: float | None, hint: str) -> tuple[float, float]:
+    """(this iteration's loss, its running average); a NaN or infinite loss stops the run."""
+    lv = float(loss.detach())
+    if not math.isfinite(lv):
+        raise FloatingPointError(f"loss is {lv} at iteration {it}; {hint}")
+    return lv, lv if ema is None else 0.95 * ema + 0.05 * lv
+
+
 def truncate_log(path: Path, upto: int) -> None:
     if not path.exists():
         return
@@ -331,10 +339,7 @@ def train(cfg: TrainConfig, stop_after: int | None = None) -> dict:
             torch.nn.utils.clip_grad_norm_(model.parameters(), cfg.grad_clip)
         opt.step()
         it += 1
-        lv = float(loss.detach())
-        if not math.isfinite(lv):
-            raise FloatingPointError(f"loss is {lv} at iteration {it}; lower --lr or use --optimizer adamw")
-        loss_ema = lv if loss_ema is None else 0.95 * loss_ema + 0.05 * lv
+        lv, loss_ema = loss_value(loss, it, loss_ema, "lower --lr or use --optimizer adamw")
         row = None
         if main and (it % cfg.log_every == 0 or it % cfg.ckpt_every == 0 or it == stop):
             el = time.time() - t0
