@@ -18,16 +18,21 @@ from ppnet.nn.gennet import PRESETS as GEN
 from ppnet.nn.segnet import PRESETS as SEG
 
 
+def call_ms(fn, reps: int, warm: int) -> float:
+    """Mean wall time of ``fn()`` in ms over ``reps`` calls, after ``warm`` untimed ones."""
+    for _ in range(warm):
+        fn()
+    t = time.perf_counter()
+    for _ in range(reps):
+        fn()
+    return (time.perf_counter() - t) / reps * 1e3
+
+
 def forward_ms(model, reps: int) -> float:
     n = model.cfg.image_size
     x = torch.rand(1, input_channels(model), n, n)
     with torch.inference_mode():
-        for _ in range(2):
-            model(x)
-        t = time.perf_counter()
-        for _ in range(reps):
-            model(x)
-    return (time.perf_counter() - t) / reps * 1e3
+        return call_ms(lambda: model(x), reps, 2)
 
 
 def onnx_ms(model, reps: int) -> float:
@@ -47,12 +52,7 @@ def onnx_ms(model, reps: int) -> float:
         net = OnnxNet(f, 1)
         n = model.cfg.image_size
         x = np.random.default_rng(0).random((1, input_channels(model), n, n), dtype=np.float32)
-        for _ in range(3):
-            net(x)
-        t = time.perf_counter()
-        for _ in range(reps):
-            net(x)
-    return (time.perf_counter() - t) / reps * 1e3
+        return call_ms(lambda: net(x), reps, 3)
 
 
 def main() -> None:

@@ -403,11 +403,6 @@ def map_suite(out: str | os.PathLike, per_kind: int = 20, clearance: float = 1.0
 # ---------------------------------------------------------------- training maps ("maps" obstacles)
 
 TRAIN_KINDS = ("maze", "bugtrap", "rooms", "rectangles", "walls")
-# the map suite's further families (issue 12): doorways only slightly wider than 2c, forests of
-# discs, and large maps (1024 px, 200 world units: the 256 px suite's scale, 16 times the area)
-SUITE_EXTRA = ("narrow", "forest", "large_rooms", "large_maze", "large_forest")
-SUITE_KINDS = KINDS + SUITE_EXTRA
-LARGE_SIZE, LARGE_WORLD = 1024, 200.0
 TRAIN_WEIGHTS = (0.25, 0.25, 0.2, 0.15, 0.15)  # mazes and traps need the most examples
 
 

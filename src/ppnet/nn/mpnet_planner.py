@@ -31,6 +31,7 @@ import numpy as np
 
 from ppnet.geometry.paths import shortcut_exact
 from ppnet.geometry.validity import make_checker
+from ppnet.nn.checkpoint import load_model, model_kind
 from ppnet.nn.mpnet import MPNetNumpy, cloud_input, from_unit, obstacle_cloud, problem_seed, to_unit
 from ppnet.planners.base import PlanResult, finish
 from ppnet.problem import Problem
@@ -87,12 +88,10 @@ class MPNetPlanner:
 
     def __init__(self, model: str | Path | None = None, seed: int = 0, plan_steps: int = 80,
                  replan_steps: int = 50):
-        from ppnet.nn.checkpoint import load_model, model_kind
-
         self.config = MPNetPlanConfig(int(plan_steps), int(replan_steps), int(seed))
         self._model_arg = model
-        self._nets: dict[Path, MPNetNumpy] = {}
-        self._load, self._kind = load_model, model_kind
+        self._nets: dict[Path, MPNetNumpy] = {}  # loaded model files
+        self._chosen: dict[tuple[float, float], Path] = {}  # (clearance, world size) -> model file
         self._fixed: tuple[MPNetNumpy, Path] | None = None
 
     @classmethod
@@ -105,11 +104,14 @@ class MPNetPlanner:
     def net_for(self, clearance: float, world_size: float = 50.0) -> tuple[MPNetNumpy, Path]:
         if self._fixed is not None:
             return self._fixed
-        path = resolve_mpnet(self._model_arg, clearance, world_size)
+        key = (float(clearance), float(world_size))
+        if key not in self._chosen:  # the weights folder and cards are read once per key, not per problem
+            self._chosen[key] = resolve_mpnet(self._model_arg, clearance, world_size)
+        path = self._chosen[key]
         if path not in self._nets:
-            model, _ = self._load(path)
-            if self._kind(model) != "mpnet":
-                raise ValueError(f"{path} is a {self._kind(model)} model, not an MPNet")
+            model, _ = load_model(path)
+            if model_kind(model) != "mpnet":
+                raise ValueError(f"{path} is a {model_kind(model)} model, not an MPNet")
             self._nets[path] = MPNetNumpy(model)
         return self._nets[path], path
 

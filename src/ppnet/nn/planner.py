@@ -36,7 +36,7 @@ from ppnet.geometry.paths import pull_taut
 from ppnet.geometry.validity import make_checker
 from ppnet.nn.decode import DECODERS, ExtractConfig, extract_path
 from ppnet.nn.runtime import make_net, resolve_backend
-from ppnet.nn.zoo import model_for_clearance, resolve_model
+from ppnet.nn.zoo import TRAIN_WORLD, model_for_clearance, resolve_model
 from ppnet.planners.base import PlanResult, finish
 from ppnet.render import problem_tensor
 
@@ -111,7 +111,7 @@ class PPNetPlanner:
             raise ValueError(f"view must be 'auto', 'model' or a multiple of {VIEW_STEP}, got {view!r}")
         self.view, self.view_max = view, int(view_max)
         data = self.seg.meta.get("data", {})  # the training problems' scale: the model's clearance in pixels
-        self.clearance_px = float(data.get("clearance", 1.0)) * self.size / float(data.get("world_size", 50.0))
+        self.clearance_px = float(data.get("clearance", 1.0)) * self.size / float(data.get("world_size", TRAIN_WORLD))
         self.extract = ExtractConfig(decoder=decoder, repair=repair, shortcut=shortcut, goal_radius=goal_radius,
                                      bridge=bridge, fine=int(fine))
         self.corridor_logit = float(np.log(corridor_threshold / (1.0 - corridor_threshold)))
@@ -302,19 +302,27 @@ class AutoPPNetPlanner:
     def __init__(self, **options):
         self.options = options  # passed to every PPNetPlanner (backend, decoder, ...)
         self._planners: dict[str, PPNetPlanner] = {}
-        self._warned: set = set()
+        self._chosen: dict[tuple[float, float], str] = {}  # (clearance, world size) -> model name
 
-    def planner_for(self, clearance: float, world_size: float = 50.0) -> PPNetPlanner:
-        """The planner of the shipped model chosen for ``clearance`` in a world of side
-        ``world_size`` (:func:`ppnet.nn.zoo.model_for_clearance`: by the clearance relative to
-        the world, i.e. in the network's pixels); says so on stderr when the model was trained
-        for another relative clearance."""
-        name, c = model_for_clearance(clearance, world_size)
-        rel, key = 50.0 * clearance / world_size, (clearance, world_size)
-        if abs(c - rel) > 1e-9 and key not in self._warned:
-            print(f"ppnet: warning: no shipped model for clearance {clearance:g} in a {world_size:g}-unit world "
-                  f"(= {rel:.3g} in the 50-unit training worlds); using {name} (trained for {c:g})", file=sys.stderr)
-            self._warned.add(key)
+    def model_name(self, clearance: float, world_size: float = TRAIN_WORLD) -> str:
+        """The shipped model for ``clearance`` in a world of side ``world_size``
+        (:func:`ppnet.nn.zoo.model_for_clearance`: by the clearance relative to the world, i.e.
+        in the network's pixels), chosen once per pair (the cards are read then); says so on
+        stderr when the model was trained for another relative clearance."""
+        key = (float(clearance), float(world_size))
+        if key not in self._chosen:
+            name, c = model_for_clearance(clearance, world_size)
+            rel = TRAIN_WORLD * clearance / world_size
+            if abs(c - rel) > 1e-9:
+                print(f"ppnet: warning: no shipped model for clearance {clearance:g} in a {world_size:g}-unit world "
+                      f"(= {rel:.3g} in the {TRAIN_WORLD:g}-unit training worlds); using {name} (trained for {c:g})",
+                      file=sys.stderr)
+            self._chosen[key] = name
+        return self._chosen[key]
+
+    def planner_for(self, clearance: float, world_size: float = TRAIN_WORLD) -> PPNetPlanner:
+        """The planner of :meth:`model_name`'s model."""
+        name = self.model_name(clearance, world_size)
         if name not in self._planners:
             self._planners[name] = PPNetPlanner(model=name, **self.options)
         return self._planners[name]
@@ -324,14 +332,14 @@ class AutoPPNetPlanner:
 
     def plan(self, problem):
         res = self.for_problem(problem).plan(problem)
-        res.extras["model"] = model_for_clearance(problem.clearance, problem.world_size)[0]
+        res.extras["model"] = self.model_name(problem.clearance, problem.world_size)
         return res
 
     def plan_batch(self, problems, batch: int = 16, workers: int = 1):
         out = [None] * len(problems)
         groups: dict[str, list[int]] = {}
         for i, p in enumerate(problems):
-            groups.setdefault(model_for_clearance(p.clearance, p.world_size)[0], []).append(i)
+            groups.setdefault(self.model_name(p.clearance, p.world_size), []).append(i)
         for name, idx in groups.items():
             pl = self.for_problem(problems[idx[0]])
             for i, r in zip(idx, pl.plan_batch([problems[i] for i in idx], batch, workers)):
