@@ -17,6 +17,7 @@ COMMAND_MODULES = (
     "ppnet.commands.referee",  # plan, bench
     "ppnet.commands.nets",  # train, export, model-info
     "ppnet.commands.demo",  # demo
+    "ppnet.commands.report",  # report
 )
 
 

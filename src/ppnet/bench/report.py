@@ -150,13 +150,38 @@ def draw_result(problem: Problem, result: BenchRow, path) -> None:
     """PNG of one problem (atomic write): obstacles, inflated outlines (circles), path, start and
     goal; a ROS map problem is drawn in its map frame (metres, y up; with a non-zero yaw, along
     the image's own axes from its lower-left corner), only the image, not its padding."""
+    results_figure([(problem, result, None)], path, cols=1)
+
+
+def results_figure(panels: list[tuple[Problem, BenchRow, str | None]], path, cols: int = 3,
+                   title: str = "") -> None:
+    """One PNG (atomic write) of several results side by side, each panel drawn as
+    :func:`draw_result` draws one; a panel's title defaults to planner, cost (or the failure)
+    and time."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-    from matplotlib.patches import Circle
 
     from ppnet.figures import _save
+
+    cols = max(1, min(cols, len(panels)))
+    rows = (len(panels) + cols - 1) // cols
+    fig, axes = plt.subplots(rows, cols, figsize=(5 * cols, 5 * rows), dpi=120 if len(panels) == 1 else 80,
+                             squeeze=False)
+    for ax in axes.flat[len(panels):]:
+        ax.axis("off")
+    for ax, (problem, result, text) in zip(axes.flat, panels):
+        _draw_on(ax, problem, result, text)
+    if title:
+        fig.suptitle(title)
+    fig.tight_layout()
+    _save(fig, path)
+    plt.close(fig)
+
+
+def _draw_on(ax, problem: Problem, result: BenchRow, text: str | None = None) -> None:
+    from matplotlib.patches import Circle
 
     S = problem.world_size
     frame = problem.frame
@@ -167,7 +192,6 @@ def draw_result(problem: Problem, result: BenchRow, path) -> None:
             return P
         return np.stack([frame.origin[0] + P[:, 0], frame.origin[1] + frame.height * frame.resolution - P[:, 1]], 1)
 
-    fig, ax = plt.subplots(figsize=(5, 5), dpi=120)
     if problem.circles is not None:
         for x, y, r in problem.circles:
             ax.add_patch(Circle((x, y), r, color="0.15"))
@@ -192,12 +216,11 @@ def draw_result(problem: Problem, result: BenchRow, path) -> None:
         ax.set_xlabel(f"x, m{along}", fontsize=8)
         ax.set_ylabel(f"y, m{along}", fontsize=8)
     ax.set_aspect("equal")
-    cost = result.cost
-    status = f"cost {cost:.3f}" if result.success and cost is not None else f"failed: {result.reason}"
-    ax.set_title(f"{result.planner}: {status}, {result.time_ms:.1f} ms", fontsize=9)
-    fig.tight_layout()
-    _save(fig, path)
-    plt.close(fig)
+    if text is None:
+        cost = result.cost
+        status = f"cost {cost:.3f}" if result.success and cost is not None else f"failed: {result.reason}"
+        text = f"{result.planner}: {status}, {result.time_ms:.1f} ms"
+    ax.set_title(text, fontsize=9)
 
 
 def plan_and_draw(name: str, problem: Problem, cfg: RunConfig, png) -> BenchRow:

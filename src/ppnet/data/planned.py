@@ -52,12 +52,15 @@ def _format_sample(index: int, problem: Problem, path: np.ndarray, cfg: EdageCon
 def generate_planner_dataset(out_dir, count: int, clearance: float = 1.0, seed: int = 0, method: str = "rrtstar",
                              workers: int = 1, image_size: int = 224, world_size: float = 50.0,
                              ratio: float = 1.05, time_limit: float = 5.0, max_rounds: int = 5,
-                             progress: bool = True, solve=None) -> dict:
+                             progress: bool = True, solve=None, reference=None, reference_name: str = "") -> dict:
     """Write a dataset of ``count`` planner-labelled samples to ``out_dir``; returns a summary.
 
     ``solve(method, problems, options, workers, timeout_s) -> result dicts`` runs the planner
     (the data layer sits below the planners): ``ppnet.bench.run.label_solver`` runs it in
-    isolated worker processes, as ``ppnet generate --method`` does."""
+    isolated worker processes, as ``ppnet generate --method`` does. ``reference(problem) ->
+    cost``: the cost the planner must come within ``ratio`` of (the paper's Table III: a
+    PPNet solution's cost; a non-finite value falls back to the label's); default the
+    EDaGe-PP label's cost. ``reference_name`` names it in the manifest."""
     if solve is None:
         raise ValueError("generate_planner_dataset needs solve=, e.g. ppnet.bench.run.label_solver")
     if method not in LABEL_PLANNERS:
@@ -93,9 +96,12 @@ def generate_planner_dataset(out_dir, count: int, clearance: float = 1.0, seed: 
             s = generate_sample(seed, i, cfg)
             t_problem += time.perf_counter() - t
             p = s.problem
-            probs.append(Problem(i, p.world_size, p.start, p.goal, p.clearance, p.circles,
-                                 extra={"target_cost": float(p.extra["cost"])}))
-            labels.append(float(p.extra["cost"]))
+            label = float(p.extra["cost"])
+            q = Problem(i, p.world_size, p.start, p.goal, p.clearance, p.circles)
+            target = float(reference(q)) if reference is not None else label
+            q.extra["target_cost"] = target if np.isfinite(target) and target > 0 else label
+            probs.append(q)
+            labels.append(label)
         next_source += batch
         results = solve(method, probs, opts, workers, 2 * time_limit + 30)
         for p, label, res in zip(probs, labels, results):
@@ -126,6 +132,7 @@ def generate_planner_dataset(out_dir, count: int, clearance: float = 1.0, seed: 
     manifest = {"generator": generator_for(method, cfg.obstacles).version, "seed": int(seed), "count": n, "shard": None,
                 "index_range": [0, n], "config": cfg.to_dict(),
                 "labels": {"method": method, "ratio": ratio, "time_limit": time_limit, "attempts": attempts,
+                           "reference": reference_name or ("given" if reference is not None else "edage-pp label"),
                            "failures": failures, "requested": count, "timing": timing}}
     out.mkdir(parents=True, exist_ok=True)
     atomic_write_text(out / "manifest.json", json.dumps(manifest, indent=2, sort_keys=True) + "\n")

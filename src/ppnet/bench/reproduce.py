@@ -1,0 +1,892 @@
+"""``ppnet report``: the paper's tables and figures reproduced by one command, each beside the
+paper's published numbers (:mod:`ppnet.bench.paper`).
+
+    run_report(out, SCALES["cpu"])  ->  out/results.md, out/results_figures/*.png,
+                                        out/parts/<part>/result.json, out/data, out/runs
+
+Every part (``PARTS``) writes ``parts/<part>/result.json`` when it finishes: its rows plus what
+was run (command, seeds, scale, machine, commit, ``uptime`` load at start and end, wall time).
+A finished part is skipped when the report runs again; an unfinished one starts over from the
+steps it had finished (datasets, training runs and benchmark folders are each reused once
+complete; training runs resume from their last checkpoint). ``results.md`` is rewritten from
+every finished part after each part, so a killed report leaves the tables it had.
+
+Scales: ``smoke`` (about 10 minutes on a 2-core CPU), ``cpu`` (a few hours there), ``paper``
+(the paper's sizes: for a GPU machine; its training stages take ``torchrun`` there), and
+``test`` (a miniature for the test suite, not offered by the CLI). The learned planners in
+Tables IV, V and the figures are the shipped models; Tables I–III train their own models at the
+scale's budget.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import json
+import os
+import platform
+import shutil
+import time
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from ppnet.bench import paper
+from ppnet.bench.report import results_figure, run_bench
+from ppnet.bench.run import BenchRow, RunConfig, attach_targets, available_planners, read_rows, run_planner
+from ppnet.io import atomic_write_text
+from ppnet.problem import Problem, read_problems
+
+TEST_SEED = 20261216  # held-out problems of every table (disjoint from training and validation seeds)
+TRAIN_SEED = 300  # the five training sets of Tables III and IV (the same worlds, five label sources)
+TIME_SEED = 301  # Table III's generation-time problems
+FIG4_SEED = 302  # Fig. 4's worlds (drawn at c = 3, solved at c = 3 and c = 1)
+MAPS_SEED = 5  # map suite (as README's map-suite runs)
+METHODS = ("rrtstar", "informed_rrtstar", "bitstar", "abitstar")  # the paper's classical planners
+IMAGE = 96  # training sets' image side (the shipped models' input)
+
+
+@dataclass(frozen=True)
+class ReportScale:
+    name: str
+    test_count: int  # held-out c = 1 problems (Table IV, beyond)
+    time_limit: float  # OMPL budget per problem, s (Tables IV, V, beyond)
+    table5_count: int  # problems of Table V (the first of the held-out set)
+    datagen_count: int  # Table III's generation time: samples per method
+    datagen_time_limit: float  # planners' budget per sample there, s
+    train_count: int  # samples per training set (Tables III, IV)
+    label_time_limit: float  # planners' budget per training-set label, s
+    workers: int  # processes for labelling the training sets
+    study_iters: int  # Tables I, II: SpaceSegNet iterations per preset (equal budget)
+    study_batch: int
+    study_image: int  # their image side, px
+    study_eval: int  # their held-out problems
+    table1: tuple = ("vit-mini-pup", "swin-mini-pup", "nat-mini-pup", "dinat-mini-pup")
+    table2: tuple = ("nat-mini-pup512", "nat-mini-uper512", "nat-mini-uper256", "nat-mini-uper128",
+                     "nat-mini-uper64")
+    seg_preset: str = "ds-rt"  # Table III's PPNet (the shipped presets)
+    gen_preset: str = "gen-rt"
+    seg_iters: int = 1000
+    gen_iters: int = 500
+    ppnet_batch: int = 16
+    ppnet_eval: int = 300
+    mpnet_cae_iters: int = 2000  # Table IV's MPNet (as the shipped mpnet-c1)
+    mpnet_pnet_iters: int = 10000
+    mpnet_val: int = 100
+    fig1_budgets: tuple = (0.05, 0.25, 1.0, 5.0)  # RRT*'s fixed budgets in Fig. 1, s
+    fig_time_limit: float = 10.0  # Fig. 5 / 6: each planner's budget to PPNet's cost, s
+    fig4_count: int = 3
+    maps_per_kind: int = 40
+
+
+SCALES = {
+    "test": ReportScale("test", test_count=6, time_limit=0.1, table5_count=3, datagen_count=2,
+                        datagen_time_limit=0.2, train_count=6, label_time_limit=0.5, workers=1,
+                        study_iters=2, study_batch=2, study_image=64, study_eval=2,
+                        table1=("nat-mini-pup",), table2=("nat-mini-uper64",),
+                        seg_iters=2, gen_iters=2, ppnet_batch=2, ppnet_eval=2,
+                        mpnet_cae_iters=2, mpnet_pnet_iters=4, mpnet_val=2, fig1_budgets=(0.05,),
+                        fig_time_limit=0.1, fig4_count=1, maps_per_kind=1),
+    "smoke": ReportScale("smoke", test_count=50, time_limit=0.25, table5_count=10, datagen_count=10,
+                         datagen_time_limit=1.0, train_count=40, label_time_limit=1.0, workers=2,
+                         study_iters=10, study_batch=4, study_image=64, study_eval=10,
+                         seg_iters=10, gen_iters=10, ppnet_batch=4, ppnet_eval=20,
+                         mpnet_cae_iters=20, mpnet_pnet_iters=100, mpnet_val=10, fig1_budgets=(0.05, 0.25),
+                         fig_time_limit=1.0, fig4_count=2, maps_per_kind=2),
+    "cpu": ReportScale("cpu", test_count=500, time_limit=1.0, table5_count=100, datagen_count=100,
+                       datagen_time_limit=5.0, train_count=4000, label_time_limit=5.0, workers=2,
+                       study_iters=600, study_batch=8, study_image=64, study_eval=100),
+    "paper": ReportScale("paper", test_count=10_000, time_limit=60.0, table5_count=10_000, datagen_count=10_000,
+                         datagen_time_limit=60.0, train_count=320_000, label_time_limit=60.0, workers=16,
+                         study_iters=80_000, study_batch=8, study_image=224, study_eval=10_000,
+                         table1=("vit-b-pup512", "swin-b-pup512", "nat-b-pup512", "dinat-b-pup512"),
+                         table2=("nat-b-pup512", "nat-b-uper512", "nat-b-uper256", "nat-b-uper128", "nat-b-uper64"),
+                         seg_iters=80_000, gen_iters=80_000, ppnet_batch=8, ppnet_eval=10_000,
+                         mpnet_pnet_iters=80_000, mpnet_val=1000, fig1_budgets=(15.0, 30.0, 60.0),
+                         fig_time_limit=60.0, fig4_count=3, maps_per_kind=200),
+}
+CLI_SCALES = ("smoke", "cpu", "paper")
+
+
+@dataclass
+class Context:
+    out: Path
+    scale: ReportScale
+    progress: bool = True
+    log: object = print
+    seeds: dict = field(default_factory=dict)  # what the running part used
+
+    @property
+    def data(self) -> Path:
+        return self.out / "data"
+
+    @property
+    def runs(self) -> Path:
+        return self.out / "runs"
+
+    @property
+    def figures(self) -> Path:
+        return self.out / "results_figures"
+
+    def part_dir(self, name: str) -> Path:
+        return self.out / "parts" / name
+
+    def say(self, text: str) -> None:
+        self.log(f"[report {self.scale.name}] {text}")
+
+
+# ----------------------------------------------------------------------------- shared steps
+
+
+def _load() -> float:
+    try:
+        return round(os.getloadavg()[0], 2)
+    except OSError:  # pragma: no cover - platforms without it
+        return float("nan")
+
+
+def _now() -> str:
+    return _dt.datetime.now(_dt.timezone.utc).strftime("%Y-%m-%d %H:%M:%S UTC")
+
+
+def machine() -> str:
+    return f"{platform.platform()}, {os.cpu_count()} CPU cores, Python {platform.python_version()}"
+
+
+def test_problems(ctx: Context, clearance: float = 1.0, count: int | None = None, seed: int = TEST_SEED) -> list[Problem]:
+    """The held-out EDaGe-PP problems (``ppnet generate --seed 20261216``), generated once."""
+    from ppnet.data.dataset import GenerateJob, generate_dataset
+    from ppnet.data.edage import EdageConfig
+
+    count = ctx.scale.test_count if count is None else count
+    folder = ctx.data / f"test_s{seed}_c{clearance:g}_n{count}"
+    if not (folder / "manifest.json").exists():
+        generate_dataset(GenerateJob(out=folder, cfg=EdageConfig(clearance=clearance, image_size=IMAGE), seed=seed,
+                                     count=count), workers=1, progress=False)
+    ctx.seeds.setdefault("test problems", seed)
+    return read_problems(folder / "problems.jsonl")
+
+
+def _same_set(manifest: dict, count: int, seed: int, method: str) -> bool:
+    cfg = manifest.get("config", {})
+    made_by = manifest.get("labels", {}).get("method", "edage")
+    return (manifest.get("count") == count and manifest.get("seed") == seed and cfg.get("image_size") == IMAGE
+            and cfg.get("clearance") == 1.0 and cfg.get("obstacles", "circles") == "circles" and made_by == method)
+
+
+def train_sets(ctx: Context) -> dict[str, Path]:
+    """The five training sets: the same ``train_count`` worlds (seed 300, c = 1, 96 px), labelled
+    by EDaGe-PP and by RRT*, IRRT*, BIT*, ABIT* (until 1.05 x the EDaGe-PP label, or the
+    budget): ``ppnet generate --count N --clearance 1 --seed 300 --image-size 96 [--method M]``."""
+    from ppnet.bench.run import label_solver
+    from ppnet.data.dataset import GenerateJob, generate_dataset
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.planned import generate_planner_dataset
+
+    s = ctx.scale
+    ctx.seeds["training sets"] = TRAIN_SEED
+    sets = {}
+    for m in ("edage",) + METHODS:
+        folder = ctx.data / f"{m}_c1"
+        man = folder / "manifest.json"
+        if man.exists():
+            if not _same_set(json.loads(man.read_text()), s.train_count, TRAIN_SEED, m):
+                raise ValueError(f"{folder} holds another dataset than {s.train_count} samples of seed {TRAIN_SEED} "
+                                 f"labelled by {m}; remove it or use another --out")
+            sets[m] = folder
+            continue
+        ctx.say(f"training set {m}: {s.train_count} samples")
+        if m == "edage":
+            generate_dataset(GenerateJob(out=folder, cfg=EdageConfig(clearance=1.0, image_size=IMAGE), seed=TRAIN_SEED,
+                                         count=s.train_count), workers=s.workers, progress=ctx.progress)
+        else:  # written whole into a new folder: a killed run leaves only the .partial folder
+            part = folder.with_name(folder.name + ".partial")
+            shutil.rmtree(part, ignore_errors=True)
+            generate_planner_dataset(part, s.train_count, clearance=1.0, seed=TRAIN_SEED, method=m,
+                                     workers=s.workers, image_size=IMAGE, time_limit=s.label_time_limit,
+                                     progress=ctx.progress, solve=label_solver)
+            part.rename(folder)
+        sets[m] = folder
+    return sets
+
+
+def bench_once(ctx: Context, folder: Path, problems: list[Problem], planners: list[str], cfg: RunConfig,
+               meta: dict | None = None) -> tuple[dict, dict[str, list[BenchRow]]]:
+    """``run_bench`` into ``folder`` unless it finished there before; (summary, rows by planner)."""
+    if not (folder / "summary.json").exists():
+        ctx.say(f"bench {', '.join(planners)} on {len(problems)} problems -> {folder}")
+        run_bench(problems, planners, cfg, folder, meta=meta, progress=ctx.progress)
+    summary = json.loads((folder / "summary.json").read_text())
+    rows = {n: read_rows(folder / f"{n.replace(':', '_').replace('/', '_')}.jsonl") for n in planners}
+    return summary, rows
+
+
+def _has_planner(name: str) -> bool:
+    return name in available_planners()
+
+
+def _option_known(planner: str, key: str, value) -> bool:
+    """Whether ``planner`` accepts ``key=value`` here (building it checks the value too)."""
+    from ppnet.planners import make_planner_local
+
+    try:
+        make_planner_local(planner, **{key: value})
+        return True
+    except (ValueError, TypeError, ImportError):
+        return False
+
+
+def _pct(x) -> str:
+    return "–" if x is None else f"{100 * x:.1f} %"
+
+
+def _f(x, nd=3) -> str:
+    return "–" if x is None or (isinstance(x, float) and not np.isfinite(x)) else f"{x:.{nd}f}"
+
+
+def _pm(st: dict | None, nd=3, scale=1.0) -> str:
+    if not st or st.get("mean") is None:
+        return "–"
+    return f"{st['mean'] * scale:.{nd}f} ± {st['std'] * scale:.{nd}f}"
+
+
+# ----------------------------------------------------------------------------- Tables I and II
+
+
+def _seg_study(ctx: Context, presets) -> list[dict]:
+    from ppnet.nn.study import seg_study
+
+    s = ctx.scale
+    ctx.seeds.update({"held-out problems": TEST_SEED, "training data": "online, seed 0", "model init": 0})
+    return seg_study(list(presets), ctx.runs / "seg_study", iters=s.study_iters, batch=s.study_batch,
+                     image_size=s.study_image, eval_count=s.study_eval, eval_seed=TEST_SEED, clearance=1.0,
+                     threads=1, progress=ctx.progress)
+
+
+def part_table1(ctx: Context) -> dict:
+    return {"rows": _seg_study(ctx, ctx.scale.table1)}
+
+
+def part_table2(ctx: Context) -> dict:
+    return {"rows": _seg_study(ctx, ctx.scale.table2)}
+
+
+def _encoder_name(preset: str) -> str:
+    for key, name in (("vit", "ViT"), ("swin", "Swin"), ("dinat", "DiNAT"), ("nat", "NAT")):
+        if preset.startswith(key):
+            return name
+    return preset
+
+
+def _decoder_name(preset: str) -> str:
+    tail = preset.split("-")[-1]
+    if tail.startswith("uper"):
+        return f"UPerHead-{tail[4:]}"
+    if tail.startswith("pup"):
+        return f"PUP-{tail[3:] or '?'}"
+    return tail
+
+
+def _seg_table(rows: list[dict], names, quoted: dict, label: str) -> list[str]:
+    out = [f"| {label} | preset | params | GMACs | IoU | corridor success | paper: params | paper: GFLOPs | paper: IoU |",
+           "|---|---|---|---|---|---|---|---|---|"]
+    for r in rows:
+        name = names(r["preset"])
+        q = quoted.get(name)
+        qp = (f"{q[0]:.1f} M", f"{q[1]:.2f} G", f"{q[2]:.2f} %") if q else ("–", "–", "–")
+        out.append(f"| {name} | `{r['preset']}` | {r['params'] / 1e6:.2f} M | {_f(r.get('gmacs'), 2)} | "
+                   f"{100 * r['iou']:.2f} % | {_pct(r.get('corridor_success'))} | {qp[0]} | {qp[1]} | {qp[2]} |")
+    return out
+
+
+def render_table1(res: dict, ctx: Context) -> list[str]:
+    s = ctx.scale
+    rows = res["rows"]
+    lines = _seg_table(rows, _encoder_name, paper.TABLE1, "encoder")
+    best = max(rows, key=lambda r: r["iou"]) if rows else None
+    lines += ["", f"Each SpaceSegNet trained {s.study_iters} iterations × {s.study_batch} samples at "
+              f"{s.study_image} px (online EDaGe-PP data, c = 1), evaluated on {s.study_eval} held-out problems "
+              f"(seed {TEST_SEED}); corridor success = the corridor search in the predicted space gives an exactly "
+              f"valid path. GMACs at {s.study_image} px (the paper's FLOPs count multiply-adds at 224 px, "
+              "so only the ordering compares)."]
+    if best:
+        lines.append(f"Best measured IoU: {_encoder_name(best['preset'])} ({100 * best['iou']:.1f} %); "
+                     "the paper's best: NAT (61.9 %), DiNAT did not converge (0 %).")
+    return lines
+
+
+def render_table2(res: dict, ctx: Context) -> list[str]:
+    rows = res["rows"]
+    lines = _seg_table(rows, _decoder_name, paper.TABLE2, "decoder")
+    lines += ["", "The same budget and held-out problems as Table I, decoders on the NAT encoder."]
+    return lines
+
+
+# ----------------------------------------------------------------------------- data and Table III
+
+
+def part_data(ctx: Context) -> dict:
+    sets = train_sets(ctx)
+    rows = []
+    for m, folder in sets.items():
+        man = json.loads((folder / "manifest.json").read_text())
+        lab = man.get("labels", {})
+        rows.append({"method": m, "folder": str(folder), "count": man["count"], "generator": man.get("generator"),
+                     "attempts": lab.get("attempts"), "failures": lab.get("failures"),
+                     "timing": lab.get("timing")})
+    return {"rows": rows}
+
+
+def render_data(res: dict, ctx: Context) -> list[str]:
+    lines = ["| training set | samples | generator | planner attempts | unsolved within budget |", "|---|---|---|---|---|"]
+    for r in res["rows"]:
+        lines.append(f"| {paper.PLANNER_NAMES.get(r['method'], r['method'])} | {r['count']} | `{r['generator']}` | "
+                     f"{r['attempts'] if r['attempts'] is not None else '–'} | "
+                     f"{r['failures'] if r['failures'] is not None else '–'} |")
+    s = ctx.scale
+    lines += ["", f"The same {s.train_count} worlds (seed {TRAIN_SEED}, c = 1, {IMAGE} px) in each; planners run until "
+              f"1.05 × the EDaGe-PP label's cost or {s.label_time_limit:g} s (`ppnet generate --method M`); an "
+              "unsolved world is replaced by the next one. Used by Tables III (learning half) and IV."]
+    return lines
+
+
+def part_table3(ctx: Context) -> dict:
+    """Generation time per method (solutions vs formatting; planners until 1.05 x PPNet's cost
+    on the same problem, as the paper did) and PPNet trained on each of the five sets."""
+    import tempfile
+
+    from ppnet.bench.run import label_solver
+    from ppnet.data.dataset import GenerateJob, generate_dataset
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.planned import generate_planner_dataset
+    from ppnet.data.registry import generate_sample
+    from ppnet.planners import make_planner_local
+
+    s = ctx.scale
+    d = ctx.part_dir("table3")
+    ctx.seeds.update({"generation-time problems": TIME_SEED, "training sets": TRAIN_SEED, "held-out problems": TEST_SEED})
+    tfile = d / "time.json"
+    if tfile.exists():
+        timing = json.loads(tfile.read_text())
+    else:
+        cfg = EdageConfig(clearance=1.0, image_size=IMAGE)
+        timing = {}
+        with tempfile.TemporaryDirectory(dir=ctx.out) as tmp:
+            ctx.say(f"Table III: generation time, {s.datagen_count} samples per method")
+            t = time.perf_counter()
+            for i in range(s.datagen_count):
+                generate_sample(TIME_SEED, i, cfg)
+            solve_s = time.perf_counter() - t
+            t = time.perf_counter()
+            generate_dataset(GenerateJob(out=Path(tmp) / "edage", cfg=cfg, seed=TIME_SEED, count=s.datagen_count),
+                             workers=1, progress=False)
+            total = time.perf_counter() - t
+            timing["edage"] = {"samples": s.datagen_count, "solve_s": solve_s, "format_s": max(total - solve_s, 0.0),
+                               "total_s": total, "attempts": s.datagen_count, "failures": 0}
+            ppnet = make_planner_local("ppnet")
+            ppnet_ok = []
+
+            def reference(q: Problem) -> float:
+                r = ppnet.plan(q)
+                ppnet_ok.append(bool(r.success))
+                return r.cost if r.success else float("nan")
+
+            for m in METHODS:
+                if not _has_planner(m):
+                    timing[m] = {"skipped": f"planner {m} is not installed here"}
+                    continue
+                ppnet_ok.clear()
+                out = generate_planner_dataset(Path(tmp) / m, s.datagen_count, clearance=1.0, seed=TIME_SEED, method=m,
+                                               workers=1, image_size=IMAGE, time_limit=s.datagen_time_limit,
+                                               progress=ctx.progress, solve=label_solver, reference=reference,
+                                               reference_name="ppnet")
+                tm = out["timing"]
+                timing[m] = {"samples": out["generated"], "solve_s": tm["solve_s"], "format_s": tm["format_s"],
+                             "total_s": tm["planner_method_s"], "attempts": out["attempts"],
+                             "failures": out["failures"], "ppnet_references": len(ppnet_ok),
+                             "ppnet_unsolved": len(ppnet_ok) - sum(ppnet_ok)}
+        atomic_write_text(tfile, json.dumps(timing, indent=2) + "\n")
+    from ppnet.nn.study import ppnet_study
+
+    sets = train_sets(ctx)
+    learn = ppnet_study({m: str(f) for m, f in sets.items()}, ctx.runs / "table3", seg_preset=s.seg_preset,
+                        gen_preset=s.gen_preset, seg_iters=s.seg_iters, gen_iters=s.gen_iters, batch=s.ppnet_batch,
+                        eval_count=s.ppnet_eval, eval_seed=TEST_SEED, clearance=1.0, threads=1,
+                        progress=ctx.progress)
+    return {"time": timing, "rows": learn}
+
+
+def render_table3(res: dict, ctx: Context) -> list[str]:
+    s = ctx.scale
+    tm = res["time"]
+    e = tm.get("edage", {})
+    learn = {r["label"]: r for r in res["rows"]}
+    lines = ["| method | solutions, ms / sample | formatting, ms / sample | × EDaGe-PP (solutions / all) | "
+             "unsolved | PPNet trained on it: cost | success | paper: generation | paper: × EDaGe-PP | "
+             "paper: cost | paper: success |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+    for m in METHODS + ("edage",):
+        name = paper.PLANNER_NAMES[m]
+        t = tm.get(m, {})
+        q = paper.TABLE3[name]
+        lr = learn.get(m, {})
+        cost = f"{lr['cost_mean']:.2f} ± {lr['cost_std']:.2f}" if lr.get("cost_mean") is not None else "–"
+        succ = _pct(lr.get("success"))
+        qp = (q[0], f"{q[1]}× / {q[2]}×", f"{q[3]} ± {q[4]}", f"{q[5]:.2f} %")
+        if "skipped" in t or not t:
+            lines.append(f"| {name} | {t.get('skipped', 'not run')} | | | | {cost} | {succ} | {' | '.join(qp)} |")
+            continue
+        n = max(t["samples"], 1)
+        per = (1e3 * t["solve_s"] / n, 1e3 * t["format_s"] / n)
+        ratio = "1× / 1×" if m == "edage" else (f"{t['solve_s'] / max(e.get('solve_s', 1e-9), 1e-9):.1f}× / "
+                                              f"{t['total_s'] / max(e.get('total_s', 1e-9), 1e-9):.1f}×")
+        lines.append(f"| {name} | {per[0]:.1f} | {per[1]:.1f} | {ratio} | {t.get('failures', 0)} of "
+                     f"{t.get('attempts', n)} | {cost} | {succ} | {' | '.join(qp)} |")
+    lines += ["", f"Generation time: {s.datagen_count} problems per method (seed {TIME_SEED}, c = 1, {IMAGE} px). "
+              "EDaGe-PP's solutions column is drawing the problem with its label and masks, its formatting "
+              "writing the files; a planner's is its solving time (until 1.05 × the shipped PPNet's cost on the "
+              f"same problem, as the paper did, or {s.datagen_time_limit:g} s, charged in full when missed) and "
+              "its formatting the tube and waypoint masks and the files. Drawing the problems is not charged to "
+              "the planners. Learning half: SpaceSegNet "
+              f"`{s.seg_preset}` {s.seg_iters} iterations and WaypointGenNet `{s.gen_preset}` {s.gen_iters} "
+              f"iterations × {s.ppnet_batch} on each training set (Table III's data part), the default PPNet "
+              f"planner on the same {s.ppnet_eval} held-out problems (seed {TEST_SEED}); success = verified."]
+    return lines
+
+
+# ----------------------------------------------------------------------------- Table IV
+
+
+def mpnet_runs(ctx: Context, sets: dict[str, Path]) -> dict[str, Path]:
+    """One MPNet per training set; the obstacle encoder (Enet) trained once on the EDaGe-PP
+    set's worlds (the five sets hold the same worlds) and reused (``ppnet train mpnet``)."""
+    from ppnet.nn.mpnet_train import MPNetTrainConfig, train_mpnet
+
+    s = ctx.scale
+    every = min(1000, s.mpnet_pnet_iters)
+    runs = {}
+    for m in ("edage",) + METHODS:
+        out = ctx.runs / "mpnet" / m
+        if not _mpnet_finished(out, s.mpnet_pnet_iters, m, s.train_count):
+            ctx.say(f"MPNet on the {m} set: {s.mpnet_pnet_iters} Pnet iterations")
+            enc = {} if m == "edage" else {"encoder": str(runs["edage"])}
+            cae = {"cae_iters": s.mpnet_cae_iters} if m == "edage" else {}
+            train_mpnet(MPNetTrainConfig(data=str(sets[m]), out=str(out), pnet_iters=s.mpnet_pnet_iters,
+                                         ckpt_every=every, val_count=s.mpnet_val, threads=1,
+                                         progress=ctx.progress, **enc, **cae))
+        runs[m] = out
+    return runs
+
+
+def _mpnet_finished(out: Path, iters: int, method: str, count: int) -> bool:
+    """A finished run of the same settings: its iterations, Pnet/Enet budgets, waypoints and a
+    training set of the same method, seed and size (paths may differ: a copied run)."""
+    try:
+        meta = json.loads((out / "mpnet.json").read_text())["meta"]
+    except (OSError, ValueError, KeyError):
+        return False
+    tc, data = meta.get("train_config", {}), (meta.get("data") or [{}])[0]
+    made_by = (data.get("labels") or {}).get("method", "edage")
+    return (tc.get("pnet_iters") == iters and tc.get("waypoints") == "raw" and int(meta.get("iter", 0)) >= iters
+            and made_by == method and data.get("seed") == TRAIN_SEED and data.get("count") == count)
+
+
+def part_table4(ctx: Context) -> dict:
+    s = ctx.scale
+    sets = train_sets(ctx)
+    runs = mpnet_runs(ctx, sets)
+    variants = {f"mpnet_{m}": ("mpnet", {"model": str(r)}) for m, r in runs.items()}
+    planners = ["ppnet", *variants, "astar", "bitstar"]
+    cfg = RunConfig(time_limit=s.time_limit, until=1.05, variants=variants)
+    ctx.seeds.update({"held-out problems": TEST_SEED, "training sets": TRAIN_SEED, "OMPL": cfg.seed})
+    summary, _ = bench_once(ctx, ctx.part_dir("table4") / "bench", test_problems(ctx), planners, cfg)
+    return {"planners": planners, "summary": summary["planners"]}
+
+
+_T4_NAMES = {"mpnet_rrtstar": "MPNetPath-RRT*", "mpnet_informed_rrtstar": "MPNetPath-IRRT*",
+             "mpnet_bitstar": "MPNetPath-BIT*", "mpnet_abitstar": "MPNetPath-ABIT*",
+             "mpnet_edage": "MPNetPath-EDaGe-PP", "ppnet": "PPNet", "astar": "grid A* (not in the paper)",
+             "bitstar": "BIT* until 1.05 × optimum (not in the paper)"}
+
+
+def render_table4(res: dict, ctx: Context) -> list[str]:
+    lines = ["| method | time, s | cost | verified success | paper: time, s | paper: cost | paper: success |",
+             "|---|---|---|---|---|---|---|"]
+    for n in res["planners"]:
+        sm = res["summary"][n]
+        q = paper.TABLE4.get(_T4_NAMES[n])
+        qp = ("–", "–", "–") if q is None else (
+            f"{q[0]:.3f}" + (f" ± {q[1]:.3f}" if q[1] is not None else ""), f"{q[2]} ± {q[3]}", f"{q[4]:.2f} %")
+        lines.append(f"| {_T4_NAMES[n]} | {_pm(sm['time_ms'], 4, 1e-3)} | {_pm(sm['cost'], 1)} | "
+                     f"{_pct(sm['success_rate'])} | {' | '.join(qp)} |")
+    s = ctx.scale
+    lines += ["", f"{s.test_count} held-out problems (c = 1, seed {TEST_SEED}); PPNet = the shipped default model; "
+              f"each MPNet trained on one of the five sets ({s.mpnet_pnet_iters} Pnet iterations, Enet "
+              f"{s.mpnet_cae_iters} once); time = wall time per problem over all problems, exact re-check "
+              "included; cost over the successes."]
+    return lines
+
+
+# ----------------------------------------------------------------------------- Table V
+
+
+def part_table5(ctx: Context) -> dict:
+    s = ctx.scale
+    d = ctx.part_dir("table5")
+    problems = test_problems(ctx)[: s.table5_count]
+    summary, _ = bench_once(ctx, d / "ppnet", problems, ["ppnet"], RunConfig(time_limit=s.time_limit))
+    planners = [m for m in METHODS if _has_planner(m)]
+    out = {"ppnet": summary["planners"]["ppnet"], "planners": planners, "ratios": {},
+           "missing": [m for m in METHODS if m not in planners]}
+    ctx.seeds.update({"held-out problems": TEST_SEED, "OMPL": 0})
+    for pct, ratio in ((0, 1.0), (2, 1.02), (5, 1.05)):
+        targeted, left_out = attach_targets([Problem(p.id, p.world_size, p.start, p.goal, p.clearance, p.circles,
+                                                     extra=dict(p.extra)) for p in problems], d / "ppnet" / "ppnet.jsonl")
+        cfg = RunConfig(time_limit=s.time_limit, until=ratio, reference="target_cost")
+        sm, _ = bench_once(ctx, d / f"plus{pct}", targeted, planners, cfg)
+        out["ratios"][str(pct)] = {n: sm["planners"][n] for n in planners}
+        out["left_out"] = left_out
+    return out
+
+
+def render_table5(res: dict, ctx: Context) -> list[str]:
+    s = ctx.scale
+    lines = ["| method | +0 % PPNet cost | +2 % | +5 % | paper: +0 % | paper: +2 % | paper: +5 % |",
+             "|---|---|---|---|---|---|---|"]
+    for n in res["planners"]:
+        cells = []
+        for pct in ("0", "2", "5"):
+            tg = res["ratios"][pct][n].get("target", {})
+            st = tg.get("time_ms_of_reached")
+            cells.append(f"{_pm(st, 3, 1e-3)} s ({tg.get('reached', 0)} of {res['ratios'][pct][n]['problems']} "
+                         "reached)")
+        q = paper.TABLE5[paper.PLANNER_NAMES[n]]
+        lines.append(f"| {paper.PLANNER_NAMES[n]} | {' | '.join(cells)} | "
+                     + " | ".join(f"{a:.3f} ± {b:.3f}" for a, b in q) + " |")
+    pp = res["ppnet"]
+    lines.append(f"| PPNet (the shipped model) | {_pm(pp['time_ms'], 4, 1e-3)} s, {_pct(pp['success_rate'])} verified "
+                 f"| | | {paper.PPNET_TIME_S} | | |")
+    lines += ["", f"The first {s.table5_count} held-out problems (seed {TEST_SEED}) that PPNet solved "
+              f"({res.get('left_out', 0)} it did not solve are left out); each planner runs until its cost is within "
+              f"+0 / 2 / 5 % of PPNet's path on the same problem, or {s.time_limit:g} s. Times are means ± std over "
+              "the problems where the target was reached; the unreached are counted beside them (the paper does not "
+              "say how it treated them)."]
+    if res.get("missing"):
+        lines.append(f"Not installed here, so not run: {', '.join(res['missing'])} (`make venv-ompl17`).")
+    return lines
+
+
+# ----------------------------------------------------------------------------- figures
+
+
+def _hard_problem(problems: list[Problem]) -> Problem:
+    """The problem (of the first 50) whose optimum is longest against the straight line."""
+    from ppnet.bench.stats import optimal_costs
+
+    ps = problems[:50]
+    opt = optimal_costs(ps)
+
+    def detour(i):
+        p = ps[i]
+        line = float(np.hypot(p.goal[0] - p.start[0], p.goal[1] - p.start[1]))
+        return opt[i] / line if opt[i] is not None and np.isfinite(opt[i]) and line > 0 else 0.0
+
+    return ps[max(range(len(ps)), key=detour)]
+
+
+def part_fig1(ctx: Context) -> dict:
+    s = ctx.scale
+    p = _hard_problem(test_problems(ctx))
+    [pp] = run_planner("ppnet", [p], RunConfig(), progress=False)
+    rows = [pp]
+    for b in s.fig1_budgets:
+        [r] = run_planner("rrtstar", [p], RunConfig(time_limit=b), progress=False)
+        r.planner = f"RRT* {b:g} s"
+        rows.append(r)
+    reach = None
+    if pp.success:
+        q = Problem(p.id, p.world_size, p.start, p.goal, p.clearance, p.circles, extra={"target_cost": pp.cost})
+        [reach] = run_planner("rrtstar", [q], RunConfig(time_limit=max(s.fig1_budgets), until=1.05,
+                                                         reference="target_cost"), progress=False)
+    ctx.figures.mkdir(parents=True, exist_ok=True)
+    png = ctx.figures / "fig1_ppnet_vs_rrtstar.png"
+    results_figure([(p, r, f"{r.planner}: " + (f"cost {r.cost:.2f}, {r.time_ms / 1e3:.3f} s" if r.success
+                                                else f"failed ({r.reason[:40]})")) for r in rows], png, cols=len(rows))
+    ctx.seeds.update({"problem": f"held-out seed {TEST_SEED}, id {p.id}", "OMPL": 0})
+    return {"problem": p.id, "rows": [_row_brief(r) for r in rows], "reach": _row_brief(reach) if reach else None,
+            "figure": png.name}
+
+
+def _row_brief(r: BenchRow) -> dict:
+    return {"planner": r.planner, "success": r.success, "cost": r.cost, "time_ms": r.time_ms, "reason": r.reason,
+            "threshold_reached": r.extras.get("threshold_reached"), "threshold_ms": r.extras.get("threshold_ms")}
+
+
+def render_fig1(res: dict, ctx: Context) -> list[str]:
+    lines = [f"![Fig. 1](results_figures/{res['figure']})", "",
+             "| planner | time, s | cost | paper: time, s | paper: cost |", "|---|---|---|---|---|"]
+    quoted = list(paper.FIG1.items())
+    for i, r in enumerate(res["rows"]):
+        q = quoted[i] if i < len(quoted) else None
+        lines.append(f"| {r['planner']} | {r['time_ms'] / 1e3:.3f} | {_f(r['cost'], 2) if r['success'] else 'failed'} | "
+                     f"{f'{q[1][0]} ({q[0]})' if q else '–'} | {q[1][1] if q else '–'} |")
+    rc = res.get("reach")
+    lines.append("")
+    lines.append(f"Held-out problem {res['problem']}: the one of the first 50 whose optimum detours most from the "
+                 "straight line. RRT* runs for each fixed budget (its cost at the end is shown); the paper's budgets "
+                 "were 15 / 30 / 60 s.")
+    if rc:
+        lines.append("RRT* until within 5 % of PPNet's cost: "
+                     + (f"reached after {rc['threshold_ms'] / 1e3:.3f} s." if rc.get("threshold_reached")
+                        else "not reached within the largest budget."))
+    return lines
+
+
+def u_turn_problem(clearance: float = 1.0) -> Problem:
+    """Fig. 6's kind of world: the start inside a U of circles whose bottom faces the goal, so
+    every path leaves by the open side and turns back (a hard case for sampling planners)."""
+    r = 1.2
+    circles = []
+    for x in np.arange(14.0, 36.01, 2.0):  # the bottom of the U, between start and goal
+        circles.append((x, 32.0, r))
+    for y in np.arange(12.0, 31.99, 2.0):  # its two arms
+        circles.append((14.0, y, r))
+        circles.append((36.0, y, r))
+    for x, y, rr in ((8.0, 40.0, 3.0), (42.0, 42.0, 3.0), (25.0, 6.0, 2.0), (5.0, 20.0, 2.5), (45.0, 18.0, 2.5)):
+        circles.append((x, y, rr))  # a few others
+    return Problem("u-turn", 50.0, (25.0, 26.0), (25.0, 42.0), clearance, np.array(circles, dtype=np.float64))
+
+
+FIG_PLANNERS = ("ppnet", "astar", "optimum", "rrtstar", "informed_rrtstar", "bitstar", "abitstar", "mpnet")
+
+
+def part_fig56(ctx: Context) -> dict:
+    s = ctx.scale
+    worlds = {"random": _hard_problem(test_problems(ctx)), "u-turn": u_turn_problem()}
+    variants = {}
+    if _option_known("ppnet", "decoder", "paper"):
+        variants["ppnet_paper_rule"] = ("ppnet", {"decoder": "paper"})
+    out = {}
+    ctx.figures.mkdir(parents=True, exist_ok=True)
+    for key, p in worlds.items():
+        [pp] = run_planner("ppnet", [p], RunConfig(), progress=False)
+        rows = [pp]
+        for name in list(variants) + [n for n in FIG_PLANNERS[1:]]:
+            if name not in variants and not _has_planner(name):
+                continue
+            q = Problem(p.id, p.world_size, p.start, p.goal, p.clearance, p.circles,
+                        extra={"target_cost": pp.cost} if pp.success else {})
+            until = {"until": 1.0, "reference": "target_cost"} if pp.success else {}
+            [r] = run_planner(name, [q], RunConfig(time_limit=s.fig_time_limit, variants=variants, **until),
+                              progress=False)
+            rows.append(r)
+        png = ctx.figures / f"fig56_{key}.png"
+        results_figure([(p, r, f"{r.planner}: " + (f"cost {r.cost:.2f}, {r.time_ms / 1e3:.3f} s" if r.success
+                                                    else "failed")) for r in rows], png, cols=4)
+        out[key] = {"problem": p.id, "rows": [_row_brief(r) for r in rows], "figure": png.name}
+    ctx.seeds.update({"random world": f"held-out seed {TEST_SEED}", "OMPL": 0})
+    return out
+
+
+def render_fig56(res: dict, ctx: Context) -> list[str]:
+    s = ctx.scale
+    lines = []
+    for key in ("random", "u-turn"):
+        w = res[key]
+        lines += [f"**{key} world** (problem {w['problem']}):", "", f"![{key}](results_figures/{w['figure']})", "",
+                  "| planner | time, s | to PPNet's cost, s | cost | paper (u-turn, Fig. 6): time to PPNet's cost, s |",
+                  "|---|---|---|---|---|"]
+        for r in w["rows"]:
+            q = paper.FIG6.get(paper.PLANNER_NAMES.get(r["planner"], "PPNet" if r["planner"] == "ppnet" else ""))
+            reach = ("–" if r.get("threshold_reached") is None else
+                     (f"{r['threshold_ms'] / 1e3:.3f}" if r["threshold_reached"] else "not reached"))
+            lines.append(f"| {r['planner']} | {r['time_ms'] / 1e3:.3f} | {reach} | "
+                         f"{_f(r['cost'], 2) if r['success'] else 'failed'} | {q if key == 'u-turn' and q else '–'} |")
+        lines.append("")
+    lines.append(f"OMPL planners run until PPNet's cost (+0 %) or {s.fig_time_limit:g} s; the others run once. "
+                 "The u-turn world is ours (the paper's is not published): the start inside a U whose closed side "
+                 "faces the goal.")
+    return lines
+
+
+def part_fig4(ctx: Context) -> dict:
+    s = ctx.scale
+    ps = test_problems(ctx, clearance=3.0, count=s.fig4_count, seed=FIG4_SEED)
+    panels, rows = [], []
+    for p in ps:
+        for c in (1.0, 3.0):
+            q = Problem(p.id, p.world_size, p.start, p.goal, c, p.circles)
+            [r] = run_planner("ppnet", [q], RunConfig(), progress=False)
+            panels.append((q, r, f"c = {c:g}: " + (f"cost {r.cost:.2f}, {r.time_ms:.1f} ms" if r.success else "failed")))
+            rows.append({"problem": p.id, "clearance": c, **_row_brief(r), "model": r.extras.get("model")})
+    ctx.figures.mkdir(parents=True, exist_ok=True)
+    png = ctx.figures / "fig4_clearance.png"
+    results_figure(panels, png, cols=2)
+    ctx.seeds["worlds"] = f"EDaGe-PP c = 3, seed {FIG4_SEED}"
+    return {"rows": rows, "figure": png.name}
+
+
+def render_fig4(res: dict, ctx: Context) -> list[str]:
+    lines = [f"![Fig. 4](results_figures/{res['figure']})", "", "| problem | clearance | model | cost | time, ms |",
+             "|---|---|---|---|---|"]
+    for r in res["rows"]:
+        lines.append(f"| {r['problem']} | {r['clearance']:g} | `{r.get('model')}` | "
+                     f"{_f(r['cost'], 2) if r['success'] else 'failed'} | {r['time_ms']:.1f} |")
+    lines += ["", f"Worlds drawn at c = 3 (seed {FIG4_SEED}), so that both clearances are feasible; each solved by the "
+              "shipped PPNet at c = 1 and c = 3 (the model of the nearest clearance)."]
+    return lines
+
+
+# ----------------------------------------------------------------------------- beyond the paper
+
+
+def part_beyond(ctx: Context) -> dict:
+    from ppnet.data.mapkind import map_suite
+
+    s = ctx.scale
+    d = ctx.part_dir("beyond")
+    variants = {}
+    if _option_known("ppnet", "decoder", "paper"):
+        variants["ppnet_paper_rule"] = ("ppnet", {"decoder": "paper"})
+    if _option_known("astar", "polish", True):
+        variants["astar_polished"] = ("astar", {"polish": True})
+        variants["bitstar_polished"] = ("bitstar", {"polish": True})
+    planners = ["ppnet", *[v for v in variants if v.startswith("ppnet")], "ppnet_astar", "astar",
+                *[v for v in variants if v.startswith("astar")], "bitstar",
+                *[v for v in variants if v.startswith("bitstar")], "optimum"]
+    cfg = RunConfig(time_limit=s.time_limit, until=1.05, variants=variants)
+    test, _ = bench_once(ctx, d / "test_c1", test_problems(ctx), planners, cfg)
+    maps_dir = ctx.data / f"maps_c1_k{s.maps_per_kind}"
+    if not (maps_dir / "problems.jsonl").exists():
+        map_suite(maps_dir, per_kind=s.maps_per_kind, clearance=1.0, seed=MAPS_SEED)
+    map_planners = ["ppnet", "ppnet_astar", "astar", "mpnet"]
+    maps, _ = bench_once(ctx, d / "maps_c1", read_problems(maps_dir / "problems.jsonl"), map_planners,
+                         RunConfig(time_limit=s.time_limit))
+    ctx.seeds.update({"held-out problems": TEST_SEED, "map suite": MAPS_SEED})
+    return {"test": {"planners": planners, "summary": test["planners"]},
+            "maps": {"planners": map_planners, "summary": maps["planners"]}}
+
+
+def render_beyond(res: dict, ctx: Context) -> list[str]:
+    s = ctx.scale
+    lines = ["| planner | verified success | cost / optimum, mean | time median, ms | solved by stage |",
+             "|---|---|---|---|---|"]
+    for n in res["test"]["planners"]:
+        sm = res["test"]["summary"][n]
+        stages = ", ".join(f"{k} {v}" for k, v in (sm.get("solved_by") or {}).items())
+        lines.append(f"| {n} | {_pct(sm['success_rate'])} | {_f(sm['cost_ratio']['mean'], 4)} | "
+                     f"{_f(sm['time_ms']['median'], 2)} | {stages or '–'} |")
+    lines += ["", f"The same {s.test_count} held-out problems as Table IV. `bitstar` runs until 1.05 × the optimum "
+              f"or {s.time_limit:g} s; `optimum` is the exact tangent-graph optimum (its time is the exact solver's)."]
+    if any(n.endswith("_polished") for n in res["test"]["planners"]):
+        lines.append("`*_polished`: the same planner's path after the shortcut + pull-taut PPNet's paths get "
+                     "(`--option polish=true`), so their costs compare like with like.")
+    if "ppnet_paper_rule" in res["test"]["planners"]:
+        lines.append("`ppnet_paper_rule`: the paper's extraction exactly (greedy arg-max walk on M, no safe cells, no "
+                     "corridor search, no bridge; `--option decoder=paper`).")
+    kinds = sorted({k for n in res["maps"]["planners"] for k in (res["maps"]["summary"][n].get("by_kind") or {})})
+    lines += ["", "Map suite (256 px, c = 1; mazes, bug traps, rooms, rectangles, walls):", "",
+              "| planner | " + " | ".join(kinds) + " | all | cost / optimum | time median, ms |",
+              "|---|" + "---|" * (len(kinds) + 3)]
+    for n in res["maps"]["planners"]:
+        sm = res["maps"]["summary"][n]
+        bk = sm.get("by_kind") or {}
+        cells = [f"{bk[k]['successes']}/{bk[k]['problems']}" if k in bk else "–" for k in kinds]
+        lines.append(f"| {n} | {' | '.join(cells)} | {_pct(sm['success_rate'])} | {_f(sm['cost_ratio']['mean'], 3)} | "
+                     f"{_f(sm['time_ms']['median'], 1)} |")
+    return lines
+
+
+# ----------------------------------------------------------------------------- the report
+
+PARTS = {  # name: (run, render, title); run order
+    "table1": (part_table1, render_table1, "Table I: SpaceSegNet encoders (with PUP)"),
+    "table2": (part_table2, render_table2, "Table II: SpaceSegNet decoders (on NAT)"),
+    "data": (part_data, render_data, "Training sets of Tables III and IV"),
+    "table3": (part_table3, render_table3, "Table III: data generation, and PPNet trained on each dataset"),
+    "table4": (part_table4, render_table4, "Table IV: PPNet vs MPNetPath"),
+    "table5": (part_table5, render_table5, "Table V: time for the classical planners to reach PPNet's cost"),
+    "fig1": (part_fig1, render_fig1, "Fig. 1: PPNet vs RRT* at fixed budgets"),
+    "fig4": (part_fig4, render_fig4, "Fig. 4: the same problems at clearance 1 and 3"),
+    "fig56": (part_fig56, render_fig56, "Fig. 5 and 6: a random world and a u-turn world, every planner"),
+    "beyond": (part_beyond, render_beyond, "Beyond the paper: grid A*, the exact optimum, fallback, map suite"),
+}
+
+
+def parse_parts(text: str | None) -> list[str]:
+    if not text:
+        return list(PARTS)
+    names = [t.strip() for t in text.split(",") if t.strip()]
+    bad = [n for n in names if n not in PARTS]
+    if bad:
+        raise ValueError(f"unknown report part(s) {', '.join(bad)}; valid: {', '.join(PARTS)}")
+    return names
+
+
+def run_report(out, scale: ReportScale, parts: list[str] | None = None, progress: bool = True, log=print) -> Path:
+    """Run the parts not yet finished in ``out`` and (re)write ``out/results.md``."""
+    from ppnet.nn.checkpoint import git_commit
+
+    out = Path(out)
+    out.mkdir(parents=True, exist_ok=True)
+    scale_file = out / "scale.json"
+    if scale_file.exists():
+        was = json.loads(scale_file.read_text()).get("name")
+        if was != scale.name:
+            raise ValueError(f"{out} holds a report at scale {was!r}, not {scale.name!r}; use another --out")
+    else:
+        atomic_write_text(scale_file, json.dumps(asdict(scale), indent=2) + "\n")
+    for name in parts or list(PARTS):
+        result = out / "parts" / name / "result.json"
+        ctx = Context(out, scale, progress, log)
+        if result.exists():
+            ctx.say(f"{name}: finished before, skipped")
+            continue
+        ctx.say(f"{name}: {PARTS[name][2]}")
+        started, load0, t = _now(), _load(), time.perf_counter()
+        res = PARTS[name][0](ctx)
+        res["meta"] = {"part": name, "command": f"ppnet report --out {out} --scale {scale.name} --parts {name}",
+                       "scale": scale.name, "seeds": ctx.seeds, "machine": machine(), "commit": git_commit(),
+                       "started": started, "finished": _now(), "wall_s": round(time.perf_counter() - t, 1),
+                       "load_start": load0, "load_end": _load()}
+        atomic_write_text(result, json.dumps(res, indent=2, default=_json_default) + "\n")
+        write_results(out, scale)
+    return write_results(out, scale)
+
+
+def _json_default(o):
+    if isinstance(o, (np.integer,)):
+        return int(o)
+    if isinstance(o, (np.floating,)):
+        return float(o)
+    if isinstance(o, np.ndarray):
+        return o.tolist()
+    if isinstance(o, Path):
+        return str(o)
+    raise TypeError(f"not JSON serialisable: {type(o).__name__}")
+
+
+def write_results(out, scale: ReportScale) -> Path:
+    """``results.md`` from every finished part (the others are listed as not run)."""
+    out = Path(out)
+    ctx = Context(out, scale, progress=False)
+    done = {n: json.loads((out / "parts" / n / "result.json").read_text())
+            for n in PARTS if (out / "parts" / n / "result.json").exists()}
+    lines = ["# PPNet, reproduced: the paper's tables beside the measured ones", "",
+             f"Scale `{scale.name}`; written {_now()} by `ppnet report --out {out} --scale {scale.name}`. "
+             "Every **paper** column is quoted from the paper (not measured here); every other figure was "
+             "measured by the part's command, on the machine named under it.", ""]
+    if len(done) < len(PARTS):
+        lines += [f"Not run (yet): {', '.join(n for n in PARTS if n not in done)}.", ""]
+    for name, (_run, render, title) in PARTS.items():
+        if name not in done:
+            continue
+        res = done[name]
+        m = res["meta"]
+        lines += [f"## {title}", ""]
+        lines += render(res, ctx)
+        lines += ["", f"<sub>`{m['command']}` · started {m['started']}, {m['wall_s']:.0f} s · load {m['load_start']} → "
+                      f"{m['load_end']} · seeds: " + "; ".join(f"{k} {v}" for k, v in m["seeds"].items())
+                  + f" · {m['machine']} · commit {m['commit']}</sub>", ""]
+    path = out / "results.md"
+    atomic_write_text(path, "\n".join(lines) + "\n")
+    return path

@@ -1,0 +1,32 @@
+"""``ppnet report``: every table and figure of the paper, measured, beside the paper's numbers."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+
+def register(sub) -> None:
+    from ppnet.bench.reproduce import CLI_SCALES, PARTS
+
+    p = sub.add_parser("report", help="reproduce the paper's tables and figures (results.md beside the paper's)",
+                       description="Runs the paper's experiments at a scale and writes DIR/results.md (each table "
+                                   "with a paper column beside the measured one, the command, seeds, machine, load "
+                                   "and wall time of each part) and its figures in DIR/results_figures. Resumable: "
+                                   "finished parts are skipped, unfinished ones continue from their finished "
+                                   "datasets, training checkpoints and benchmark folders. Scales: smoke (about 10 "
+                                   "minutes on 2 cores), cpu (a few hours there), paper (the paper's sizes, for a "
+                                   "GPU machine).")
+    p.add_argument("--out", type=Path, required=True, help="report folder")
+    p.add_argument("--scale", choices=CLI_SCALES, default="smoke", help="experiment sizes (default smoke)")
+    p.add_argument("--parts", default=None, help=f"comma-separated parts (default all, in order): {', '.join(PARTS)}")
+    p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.set_defaults(func=cmd_report)
+
+
+def cmd_report(args) -> int:
+    from ppnet.bench.reproduce import SCALES, parse_parts, run_report
+
+    parts = parse_parts(args.parts)
+    path = run_report(args.out, SCALES[args.scale], parts, progress=not args.quiet)
+    print(path)
+    return 0
