@@ -200,3 +200,38 @@ def test_fine_search_finds_a_doorway_the_model_grid_loses():
     assert figs["decoder_used"] != "fine"
     closed = _doorway_problem(1.9)
     assert fine_search(closed, band, make_checker(closed), ExtractConfig())[0] is None
+
+
+def _line_problem(circles):
+    return Problem("line", 50.0, (5.0, 25.0), (45.0, 25.0), 1.0, circles=np.array(circles, dtype=np.float64).reshape(-1, 3))
+
+
+def test_paper_rule_is_the_walk_alone_and_the_default_stages_differ():
+    """decoder="paper": the arg-max walk on M as given (no blur, no safe cells, no trail
+    exclusion), pixel centres with the exact ends, no shortcut / repair / pull-taut, so a ridge
+    of M through an obstacle gives an invalid path; the default's stages go round it."""
+    from ppnet.geometry.validity import check_path
+    from ppnet.nn.decode import ExtractConfig, extract_path, start_goal_rc
+
+    n = 64
+    p = _line_problem([[25.0, 25.0, 3.0]])
+    s_rc, g_rc = start_goal_rc(p, n)
+    M = ridge(n, [(s_rc[0], c) for c in range(s_rc[1], g_rc[1] + 1)])  # straight through the disc
+    space = np.zeros((n, n), dtype=bool)
+    space[s_rc[0] - 12:s_rc[0] + 13, 4:60] = True  # room to go round it
+    soft = space.astype(np.float64)
+    path, figs = extract_path(p, space, M, ExtractConfig(decoder="paper"), space_prob=soft)
+    want = rc_path_to_xy(greedy_walk(M, s_rc, g_rc, exclude_trail=False), p.start, p.goal, 50.0, n)
+    assert np.array_equal(path, want) and figs["decoder_used"] == "paper" and not figs["repaired"]
+    assert len(path) == figs["waypoints_raw"] > 30  # every pixel centre kept: no shortcut
+    assert not check_path(p, path).valid  # the paper's walk does not see the obstacle
+    default, dfigs = extract_path(p, space, M, ExtractConfig(), space_prob=soft)
+    assert check_path(p, default).valid and dfigs["decoder_used"] != "paper"
+    # nothing in the way: the paper's path is valid but as walked (pixel centres), the default's simplified
+    free = _line_problem([])
+    path, figs = extract_path(free, space, M, "paper")
+    default, _ = extract_path(free, space, M, ExtractConfig(), space_prob=soft)
+    assert check_path(free, path).valid and len(path) > 30 and len(default) == 2
+    assert check_path(free, default).cost <= check_path(free, path).cost
+    with pytest.raises(ValueError, match="probability map"):
+        extract_path(free, space, None, "paper")

@@ -31,7 +31,7 @@ def _problem(grid=None):
                    circles=np.array([[25.0, 10.0, 3.0]]))
 
 
-@pytest.mark.parametrize("decoder", ["greedy", "astar", "hybrid"])
+@pytest.mark.parametrize("decoder", ["greedy", "astar", "hybrid", "paper"])
 def test_plan_result_follows_contract(model_dir, decoder):
     pl = PPNetPlanner(model=model_dir, decoder=decoder, threads=1)
     assert pl.name == "ppnet"
@@ -166,3 +166,36 @@ def test_view_side_follows_the_clearance_when_asked(model_dir):
     assert PPNetPlanner(model=model_dir, decoder="astar", threads=1, backend="torch").view_size(big) == 64  # default: the model's
     with pytest.raises(ValueError, match="view must be"):
         PPNetPlanner(model=model_dir, view=100, backend="torch")
+
+
+def _stub_networks(pl, ridge_row: int):
+    """SpaceSegNet: everything is path space; WaypointGenNet: a straight ridge of M along
+    ``ridge_row`` (logits)."""
+    n = pl.size
+    rows = np.arange(n)[:, None] - ridge_row
+    logits = np.broadcast_to(8.0 * np.exp(-rows ** 2 / 2.0) - 4.0, (n, n)).astype(np.float32)
+    pl.seg = lambda x: np.stack([-np.ones((len(x), n, n)), np.ones((len(x), n, n))], 1).astype(np.float32)
+    pl.gen = lambda y: np.broadcast_to(logits, (len(y), n, n)).copy()
+
+
+def test_paper_decoder_is_rechecked_and_never_reports_an_invalid_path(model_dir):
+    """decoder="paper": the paper's walk alone, re-checked exactly. A ridge of M through an
+    obstacle gives a failure ("path invalid"), where the default decoder's stages find a valid
+    path; without the obstacle the paper's path succeeds, solved_by "paper", as walked."""
+    from ppnet.nn.decode import start_goal_rc
+
+    paper = PPNetPlanner(model=model_dir, decoder="paper", threads=1, backend="torch")
+    default = PPNetPlanner(model=model_dir, threads=1, backend="torch")
+    blocked = Problem("b", 50.0, (5.0, 25.0), (45.0, 25.0), 1.0, circles=np.array([[25.0, 25.0, 3.0]]))
+    row = int(start_goal_rc(blocked, paper.size)[0][0])
+    for pl in (paper, default):
+        _stub_networks(pl, row)
+    r = paper.plan(blocked)
+    assert not r.success and r.reason.startswith("path invalid") and r.cost == float("inf")
+    assert r.extras["decoder_used"] == "paper" and "solved_by" not in r.extras
+    d = default.plan(blocked)
+    assert d.success and check_path(blocked, d.path).valid and d.extras["solved_by"] != "paper"
+    free = Problem("f", 50.0, (5.0, 25.0), (45.0, 25.0), 1.0, circles=np.zeros((0, 3)))
+    r = paper.plan(free)
+    assert r.success and r.extras["solved_by"] == "paper" and check_path(free, r.path).valid
+    assert len(r.path) == r.extras["waypoints_raw"] > 2 and r.cost == pytest.approx(r.extras["cost_raw"])

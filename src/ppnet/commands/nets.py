@@ -71,7 +71,8 @@ def register(sub) -> None:
     p.add_argument("--backend", choices=["torch", "onnx"], default="torch")
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--decoders", nargs="+", default=["greedy", "astar", "hybrid"],
-                   choices=["greedy", "astar", "hybrid"])
+                   choices=["paper", "greedy", "astar", "hybrid"],
+                   help="decoders to evaluate (default greedy astar hybrid; paper: the paper's rule alone)")
     p.add_argument("--json", type=Path, default=None, help="also write the figures here")
     p.set_defaults(func=cmd_eval)
 

@@ -1,6 +1,8 @@
 """From PPNet's maps to a world path: the decoders (the paper's greedy walk on M, the corridor
 search in the path space, the bridge over the safe cells) as configurations of one
-:class:`ExtractConfig`, then simplification (:mod:`ppnet.geometry.paths`).
+:class:`ExtractConfig`, then simplification (:mod:`ppnet.geometry.paths`). Decoder "paper"
+(:func:`paper_path`) is the paper's rule alone: the walk on M, pixel centres to world xy,
+nothing else.
 
 All maps are (N, N) arrays indexed by ``rc`` (row, col) over the problem's world square;
 ``ppnet.render.xy_to_rc`` / ``rc_to_xy`` convert. Functions return ``None`` when no path comes
@@ -129,7 +131,7 @@ def start_goal_rc(problem, n: int) -> tuple[np.ndarray, np.ndarray]:
     return s, g
 
 
-DECODERS = ("greedy", "astar", "hybrid", "bridge")
+DECODERS = ("greedy", "astar", "hybrid", "bridge", "paper")
 # fine corridor search: (P(space) threshold, corridor dilation in model pixels), tried in order
 FINE_CORRIDORS = ((0.1, 2), (0.02, 6))
 BRIDGE_WEIGHT = 10.0  # bridge decoder: a step outside the predicted space costs 11x one inside
@@ -138,8 +140,9 @@ BRIDGE_MIN_INSIDE = 0.5  # ... and its path must have at least this fraction of 
 
 @dataclass(frozen=True)
 class ExtractConfig:
-    decoder: str = "hybrid"  # greedy (the paper's walk on M) | astar (corridor search in the space) |
-    #                          hybrid (see extract_path) | bridge
+    decoder: str = "hybrid"  # greedy (the paper's walk on M, with the stages below) | astar (corridor search in
+    #                          the space) | hybrid (see extract_path) | bridge | paper (the paper's rule alone,
+    #                          paper_path: every field below but goal_radius is ignored)
     repair: bool = True  # push vertices of an invalid raw path off the obstacles (undoes pixel snapping)
     shortcut: bool = True  # line-of-sight shortcut of the raw path
     taut: bool = True  # pull-taut after the shortcut (beyond the paper; needs shortcut)
@@ -164,7 +167,8 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None,
                  space_prob: np.ndarray | None = None) -> tuple[np.ndarray | None, dict]:
     """Decoder + world coordinates + repair + simplification: (xy path or None, figures).
 
-    ``config``: an :class:`ExtractConfig`, or a decoder name with the other defaults. With
+    ``config``: an :class:`ExtractConfig`, or a decoder name with the other defaults. Decoder
+    "paper" is :func:`paper_path` (the paper's walk on ``prob`` alone; none of what follows). With
     ``safe``, a decoder that finds no path on the safe cells runs again unrestricted. "hybrid"
     runs the walk and the corridor search on the safe cells and keeps the shorter valid path;
     failing that, on maps finer than the model, the corridor search at the map's resolution
@@ -176,6 +180,8 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None,
     Figures: cost_raw (the decoder's polyline), waypoints_raw, repaired, decoder_used, safe.
     """
     cfg = ExtractConfig(decoder=config) if isinstance(config, str) else (config or ExtractConfig())
+    if cfg.decoder == "paper":
+        return paper_path(problem, prob, cfg.goal_radius)
     chk = checker or make_checker(problem)
     if prob is not None and cfg.smooth_px > 0 and cfg.decoder in ("greedy", "hybrid"):
         from scipy.ndimage import gaussian_filter
@@ -218,6 +224,32 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None,
         if first is None and path is not None:
             first = (path, figs)  # no valid path at all: report the first one found (the re-check says why)
     return first if first is not None else (None, figs)
+
+
+def paper_path(problem, prob: np.ndarray | None, goal_radius: float = 1.5) -> tuple[np.ndarray | None, dict]:
+    """The paper's extraction rule and nothing more: x_next = arg max of M over the 8
+    neighbours of the current pixel, from the start pixel (:func:`greedy_walk` with
+    ``exclude_trail=False``), on M as WaypointGenNet gave it, then pixel centres to world xy
+    with the exact start and goal as end vertices. No safe cells, no blur, no corridor or
+    fine search, no repair, no bridge and no shortcut or pull-taut: the paper has none.
+
+    Where the paper is silent: a pixel once visited is not entered again (without that, the
+    arg max steps back and forth between two pixels), ties go to the neighbour nearer the
+    goal, the walk ends within ``goal_radius`` pixels of the goal pixel (1.5: in its 8
+    neighbourhood; the goal is appended) and fails after 4 N steps or when boxed in. The path
+    is returned as walked, valid or not: the planner's exact re-check judges it (an invalid
+    one is a failure, "path invalid: ..."). Returns (xy path or None, figures)."""
+    if prob is None:
+        raise ValueError("the paper's decoder needs the probability map M (a WaypointGenNet)")
+    n = prob.shape[0]
+    s_rc, g_rc = start_goal_rc(problem, n)
+    figs = {"decoder_used": "paper", "safe": False, "repaired": False}
+    rc = greedy_walk(prob, s_rc, g_rc, goal_radius=goal_radius, exclude_trail=False)
+    if rc is None:
+        return None, figs
+    path = rc_path_to_xy(rc, problem.start, problem.goal, problem.world_size, n)
+    figs.update(cost_raw=path_length(path), waypoints_raw=len(path))
+    return path, figs
 
 
 def fine_search(problem, space_prob: np.ndarray, chk, cfg: ExtractConfig) -> tuple[np.ndarray | None, dict]:

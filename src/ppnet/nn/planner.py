@@ -8,10 +8,14 @@ Pipeline, in the order it runs (each stage timed in ``extras``):
 2. SpaceSegNet -> logits -> the arg-max path space Y, the looser corridor P(space) > 0.3 and
    P(space) itself (``seg_ms``);
 3. WaypointGenNet(Y) -> the probability map M (``gen_ms``);
-4. decoding and simplification (``ppnet.nn.decode.extract_path``, one ``ExtractConfig``): the
-   paper's greedy walk on M, then (decoder "hybrid", the default) the corridor search in the
-   corridor mask and the bridge over the safe cells; shortcut, repair when invalid, pull-taut
-   (``extract_ms``; ``decoder_used`` and ``safe`` say which stage produced the path);
+4. decoding and simplification (``ppnet.nn.decode.extract_path``, one ``ExtractConfig``;
+   ``extract_ms``; ``decoder_used`` and ``safe`` say which stage produced the path). Decoder
+   "hybrid" (the default, beyond the paper): the greedy walk on M (blurred by 1 px) and the
+   corridor search in the corridor mask, both on the safe cells, the shorter valid path wins;
+   then the fine corridor search on maps finer than the view; then both unrestricted, with
+   repair; then the bridge over the safe cells; shortcut and pull-taut after each. Decoder
+   "paper": the paper's rule exactly (``ppnet.nn.decode.paper_path``: the arg-max walk on M,
+   nothing else; no shortcut, no repair);
 5. the exact re-check (``ppnet.planners.base.finish``; ``check_ms``);
 6. only with ``fallback="astar"`` (planner ``ppnet_astar``; beyond the paper): grid A* from
    scratch when PPNet's path fails, flagged by ``extras["fallback_used"]``; when its search fails
