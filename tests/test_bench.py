@@ -249,3 +249,64 @@ def test_scaling_table_crossings_and_files(tmp_path):
     assert (tmp_path / "scaling.png").stat().st_size > 0 and len(read_rows(tmp_path / "astar.jsonl")) == 3
     md = scaling_markdown(saved)
     assert "| 64 | 12.5 | astar | 3/3 (100 %) | 1/1 | 1/1 | 1/1 |" in md
+
+
+def test_polish_is_one_step_for_any_planner_and_keeps_both_costs(tmp_path):
+    """polish=true (a --variant's option here, --option for the optimum) shortcuts and pulls
+    taut each success, re-checks it, never lengthens it; rows keep the planned cost and the
+    polish time, the summary both ratios; planners without it are left alone."""
+    from ppnet.geometry.validity import check_path
+
+    circles = np.array([[25.0, 25.0, 4.0], [12.0, 31.0, 3.0]])
+    probs = [Problem(i, 50.0, (5.0, 25.0 + i), (45.0, 25.0 - i), 1.0, circles) for i in range(3)]
+    cfg = RunConfig(variants={"astar_raw": ("astar", {"shortcut": False, "polish": True})})
+    summary = run_bench(probs, ["astar", "astar_raw"], cfg, tmp_path, progress=False)
+    rows = read_rows(tmp_path / "astar_raw.jsonl")
+    for p, r in zip(probs, rows):
+        assert r.success and check_path(p, r.path).valid and r.cost == pytest.approx(check_path(p, r.path).cost)
+        assert r.cost <= r.extras["cost_planned"] and r.extras["cost_polished"] == r.cost
+        assert r.extras["polish_ms"] >= 0 and r.extras["cost_ratio_planned"] >= r.cost_ratio
+    assert sum(r.cost < r.extras["cost_planned"] - 1e-6 for r in rows) >= 2  # A*'s raw grid path does shorten
+    s = summary["planners"]
+    assert "polish" not in s["astar"] and all("cost_planned" not in r.extras for r in read_rows(tmp_path / "astar.jsonl"))
+    pol = s["astar_raw"]["polish"]
+    assert pol["cost_ratio_planned"]["mean"] > pol["cost_ratio_polished"]["mean"] == s["astar_raw"]["cost_ratio"]["mean"]
+    assert pol["shortened"] >= 2 and pol["kept_planned"] == 0 and pol["polish_ms"]["n"] == 3
+    md = (tmp_path / "summary.md").read_text()
+    assert "ratio as planned" in md and "| astar_raw | " in md.split("Polished")[1]
+    rows = run_planner("optimum", probs[:1], RunConfig(options={"polish": True}), progress=False)  # takes no options
+    assert rows[0].success and rows[0].cost <= rows[0].extras["cost_planned"] + 1e-9
+    with pytest.raises(ValueError, match="polish must be true or false"):
+        run_planner("astar", probs[:1], RunConfig(options={"polish": "yes"}), progress=False)
+
+
+def test_polish_keeps_the_planned_path_when_the_polished_one_is_invalid(monkeypatch):
+    import ppnet.geometry.paths as paths
+    from ppnet.bench.run import polish_row
+    from ppnet.geometry.validity import check_path
+
+    p = Problem("k", 50.0, (5.0, 25.0), (45.0, 25.0), 1.0, np.array([[25.0, 25.0, 4.0]]))
+    planned = [[5.0, 25.0], [25.0, 35.0], [45.0, 25.0]]
+    assert check_path(p, planned).valid
+    row = BenchRow("k", "x", True, planned, check_path(p, planned).cost, 1.0)
+    monkeypatch.setattr(paths, "simplify", lambda P, chk: P[[0, -1]])  # a "polish" straight through the disc
+    out = polish_row(p, row)
+    assert out.success and out.path == planned and out.cost == out.extras["cost_planned"]
+    assert out.extras["polish_kept"].startswith("polished path invalid")
+
+
+@pytest.mark.ompl
+def test_polished_ompl_path_is_never_longer_and_stays_valid():
+    import sys
+
+    from ppnet.bench.run import probe_ompl
+    from ppnet.geometry.validity import check_path
+
+    if "rrtstar" not in probe_ompl(sys.executable).get("planners", []):
+        pytest.skip("ompl 2.0 not installed")
+    probs = [Problem(i, 50.0, (5.0, 25.0 + i), (45.0, 25.0 - i), 1.0, np.array([[25.0, 25.0, 4.0]]))
+             for i in range(2)]
+    rows = run_planner("rrtstar", probs, RunConfig(time_limit=0.1, options={"polish": True}), progress=False)
+    for p, r in zip(probs, rows):
+        assert r.success and check_path(p, r.path).valid
+        assert r.cost <= r.extras["cost_planned"] + 1e-9 and r.extras["polish_ms"] >= 0

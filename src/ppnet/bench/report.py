@@ -4,7 +4,9 @@ problem), and write what a reader looks at.
 Files written by :func:`run_bench`: ``DIR/<planner>.jsonl`` (rows, :class:`ppnet.bench.run.BenchRow`),
 ``summary.json`` (:func:`ppnet.bench.stats.summarize` per planner), ``summary.md`` (success
 rate, cost mean +- std, cost ratio mean / median / p95, time mean +- std / median / p95, and
-for until-mode runs the time at which the target was reached) and ``time_vs_ratio.png``.
+for until-mode runs the time at which the target was reached; with ``polish=true`` the cost
+ratio as planned and polished and the polish time; the successes of each stage per planner)
+and ``time_vs_ratio.png``.
 The cost ratio is cost / optimum: the problem's ``optimal_cost`` when present, else
 :func:`ppnet.planners.optimum.optimum` (exact on circle worlds, the documented fine-grid
 estimate on maps). Single results: :func:`draw_result`, :func:`plan_and_draw`.
@@ -18,7 +20,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ppnet.bench.run import BenchRow, RunConfig, planner_options, resolve_planner, run_planner, write_rows
+from ppnet.bench.run import (BenchRow, RunConfig, planner_options, polish_row, post_process, resolve_planner,
+                             run_planner, write_rows)
 from ppnet.bench.stats import add_labels, add_ratios, optimal_costs, summarize
 from ppnet.io import atomic_write_text
 from ppnet.planners import PLANNERS, PPNET_PLANNERS, make_planner_local
@@ -55,9 +58,23 @@ def summary_markdown(summary: dict, meta: dict) -> str:
     fails = {n: s["failures"] for n, s in summary["planners"].items() if s["failures"]}
     if fails:
         lines += ["", "Failures: " + "; ".join(f"{n}: {f}" for n, f in fails.items())]
+    polish = {n: s["polish"] for n, s in summary["planners"].items() if s.get("polish")}
+    if polish:
+        lines += ["", "Polished (`--option polish=true`: shortcut + pull-taut of each success, re-checked exactly; "
+                  "the table above gives the polished paths; polish time is not in the planner's time):", "",
+                  "| planner | ratio as planned mean / median / p95 | polished mean / median / p95 | shortened "
+                  "| kept as planned | polish ms median / p95 |",
+                  "|---|---|---|---|---|---|"]
+        for n, f in polish.items():
+            a, b, t = f["cost_ratio_planned"], f["cost_ratio_polished"], f["polish_ms"]
+            lines.append(f"| {n} | {_fmt(a['mean'], 4)} / {_fmt(a['median'], 4)} / {_fmt(a['p95'], 4)} "
+                         f"| {_fmt(b['mean'], 4)} / {_fmt(b['median'], 4)} / {_fmt(b['p95'], 4)} "
+                         f"| {f['shortened']}/{a['n']} | {f['kept_planned']} | {_fmt(t['median'], 2)} / {_fmt(t['p95'], 2)} |")
     solved = {n: s["solved_by"] for n, s in summary["planners"].items() if s.get("solved_by")}
     if solved:
-        lines += ["", "Successes by stage: " + "; ".join(f"{n}: {f}" for n, f in solved.items())]
+        lines += ["", "Successes by stage (`solved_by`: the stage that produced each success), per planner:", ""]
+        lines += [f"- {n}: " + ", ".join(f"{k} {v}" for k, v in f.items())
+                  + f" (of {summary['planners'][n]['successes']} successes)" for n, f in solved.items()]
     proven = {n: s for n, s in summary["planners"].items() if "no_path" in s}
     if proven:
         lines += ["", "Proven 'no path exists' (failures; on problems with a finite optimum, i.e. solvable, it "
@@ -213,5 +230,8 @@ def plan_and_draw(name: str, problem: Problem, cfg: RunConfig, png) -> BenchRow:
     if hasattr(planner, "for_problem"):
         planner = planner.for_problem(problem)
     res, maps = planner.plan_with_maps(problem)
-    ppnet_figure(png, problem, res, maps, f"PPNet, problem {problem.id}")
-    return BenchRow.from_result(name, res)
+    row = BenchRow.from_result(name, res)
+    if post_process(name, cfg).polish:
+        row = polish_row(problem, row)
+    ppnet_figure(png, problem, row, maps, f"PPNet, problem {problem.id}")
+    return row

@@ -5,6 +5,8 @@ typed row per (planner, problem).
   the planner's name and, in benchmarks, the ratio to the optimum; one line of a results
   ``.jsonl`` (:func:`read_rows`, :func:`write_rows`);
 * :class:`RunConfig` (time limits, workers, options) and :func:`run_planner`;
+* :class:`PostProcess`: what the bench does to any planner's rows (``--option polish=true``:
+  :func:`polish_row`, the same shortcut + pull-taut for every planner, both costs kept);
 * the interpreters: this one, or the ``ompl`` 1.7.0 venv (:func:`ompl17_python`);
 * worker processes (:func:`run_isolated`): a native crash or a hang becomes a failure
   result, never a lost one.
@@ -43,13 +45,14 @@ import subprocess
 import sys
 import threading
 import time
-from dataclasses import dataclass, field
+from dataclasses import dataclass, field, fields
 from functools import lru_cache
 from pathlib import Path
 from typing import Any, Callable, ClassVar
 
 import numpy as np
 
+from ppnet.geometry.validity import check_path, make_checker
 from ppnet.io import atomic_write_text
 from ppnet.planners import PLANNERS, PPNET_PLANNERS, check_options, get_spec, make_planner_local
 from ppnet.problem import Problem, dumps_record, iter_records, problem_from_dict, read_problems
@@ -80,7 +83,8 @@ class BenchRow:
     optimal_cost: float | None = None  # the reference optimum (benchmarks); None when unknown or infinite
     cost_ratio: float | None = None  # cost / optimal_cost for successes
     extras: dict = field(default_factory=dict)  # planner-specific figures; generic ones the summary
-    # reads: solved_by (the stage that produced a success), threshold_reached / threshold_ms (until mode)
+    # reads: solved_by (the stage that produced a success), threshold_reached / threshold_ms (until mode),
+    # cost_planned / cost_polished / polish_ms / cost_ratio_planned (polish=true: polish_row)
 
     CORE: ClassVar[tuple] = ("planner", "id", "success", "path", "cost", "time_ms", "reason")
     RATIOS: ClassVar[tuple] = ("optimal_cost", "cost_ratio")
@@ -143,6 +147,71 @@ def warmup_problem(like: Problem | None = None) -> Problem:
     return Problem("warmup", 50.0, (7.5, 7.5), (42.5, 42.5), 1.0, np.array([[25.0, 25.0, 5.0]]))
 
 
+# ----------------------------------------------------------------------------- post-processing
+
+
+@dataclass(frozen=True)
+class PostProcess:
+    """Options the bench takes itself, for every planner alike (``--option KEY=VALUE``, a
+    ``--variant``'s options): read out of the merged options before the planner sees them."""
+
+    polish: bool = False  # shortcut + pull-taut of each success, re-checked (polish_row); rows keep both costs
+
+    @classmethod
+    def split(cls, opts: dict) -> tuple["PostProcess", dict]:
+        """(these settings, the planner's own options) of one merged option dict."""
+        polish = opts.get("polish", False)
+        if not isinstance(polish, bool):
+            raise ValueError(f"option polish must be true or false, got {polish!r}")
+        return cls(polish=polish), {k: v for k, v in opts.items() if k not in POST_OPTIONS}
+
+
+POST_OPTIONS = tuple(f.name for f in fields(PostProcess))  # known to every planner, never passed to one
+
+
+def polish_row(problem: Problem, row: BenchRow) -> BenchRow:
+    """The same post-processing for any planner's success: shortcut + pull-taut
+    (:func:`ppnet.geometry.paths.simplify`, the simplification PPNet's extraction ends with),
+    then the exact re-check; the polished path replaces the planned one only when it is valid
+    and not longer (else ``extras["polish_kept"]`` says why the planned one stayed). ``cost``
+    is then the cost of the path reported; extras ``cost_planned`` (as the planner returned it),
+    ``cost_polished`` (= ``cost``) and ``polish_ms`` (checker, simplification and re-check; not
+    part of ``time_ms``, the planner's own time). A failure is left as it is (both costs None)."""
+    from ppnet.geometry.paths import simplify  # here: the worker processes do not need it
+
+    if not row.success or row.cost is None or len(row.path) < 2:
+        row.extras.update(cost_planned=None, cost_polished=None)
+        return row
+    t0 = time.perf_counter()
+    planned = float(row.cost)
+    P = np.asarray(row.path, dtype=np.float64).reshape(-1, 2)
+    kept = None
+    if len(P) > 2:  # a single segment has nothing to polish
+        chk = make_checker(problem)
+        Q = simplify(P, chk)
+        res = check_path(problem, Q, chk)
+        if not res.valid:
+            kept = f"polished path invalid: {res.reason}"
+        elif res.cost > planned:
+            kept = "polished path longer"
+        else:
+            row.path, row.cost = Q.tolist(), float(res.cost)
+    row.extras.update(cost_planned=planned, cost_polished=row.cost, polish_ms=(time.perf_counter() - t0) * 1e3)
+    if kept is not None:
+        row.extras["polish_kept"] = kept
+    return row
+
+
+def _warm_polish() -> None:
+    """Polish once on a circle world and on a map: numba's kernels load here, not in the
+    first timed polish."""
+    grid = np.zeros((32, 32), dtype=bool)
+    grid[:8, :8] = True
+    for p in (warmup_problem(), Problem("warmup", 50.0, (5.0, 30.0), (45.0, 40.0), 1.0, grid=grid)):
+        path = [list(p.start), [p.start[0], p.goal[1]], list(p.goal)]  # round the corner: pull-taut has work
+        polish_row(p, BenchRow(p.id, "warmup", True, path, float(check_path(p, path).cost)))
+
+
 # ----------------------------------------------------------------------------- running
 
 
@@ -181,8 +250,12 @@ class RunConfig:
         return self.timeout_s if self.timeout_s is not None else 2 * self.time_limit + 30.0
 
 
-def planner_options(name: str, cfg: RunConfig) -> dict:
-    """The run settings a planner takes, plus its own options (unknown ones raise)."""
+def _merged_options(label: str, cfg: RunConfig) -> tuple[str, dict]:
+    """(planner name, every option of a ``--planners`` entry): the run settings its planner
+    takes, ``cfg.options``, ``cfg.options_for`` of the planner, and for a variant label of
+    ``cfg.variants`` those of the label and the variant's fixed options (later ones win);
+    the bench's own options (:data:`POST_OPTIONS`) included."""
+    name, fixed = cfg.variants.get(label, (label, {}))
     spec = get_spec(name) if ":" not in name else None
     common = {"time_limit": cfg.time_limit, "until": cfg.until, "seed": cfg.seed}
     if cfg.until is not None:
@@ -192,9 +265,21 @@ def planner_options(name: str, cfg: RunConfig) -> dict:
         opts = {k: v for k, v in common.items() if k in spec.options and v is not None}
     opts.update(cfg.options)
     opts.update(cfg.options_for.get(name, {}))
-    if spec is not None:
-        check_options(name, opts)
-    return opts
+    if label != name:
+        opts.update(cfg.options_for.get(label, {}))
+        opts.update(fixed)
+    return name, opts
+
+
+def planner_options(name: str, cfg: RunConfig) -> dict:
+    """The run settings a planner takes, plus its own options (unknown ones raise; the
+    bench's own, :data:`POST_OPTIONS`, are known to every planner and left out)."""
+    return resolve_planner(name, cfg)[1]
+
+
+def post_process(label: str, cfg: RunConfig) -> PostProcess:
+    """What the bench does to the rows of a ``--planners`` entry (``polish``)."""
+    return PostProcess.split(_merged_options(label, cfg)[1])[0]
 
 
 def parse_options(items: list[str]) -> dict:
@@ -224,12 +309,11 @@ def parse_variants(items: list[str]) -> dict:
 
 
 def resolve_planner(label: str, cfg: RunConfig) -> tuple[str, dict]:
-    """(planner name, options) of a ``--planners`` entry: a planner, or a variant label of
-    ``cfg.variants`` (a planner under another name, with its fixed options)."""
-    if label not in cfg.variants:
-        return label, planner_options(label, cfg)
-    name, fixed = cfg.variants[label]
-    opts = {**planner_options(name, cfg), **cfg.options_for.get(label, {}), **fixed}
+    """(planner name, the planner's options) of a ``--planners`` entry: a planner, or a
+    variant label of ``cfg.variants`` (a planner under another name, with its fixed options).
+    Unknown options raise; the bench's own (:class:`PostProcess`) are checked and left out."""
+    name, opts = _merged_options(label, cfg)
+    _, opts = PostProcess.split(opts)
     if ":" not in name:
         check_options(name, opts)
     return name, opts
@@ -261,10 +345,23 @@ def run_planner(name: str, problems: list[Problem], cfg: RunConfig, progress: bo
 
     In this process, a planner with ``plan_batch(problems, batch)`` gets ``cfg.batch``
     problems at a time when ``cfg.batch > 1``, and a learned planner its ``cfg.workers`` worker
-    processes (:func:`batch_workers`); otherwise worker processes plan one by one.
+    processes (:func:`batch_workers`); otherwise worker processes plan one by one. With
+    ``polish`` (:class:`PostProcess`) every row then goes through :func:`polish_row`, here in
+    the parent, whichever interpreter planned it.
     """
     label = name
     name, opts = resolve_planner(label, cfg)
+    post = post_process(label, cfg)
+    rows = _run_rows(label, name, opts, problems, cfg, progress)
+    if post.polish:
+        _warm_polish()
+        rows = [polish_row(p, r) for p, r in zip(problems, rows)]
+    return rows
+
+
+def _run_rows(label: str, name: str, opts: dict, problems: list[Problem], cfg: RunConfig,
+              progress: bool) -> list[BenchRow]:
+    """:func:`run_planner`'s rows as the planner returned them."""
     bar = None
     if progress:
         from tqdm import tqdm

@@ -4,7 +4,8 @@ The summary reads only the rows' generic fields (:class:`ppnet.bench.run.BenchRo
 extras any planner may report: ``solved_by`` (the stage that produced a success),
 ``no_path`` (a failure proven to have no path: ``ppnet.geometry.reach``),
 ``threshold_reached`` / ``threshold_ms`` (until mode: when the cost first reached the
-target). Groups come from the problems, not from their ids: ``Problem.family`` (a map kind, or a
+target), ``cost_planned`` / ``polish_ms`` (``polish=true``: :func:`ppnet.bench.run.polish_row`;
+``cost_ratio`` is then the polished path's, ``cost_ratio_planned`` the planned one's). Groups come from the problems, not from their ids: ``Problem.family`` (a map kind, or a
 MovingAI scenario's bucket). A proven "no path" is a failure like any other; on a problem whose
 reference optimum is finite (so a path exists) it is also counted as ``no_path_on_solvable``, which
 should always be 0.
@@ -36,11 +37,16 @@ def optimal_costs(problems: list[Problem]) -> list[float]:
 
 
 def add_ratios(rows: list[BenchRow], optima: list[float]) -> list[BenchRow]:
-    """Set each row's ``optimal_cost`` (None unless finite) and ``cost_ratio`` (successes)."""
+    """Set each row's ``optimal_cost`` (None unless finite) and ``cost_ratio`` (successes);
+    a polished row (extras ``cost_planned``) also gets ``extras["cost_ratio_planned"]``, the
+    ratio of the path as planned (``cost_ratio`` is that of the path reported, the polished one)."""
     for row, opt in zip(rows, optima):
         ok = row.success and row.cost is not None and math.isfinite(opt) and opt > 0
         row.optimal_cost = opt if math.isfinite(opt) else None
         row.cost_ratio = row.cost / opt if ok else None
+        if "cost_planned" in row.extras:
+            planned = row.extras["cost_planned"]
+            row.extras["cost_ratio_planned"] = planned / opt if ok and planned is not None else None
     return rows
 
 
@@ -94,6 +100,13 @@ def summarize(rows: list[BenchRow], families: list[str | None] | None = None) ->
         s["no_path_on_solvable"] = sum(r.optimal_cost is not None for r in proven)
     if any("octile_ratio" in r.extras for r in rows):
         s["octile_ratio"] = stats([r.extras.get("octile_ratio") for r in ok])
+    if any("cost_planned" in r.extras for r in rows):  # polish=true: both ratios, and the time it took
+        polished = [r for r in ok if r.extras.get("cost_planned") is not None]
+        s["polish"] = {"cost_ratio_planned": stats([r.extras.get("cost_ratio_planned") for r in polished]),
+                       "cost_ratio_polished": stats([r.cost_ratio for r in polished]),
+                       "polish_ms": stats([r.extras.get("polish_ms") for r in polished]),
+                       "shortened": sum(r.cost < r.extras["cost_planned"] for r in polished),
+                       "kept_planned": sum("polish_kept" in r.extras for r in polished)}
     stages: dict[str, int] = {}  # which stage produced each success (planners that say)
     for r in ok:
         key = r.extras.get("solved_by")
