@@ -29,7 +29,7 @@ def test_hand_made_map_matches_shipped_asset():
 def test_training_maps_are_valid_deterministic_and_verify(tmp_path):
     """obstacles="maps": A*-labelled training maps; labels re-check, same seed same bytes,
     ``verify`` passes, and the bug-trap start hint follows the rotation."""
-    from ppnet.data.dataset import GenerateJob, generate_dataset, verify_dataset
+    from ppnet.data.dataset import GenerateJob, generate_dataset, read_manifest, verify_dataset
     from ppnet.data.edage import EdageConfig
     from ppnet.data.registry import generate_sample
     from ppnet.data.mapkind import TRAIN_KINDS, training_map
@@ -56,6 +56,7 @@ def test_training_maps_are_valid_deterministic_and_verify(tmp_path):
     generate_dataset(GenerateJob(root, cfg, seed=4, count=5), progress=False)
     n, errs = verify_dataset(root, progress=False)
     assert n == 5 and errs == []
+    assert read_manifest(root)["generator"] == "map-kind-astar/1"  # grid-A*-labelled: not EDaGe-PP
 
 
 def test_suite_extra_kinds_narrow_doorways_and_large_maps(tmp_path):

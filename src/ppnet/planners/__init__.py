@@ -92,7 +92,8 @@ PLANNERS: dict[str, PlannerSpec] = {
     "bitstar_ompl17": PlannerSpec(_ompl("bitstar_ompl17", "bitstar"), "ompl17", OMPL_OPTIONS,
                                   "OMPL 1.7 BIT*: calibrates the 1.7 binding overhead against bitstar", "bitstar"),
     "ppnet": PlannerSpec(_ppnet, "main", None,
-                         "PPNet (learned): shipped model of the nearest clearance, or --option model=DIR",
+                         "PPNet (learned): shipped model of the nearest clearance, or --option model=DIR; "
+                         "--option decoder=paper: the paper's extraction rule alone",
                          learned=True),
     "ppnet_astar": PlannerSpec(lambda **kw: _ppnet(**{"fallback": "astar", **kw}), "main", None,
                                "PPNet, then grid A* with its no-path proof when PPNet's path fails (extras: "

@@ -15,7 +15,8 @@ circle worlds (closed-form segment-to-centre distance against ``r + c``) and wit
 problem's grid checker on maps (EIT* ignores motion validators and checks states along
 its edges: it gets states every ``edge_step`` and a clearance raised by the margin that
 makes those checks exact); the objective is path length. No path simplification: the
-reported path is the planner's own.
+reported path is the planner's own (a benchmark's ``polish=true``, :mod:`ppnet.bench.run`,
+polishes every planner's path alike).
 
 Modes (:class:`OmplConfig`): a fixed time budget (``until=None``); or run until the cost is
 <= ``until`` x the reference cost (the problem's ``optimal_cost``/``target_cost`` extra, or
