@@ -225,17 +225,6 @@ def _has_planner(name: str) -> bool:
     return name in available_planners()
 
 
-def _option_known(planner: str, key: str, value) -> bool:
-    """Whether ``planner`` accepts ``key=value`` here (building it checks the value too)."""
-    from ppnet.planners import make_planner_local
-
-    try:
-        make_planner_local(planner, **{key: value})
-        return True
-    except (ValueError, TypeError, ImportError):
-        return False
-
-
 def _pct(x) -> str:
     return "–" if x is None else f"{100 * x:.1f} %"
 
@@ -662,9 +651,7 @@ FIG_PLANNERS = ("ppnet", "astar", "optimum", "rrtstar", "informed_rrtstar", "bit
 def part_fig56(ctx: Context) -> dict:
     s = ctx.scale
     worlds = {"random": _hard_problem(test_problems(ctx)), "u-turn": u_turn_problem()}
-    variants = {}
-    if _option_known("ppnet", "decoder", "paper"):
-        variants["ppnet_paper_rule"] = ("ppnet", {"decoder": "paper"})
+    variants = {"ppnet_paper_rule": ("ppnet", {"decoder": "paper"})}
     out = {}
     ctx.figures.mkdir(parents=True, exist_ok=True)
     for key, p in worlds.items():
@@ -744,12 +731,8 @@ def part_beyond(ctx: Context) -> dict:
 
     s = ctx.scale
     d = ctx.part_dir("beyond")
-    variants = {}
-    if _option_known("ppnet", "decoder", "paper"):
-        variants["ppnet_paper_rule"] = ("ppnet", {"decoder": "paper"})
-    if _option_known("astar", "polish", True):
-        variants["astar_polished"] = ("astar", {"polish": True})
-        variants["bitstar_polished"] = ("bitstar", {"polish": True})
+    variants = {"ppnet_paper_rule": ("ppnet", {"decoder": "paper"}), "astar_polished": ("astar", {"polish": True}),
+                "bitstar_polished": ("bitstar", {"polish": True})}
     planners = ["ppnet", *[v for v in variants if v.startswith("ppnet")], "ppnet_astar", "astar",
                 *[v for v in variants if v.startswith("astar")], "bitstar",
                 *[v for v in variants if v.startswith("bitstar")], "optimum"]
@@ -768,18 +751,21 @@ def part_beyond(ctx: Context) -> dict:
 
 def render_beyond(res: dict, ctx: Context) -> list[str]:
     s = ctx.scale
-    lines = ["| planner | verified success | cost / optimum, mean | time median, ms | solved by stage |",
+    lines = ["| planner | verified success | cost / optimum, mean (as planned) | time median, ms | solved by stage |",
              "|---|---|---|---|---|"]
     for n in res["test"]["planners"]:
         sm = res["test"]["summary"][n]
         stages = ", ".join(f"{k} {v}" for k, v in (sm.get("solved_by") or {}).items())
-        lines.append(f"| {n} | {_pct(sm['success_rate'])} | {_f(sm['cost_ratio']['mean'], 4)} | "
-                     f"{_f(sm['time_ms']['median'], 2)} | {stages or '–'} |")
+        planned = (sm.get("polish") or {}).get("cost_ratio_planned", {}).get("mean")
+        ratio = _f(sm["cost_ratio"]["mean"], 4) + (f" ({planned:.4f})" if planned is not None else "")
+        lines.append(f"| {n} | {_pct(sm['success_rate'])} | {ratio} | {_f(sm['time_ms']['median'], 2)} | "
+                     f"{stages or '–'} |")
     lines += ["", f"The same {s.test_count} held-out problems as Table IV. `bitstar` runs until 1.05 × the optimum "
               f"or {s.time_limit:g} s; `optimum` is the exact tangent-graph optimum (its time is the exact solver's)."]
     if any(n.endswith("_polished") for n in res["test"]["planners"]):
         lines.append("`*_polished`: the same planner's path after the shortcut + pull-taut PPNet's paths get "
-                     "(`--option polish=true`), so their costs compare like with like.")
+                     "(`polish=true`; the ratio as planned in brackets; polishing time not in the time column), so "
+                     "their costs compare like with like with `ppnet`'s.")
     if "ppnet_paper_rule" in res["test"]["planners"]:
         lines.append("`ppnet_paper_rule`: the paper's extraction exactly (greedy arg-max walk on M, no safe cells, no "
                      "corridor search, no bridge; `--option decoder=paper`).")
