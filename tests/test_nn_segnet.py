@@ -101,3 +101,75 @@ def test_base_presets_forward_224(name):
     with torch.no_grad():
         out, _ = m(torch.rand(1, 3, 224, 224))
     assert out.shape == (1, 2, 224, 224) and torch.isfinite(out).all()
+
+
+TABLE1_MINI = ["vit-mini-pup", "swin-mini-pup", "nat-mini-pup", "dinat-mini-pup"]
+TABLE2_MINI = ["nat-mini-uper64", "nat-mini-uper128", "nat-mini-uper256", "nat-mini-uper512", "nat-mini-pup512"]
+HEAVY_MINI = {"nat-mini-uper256", "nat-mini-uper512", "nat-mini-pup512"}  # 1-4 s a pass at 96-128 px
+
+
+@pytest.mark.parametrize("name", TABLE1_MINI + TABLE2_MINI)
+def test_study_presets_train_at_64(name):
+    torch.manual_seed(0)
+    m = SpaceSegNet(PRESETS[name])
+    x = torch.rand(2, 3, 64, 64)
+    y = (torch.rand(2, 64, 64) > 0.7).long()
+    logits, loss = m(x, y)
+    assert logits.shape == (2, 2, 64, 64)
+    assert torch.isfinite(logits).all() and torch.isfinite(loss)
+    loss.backward()
+    unused = {k for k, p in m.named_parameters() if p.grad is None}
+    # PUP reads the last stage and the FCN aux head stage 3: the first two stage norms get no gradient
+    assert unused <= ({f"encoder.norms.{i}.{w}" for i in (0, 1) for w in ("weight", "bias")}
+                      if PRESETS[name].decoder == "pup" else set()), unused
+    assert all(torch.isfinite(p.grad).all() for p in m.parameters() if p.grad is not None), name
+
+
+@pytest.mark.parametrize("size", [96, 128])
+@pytest.mark.parametrize("name", [pytest.param(n, marks=pytest.mark.slow) if n in HEAVY_MINI else n
+                                  for n in TABLE1_MINI + TABLE2_MINI])
+def test_study_presets_run_at_96_and_128(name, size):
+    """The study's image sides: ViT's patch 8 and Swin's window 8 work at each (a window of 8 on
+    a 12-token side at 96 px is 8 + 4)."""
+    m = SpaceSegNet(replace(PRESETS[name], image_size=size)).eval()
+    with torch.no_grad():
+        out, _ = m(torch.rand(1, 3, size, size))
+    assert out.shape == (1, 2, size, size) and torch.isfinite(out).all()
+
+
+def test_study_presets_equal_budget():
+    """Table I minis within 3 % of one another (the paper's equal-parameter comparison);
+    Table II: the decoders on one encoder, uper64 being nat-mini itself."""
+    sizes = {n: _params(n) for n in TABLE1_MINI}
+    assert all(1.0 < v < 3.0 for v in sizes.values()), sizes
+    assert max(sizes.values()) / min(sizes.values()) < 1.03, sizes
+    assert PRESETS["nat-mini-uper64"] == PRESETS["nat-mini"]
+    assert all(PRESETS[n].encoder == PRESETS["nat-mini-pup"].encoder for n in TABLE2_MINI)
+    assert [PRESETS[n].decoder_channels for n in TABLE2_MINI] == [64, 128, 256, 512, 512]
+    assert PRESETS["nat-mini-pup512"].decoder == "pup" and PRESETS["nat-mini-pup"].decoder_channels == 64
+
+
+def test_gmacs_count_the_attention_matmuls():
+    """count_flops adds Q K^T and A V at each pattern's keys per query; torch's counter alone
+    sees none of it (NAT and conv presets of one shape used to print the same GMACs)."""
+    from ppnet.nn.checkpoint import count_flops
+
+    nat, conv = SpaceSegNet(PRESETS["nat-mini"]).eval(), SpaceSegNet(PRESETS["conv-mini"]).eval()
+    assert count_flops(nat, 128) > count_flops(conv, 128)
+
+    def net(kind):
+        enc = EncoderConfig(kind, 16, (1, 1, 1, 1), (1, 2, 2, 4), 2.0, kernel=3, window=4, drop_path=0.0)
+        return SpaceSegNet(SegConfig(enc, "uper", 16, aux_channels=16, image_size=64)).eval()
+
+    # by hand at 64 px: stage sides 16, 8, 4, 2 (1/4 .. 1/32), channels 16, 32, 64, 128, one block
+    # each; MACs of the two matmuls = 2 x tokens x keys x channels
+    sides, chans = (16, 8, 4, 2), (16, 32, 64, 128)
+    hand = {"nat": sum(2 * s * s * min(3, s) ** 2 * c for s, c in zip(sides, chans)),  # 3 x 3 neighbourhood
+            "swin": sum(2 * s * s * min(4, s) ** 2 * c for s, c in zip(sides, chans)),  # 4 x 4 windows
+            "global": sum(2 * s * s * (s * s) * c for s, c in zip(sides, chans))}  # every token
+    assert hand["nat"] == 133_120
+    for kind, macs in hand.items():
+        m = net(kind)
+        assert count_flops(m, 64) - count_flops(m, 64, attention=False) == 2 * macs, kind
+    # same linear layers: the difference between two patterns is the attention alone
+    assert count_flops(net("global"), 64) - count_flops(net("nat"), 64) == 2 * (hand["global"] - hand["nat"])

@@ -141,7 +141,7 @@ def cmd_info(args) -> int:
     n = sum(p.numel() for p in model.parameters())
     fl = count_flops(model, size)
     print(f"{name}: {n / 1e6:.2f} M parameters, {fl / 1e9:.2f} GFLOPs ({fl / 2e9:.2f} GMACs) at {size} x {size} "
-          f"(attention counted dense)")
+          f"(attention matmuls at each pattern's keys per query: k^2 NAT, window^2 Swin, all tokens ViT)")
     return 0
 
 

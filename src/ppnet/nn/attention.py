@@ -108,6 +108,20 @@ def attention_mask(pattern: str, H: int, W: int, kernel: int = 7, dilation: int 
     return _DEVICE_MASKS[key]
 
 
+def keys_per_query(pattern: str, H: int, W: int, kernel: int = 7, window: int = 7) -> int:
+    """Keys each query attends to on an H x W grid, as a kernel that skips masked pairs computes
+    them (NATTEN, Swin's windows): k x k for the (dilated) neighbourhood, window x window for
+    Swin (masked pairs of shifted windows included, as Swin computes them), H x W for global.
+    The masked-SDPA backend computes all H x W pairs; this is the count of the method itself."""
+    if pattern == "global":
+        return H * W
+    if pattern == "window":
+        return min(window, H) * min(window, W)
+    if pattern in ("neighborhood", "dilated"):
+        return min(kernel, H) * min(kernel, W)
+    raise ValueError(f"unknown attention pattern {pattern!r}; valid: {', '.join(PATTERNS)}")
+
+
 # ----------------------------------------------------------------------------- fast kernel
 
 
@@ -175,6 +189,11 @@ class Attention2d(nn.Module):
             y = F.scaled_dot_product_attention(q, kk, v, attn_mask=mask, dropout_p=drop)  # (B, nh, HW, hs)
             y = y.transpose(1, 2).reshape(B, H, W, C)
         return self.proj_drop(self.proj(y))
+
+    def attention_macs(self, B: int, H: int, W: int) -> int:
+        """Multiply-accumulates of the two attention matmuls (Q K^T and A V) on a (B, H, W, C)
+        input: 2 x B x H W x keys x C (every head: keys x head size per query, twice)."""
+        return 2 * B * H * W * keys_per_query(self.pattern, H, W, self.kernel, self.window) * self.dim
 
     def extra_repr(self) -> str:
         return (f"dim={self.dim}, heads={self.num_heads}, pattern={self.pattern}, kernel={self.kernel}, "

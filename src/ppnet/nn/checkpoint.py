@@ -50,13 +50,29 @@ def input_channels(model) -> int:
     return 3 if model_kind(model) == "seg" else model.cfg.in_chans
 
 
-def count_flops(model, size: int) -> int:
-    """FLOPs of one forward pass at ``size`` x ``size`` (torch's flop counter; 2 per MAC)."""
+def count_flops(model, size: int, attention: bool = True) -> int:
+    """FLOPs of one forward pass at ``size`` x ``size``, 2 per multiply-accumulate: torch's flop
+    counter (convolutions, linear layers, matmuls) plus, with ``attention``, the attention
+    matmuls Q K^T and A V of every :class:`~ppnet.nn.attention.Attention2d` at the keys per
+    query of its pattern (:func:`~ppnet.nn.attention.keys_per_query`: k^2 for NAT / DiNAT,
+    window^2 for Swin, all tokens for ViT / global). torch counts no masked SDPA on CPU;
+    whatever it may count for an SDPA kernel is left out, so nothing is counted twice."""
     from torch.utils.flop_counter import FlopCounterMode
 
-    with FlopCounterMode(display=False) as fc, torch.no_grad():
-        model(torch.zeros(1, input_channels(model), size, size))
-    return int(fc.get_total_flops())
+    from ppnet.nn.attention import Attention2d
+
+    macs = []
+    hooks = [m.register_forward_hook(lambda mod, inp, out: macs.append(mod.attention_macs(*inp[0].shape[:3])))
+             for m in model.modules() if isinstance(m, Attention2d)]
+    try:
+        with FlopCounterMode(display=False) as fc, torch.no_grad():
+            model(torch.zeros(1, input_channels(model), size, size))
+    finally:
+        for h in hooks:
+            h.remove()
+    counted = fc.get_flop_counts().get("Global", {})
+    total = sum(v for op, v in counted.items() if "scaled_dot_product" not in str(op))
+    return int(total + (2 * sum(macs) if attention else 0))
 
 
 def build_model(kind: str, config: dict):

@@ -91,6 +91,14 @@ _VIT_B = EncoderConfig("vit", 768, (12,), (12,), 4.0, drop_path=0.1, patch=16)
 # small CPU encoders: identical shape, only the token mixer differs
 _NAT_MINI = EncoderConfig("nat", 32, (2, 2, 6, 2), (2, 4, 8, 16), 2.0, drop_path=0.1)
 _CONV_MINI = replace(_NAT_MINI, kind="conv", mlp_ratio=3.0)  # wider MLP: same size as nat-mini
+# Table I at CPU scale: the nat-mini shape with DiNAT's and Swin's attention (same parameters:
+# the pattern has none), and a ViT of about the same size. Swin's window 8 (64 keys per query,
+# NAT's 7 x 7 has 49) divides the stage sides at 64 and 128 px (16, 8 / 32, 16, 8; smaller maps
+# are one window); at 96 px stage 2 (12) ends with a window of 4. ViT: patch 8, so 128 px gives
+# 16 x 16 tokens (the paper's ViT-B/16 sees 14 x 14 at 224) and 64 px 8 x 8.
+_DINAT_MINI = replace(_NAT_MINI, kind="dinat")
+_SWIN_MINI = replace(_NAT_MINI, kind="swin", window=8)
+_VIT_MINI = EncoderConfig("vit", 128, (12,), (4,), 4.0, drop_path=0.1, patch=8)
 _NAT_MICRO = EncoderConfig("nat", 16, (1, 1, 2, 1), (1, 2, 4, 8), 2.0, drop_path=0.0)
 _CONV_MICRO = replace(_NAT_MICRO, kind="conv")
 
@@ -100,6 +108,7 @@ _DS_RT = EncoderConfig("dsconv", depths=(1, 2, 2, 2, 2), widths=(16, 48, 96, 192
 _DS_RT_S = EncoderConfig("dsconv", depths=(1, 1, 2, 2, 1), widths=(16, 32, 64, 128, 160), drop_path=0.0)
 
 _PAPER = SegConfig(_NAT_B, "uper", 64, aux_channels=256)
+_NAT_MINI_UPER = SegConfig(_NAT_MINI, "uper", 64, aux_channels=64, dice_weight=1.0, image_size=128)
 PRESETS: dict[str, SegConfig] = {
     # Table II (decoders on NAT-Base); "paper" is the paper's choice, NAT-UPerHead-64 (~91 M)
     "paper": _PAPER,
@@ -113,8 +122,19 @@ PRESETS: dict[str, SegConfig] = {
     "swin-b-pup512": SegConfig(_SWIN_B, "pup", 512),
     "vit-b-pup512": SegConfig(_VIT_B, "pup", 512, aux_stage=2),
     # CPU presets (~3 M params at 128 px): NAT and a conv encoder of the same shape
-    "nat-mini": SegConfig(_NAT_MINI, "uper", 64, aux_channels=64, dice_weight=1.0, image_size=128),
+    "nat-mini": _NAT_MINI_UPER,
     "conv-mini": SegConfig(_CONV_MINI, "uper", 64, aux_channels=64, dice_weight=1.0, image_size=128),
+    # Table I at CPU scale (issue 13): four encoders with PUP-64 + FCN-64 aux, ~2.7 M each at 128 px
+    "vit-mini-pup": SegConfig(_VIT_MINI, "pup", 64, aux_stage=2, aux_channels=64, dice_weight=1.0, image_size=128),
+    "swin-mini-pup": SegConfig(_SWIN_MINI, "pup", 64, aux_channels=64, dice_weight=1.0, image_size=128),
+    "nat-mini-pup": SegConfig(_NAT_MINI, "pup", 64, aux_channels=64, dice_weight=1.0, image_size=128),
+    "dinat-mini-pup": SegConfig(_DINAT_MINI, "pup", 64, aux_channels=64, dice_weight=1.0, image_size=128),
+    # Table II at CPU scale: decoders on the nat-mini encoder (uper64 is nat-mini itself)
+    "nat-mini-uper64": _NAT_MINI_UPER,
+    "nat-mini-uper128": replace(_NAT_MINI_UPER, decoder_channels=128),
+    "nat-mini-uper256": replace(_NAT_MINI_UPER, decoder_channels=256),
+    "nat-mini-uper512": replace(_NAT_MINI_UPER, decoder_channels=512),
+    "nat-mini-pup512": replace(_NAT_MINI_UPER, decoder="pup", decoder_channels=512),
     # real-time presets (issue 9): depthwise-separable U-Net, 96 px (fully convolutional: runs at any size)
     "ds-rt": SegConfig(_DS_RT, "unet", 256, aux_stage=-1, dice_weight=1.0, image_size=96),
     "ds-rt-s": SegConfig(_DS_RT_S, "unet", 160, aux_stage=-1, dice_weight=1.0, image_size=96),
