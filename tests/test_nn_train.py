@@ -71,6 +71,14 @@ def test_model_file_describes_itself(tmp_path):
     assert m(torch.rand(1, 3, 64, 64))[0].shape == (1, 2, 64, 64)
 
 
+def test_image_size_replaces_the_presets(tmp_path):
+    train(tiny(tmp_path / "a", image_size=96, iters=1, ckpt_every=1, val_count=1))
+    info = json.loads((tmp_path / "a" / "model.json").read_text())
+    assert info["config"]["image_size"] == 96 and info["meta"]["data"]["image_size"] == 96
+    with pytest.raises(ValueError, match="image_size"):  # resume refuses another size
+        train(tiny(tmp_path / "a", image_size=64, iters=1, ckpt_every=1, val_count=1))
+
+
 @pytest.mark.slow
 def test_torchrun_ddp_two_cpu_ranks(tmp_path):
     """Two gloo ranks on CPU: the documented multi-GPU path, exercised without GPUs."""

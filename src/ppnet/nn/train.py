@@ -18,7 +18,7 @@ import math
 import os
 import random
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -36,6 +36,7 @@ TASKS = ("seg", "gen")
 class TrainConfig(DictConfig):
     task: str = "seg"  # seg (SpaceSegNet) | gen (WaypointGenNet)
     preset: str = "nat-mini"  # model preset (ppnet.nn.segnet / gennet PRESETS)
+    image_size: int = 0  # model resolution: the preset's image_size replaced by this (0 = the preset's)
     data: str = ONLINE  # "online" (generated in loader workers), a dataset folder, or folders "a,b"
     init: str = ""  # warm start: a model.pt (or run folder) whose weights start a new run
     out: str = "runs/seg"  # run folder: ckpt.pt, model.pt, model.json, log.csv, config.json
@@ -81,6 +82,8 @@ class TrainConfig(DictConfig):
             self.weight_decay = 0.0 if self.optimizer == "sgd" else 0.01
         if self.warmup < 0:
             self.warmup = min(1500, self.iters // 10)
+        if self.image_size < 0:
+            raise ValueError(f"image_size must be 0 (the preset's) or positive, got {self.image_size=}")
         if self.iters <= 0 or self.batch <= 0 or self.ckpt_every <= 0:
             raise ValueError(f"iters, batch and ckpt_every must be positive, got {self.iters=}, {self.batch=}, "
                              f"{self.ckpt_every=}")
@@ -97,15 +100,15 @@ def lr_at(cfg: TrainConfig, it: int) -> float:
 
 
 def build(cfg: TrainConfig):
+    """(model, its resolution): the preset, at ``cfg.image_size`` when that is set."""
     if cfg.task == "seg":
-        from ppnet.nn.segnet import SpaceSegNet, get_preset
-
-        mcfg = get_preset(cfg.preset)
-        return SpaceSegNet(mcfg), mcfg.image_size
-    from ppnet.nn.gennet import WaypointGenNet, get_preset
-
+        from ppnet.nn.segnet import SpaceSegNet as Net, get_preset
+    else:
+        from ppnet.nn.gennet import WaypointGenNet as Net, get_preset
     mcfg = get_preset(cfg.preset)
-    return WaypointGenNet(mcfg), mcfg.image_size
+    if cfg.image_size:
+        mcfg = replace(mcfg, image_size=cfg.image_size)
+    return Net(mcfg), mcfg.image_size
 
 
 def pick_device(name: str) -> torch.device:
@@ -246,9 +249,9 @@ def train(cfg: TrainConfig, stop_after: int | None = None) -> dict:
     if ck.exists():
         state = torch.load(ck, map_location="cpu", weights_only=False)
         old = json.loads(state["train_config"])
-        for k in ("task", "preset", "data", "batch", "seed", "data_seed", "iters", "optimizer", "lr"):
-            if old[k] != getattr(cfg, k):
-                raise ValueError(f"{out} holds a run with {k}={old[k]!r}, not {getattr(cfg, k)!r}; "
+        for k in ("task", "preset", "image_size", "data", "batch", "seed", "data_seed", "iters", "optimizer", "lr"):
+            if old.get(k, 0) != getattr(cfg, k):  # runs from before image_size had the preset's (0)
+                raise ValueError(f"{out} holds a run with {k}={old.get(k, 0)!r}, not {getattr(cfg, k)!r}; "
                                  f"use another --out or the same settings to resume")
         model.load_state_dict(state["model"])
         opt.load_state_dict(state["optimizer"])
