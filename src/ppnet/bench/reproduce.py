@@ -61,9 +61,14 @@ class ReportScale:
     study_batch: int
     study_image: int  # their image side, px
     study_eval: int  # their held-out problems
-    table1: tuple = ("vit-mini-pup", "swin-mini-pup", "nat-mini-pup", "dinat-mini-pup")
-    table2: tuple = ("nat-mini-pup512", "nat-mini-uper512", "nat-mini-uper256", "nat-mini-uper128",
-                     "nat-mini-uper64")
+    study_optimizer: str = "adamw"  # Tables I, II: the shipped models' optimiser (converges in a CPU budget)
+    study_lr: float = 2e-3
+    # (preset, the paper's row it stands for)
+    table1: tuple = (("vit-mini-pup", "ViT"), ("swin-mini-pup", "Swin"), ("nat-mini-pup", "NAT"),
+                     ("dinat-mini-pup", "DiNAT"))
+    table2: tuple = (("nat-mini-pup128", "PUP-512"), ("nat-mini-uper128", "UPerHead-512"),
+                     ("nat-mini-uper64", "UPerHead-256"), ("nat-mini-uper32", "UPerHead-128"),
+                     ("nat-mini-uper16", "UPerHead-64"))
     seg_preset: str = "ds-rt"  # Table III's PPNet (the shipped presets)
     gen_preset: str = "gen-rt"
     seg_iters: int = 1000
@@ -83,7 +88,7 @@ SCALES = {
     "test": ReportScale("test", test_count=6, time_limit=0.1, table5_count=3, datagen_count=2,
                         datagen_time_limit=0.2, train_count=6, label_time_limit=0.5, workers=1,
                         study_iters=2, study_batch=2, study_image=64, study_eval=2,
-                        table1=("nat-mini-pup",), table2=("nat-mini-uper64",),
+                        table1=(("nat-mini-pup", "NAT"),), table2=(("nat-mini-uper16", "UPerHead-64"),),
                         seg_iters=2, gen_iters=2, ppnet_batch=2, ppnet_eval=2,
                         mpnet_cae_iters=2, mpnet_pnet_iters=4, mpnet_val=2, fig1_budgets=(0.05,),
                         fig_time_limit=0.1, fig4_count=1, maps_per_kind=1),
@@ -99,8 +104,12 @@ SCALES = {
     "paper": ReportScale("paper", test_count=10_000, time_limit=60.0, table5_count=10_000, datagen_count=10_000,
                          datagen_time_limit=60.0, train_count=320_000, label_time_limit=60.0, workers=16,
                          study_iters=80_000, study_batch=8, study_image=224, study_eval=10_000,
-                         table1=("vit-b-pup512", "swin-b-pup512", "nat-b-pup512", "dinat-b-pup512"),
-                         table2=("nat-b-pup512", "nat-b-uper512", "nat-b-uper256", "nat-b-uper128", "nat-b-uper64"),
+                         study_optimizer="", study_lr=0.0,  # the paper's SGD, lr 0.08
+                         table1=(("vit-b-pup512", "ViT"), ("swin-b-pup512", "Swin"), ("nat-b-pup512", "NAT"),
+                                 ("dinat-b-pup512", "DiNAT")),
+                         table2=(("nat-b-pup512", "PUP-512"), ("nat-b-uper512", "UPerHead-512"),
+                                 ("nat-b-uper256", "UPerHead-256"), ("nat-b-uper128", "UPerHead-128"),
+                                 ("nat-b-uper64", "UPerHead-64")),
                          seg_iters=80_000, gen_iters=80_000, ppnet_batch=8, ppnet_eval=10_000,
                          mpnet_pnet_iters=80_000, mpnet_val=1000, fig1_budgets=(15.0, 30.0, 60.0),
                          fig_time_limit=60.0, fig4_count=3, maps_per_kind=200),
@@ -242,14 +251,17 @@ def _pm(st: dict | None, nd=3, scale=1.0) -> str:
 # ----------------------------------------------------------------------------- Tables I and II
 
 
-def _seg_study(ctx: Context, presets) -> list[dict]:
+def _seg_study(ctx: Context, pairs) -> list[dict]:
     from ppnet.nn.study import seg_study
 
     s = ctx.scale
     ctx.seeds.update({"held-out problems": TEST_SEED, "training data": "online, seed 0", "model init": 0})
-    return seg_study(list(presets), ctx.runs / "seg_study", iters=s.study_iters, batch=s.study_batch,
+    rows = seg_study([p for p, _ in pairs], ctx.runs / "seg_study", iters=s.study_iters, batch=s.study_batch,
                      image_size=s.study_image, eval_count=s.study_eval, eval_seed=TEST_SEED, clearance=1.0,
-                     threads=1, progress=ctx.progress)
+                     threads=1, progress=ctx.progress, optimizer=s.study_optimizer, lr=s.study_lr)
+    for r, (_p, name) in zip(rows, pairs):
+        r["paper_row"] = name
+    return rows
 
 
 def part_table1(ctx: Context) -> dict:
@@ -260,54 +272,49 @@ def part_table2(ctx: Context) -> dict:
     return {"rows": _seg_study(ctx, ctx.scale.table2)}
 
 
-def _encoder_name(preset: str) -> str:
-    for key, name in (("vit", "ViT"), ("swin", "Swin"), ("dinat", "DiNAT"), ("nat", "NAT")):
-        if preset.startswith(key):
-            return name
-    return preset
-
-
-def _decoder_name(preset: str) -> str:
-    tail = preset.split("-")[-1]
-    if tail.startswith("uper"):
-        return f"UPerHead-{tail[4:]}"
-    if tail.startswith("pup"):
-        return f"PUP-{tail[3:] or '?'}"
-    return tail
-
-
-def _seg_table(rows: list[dict], names, quoted: dict, label: str) -> list[str]:
-    out = [f"| {label} | preset | params | GMACs | IoU | corridor success | paper: params | paper: GFLOPs | paper: IoU |",
-           "|---|---|---|---|---|---|---|---|---|"]
+def _seg_table(rows: list[dict], quoted: dict, label: str) -> list[str]:
+    out = [f"| {label} (the paper's row) | preset | params | GMACs | IoU | corridor success | predicted share of "
+           "the map | paper: params | paper: GFLOPs | paper: IoU |", "|---|---|---|---|---|---|---|---|---|---|"]
     for r in rows:
-        name = names(r["preset"])
+        name = r["paper_row"]
         q = quoted.get(name)
         qp = (f"{q[0]:.1f} M", f"{q[1]:.2f} G", f"{q[2]:.2f} %") if q else ("–", "–", "–")
+        if r.get("iou") is None:  # diverged: no figures
+            out.append(f"| {name} | `{r['preset']}` | {r['params'] / 1e6:.2f} M | {_f(r.get('gmacs'), 2)} | "
+                       f"{r.get('status')} | | | {qp[0]} | {qp[1]} | {qp[2]} |")
+            continue
         out.append(f"| {name} | `{r['preset']}` | {r['params'] / 1e6:.2f} M | {_f(r.get('gmacs'), 2)} | "
-                   f"{100 * r['iou']:.2f} % | {_pct(r.get('corridor_success'))} | {qp[0]} | {qp[1]} | {qp[2]} |")
+                   f"{100 * r['iou']:.2f} % | {_pct(r.get('corridor_success'))} | {_pct(r.get('space_frac'))} "
+                   f"(label {_pct(r.get('gt_space_frac'))}) | {qp[0]} | {qp[1]} | {qp[2]} |")
     return out
 
 
 def render_table1(res: dict, ctx: Context) -> list[str]:
     s = ctx.scale
     rows = res["rows"]
-    lines = _seg_table(rows, _encoder_name, paper.TABLE1, "encoder")
-    best = max(rows, key=lambda r: r["iou"]) if rows else None
+    lines = _seg_table(rows, paper.TABLE1, "encoder")
+    ok = [r for r in rows if r.get("iou") is not None]
+    best = max(ok, key=lambda r: r["iou"]) if ok else None
     lines += ["", f"Each SpaceSegNet trained {s.study_iters} iterations × {s.study_batch} samples at "
-              f"{s.study_image} px (online EDaGe-PP data, c = 1), evaluated on {s.study_eval} held-out problems "
+              f"{s.study_image} px ({s.study_optimizer or 'sgd'}, lr {s.study_lr or 0.08:g}; online EDaGe-PP data, "
+              f"c = 1), evaluated on {s.study_eval} held-out problems "
               f"(seed {TEST_SEED}); corridor success = the corridor search in the predicted space gives an exactly "
               f"valid path. GMACs at {s.study_image} px (the paper's FLOPs count multiply-adds at 224 px, "
-              "so only the ordering compares)."]
+              "so only the ordering compares). A prediction that covers much of the map lets the corridor "
+              "search succeed without the net having learnt much: read success beside IoU and the predicted "
+              "share of the map (the label's beside it)."]
     if best:
-        lines.append(f"Best measured IoU: {_encoder_name(best['preset'])} ({100 * best['iou']:.1f} %); "
+        lines.append(f"Best measured IoU: {best['paper_row']} ({100 * best['iou']:.1f} %); "
                      "the paper's best: NAT (61.9 %), DiNAT did not converge (0 %).")
     return lines
 
 
 def render_table2(res: dict, ctx: Context) -> list[str]:
     rows = res["rows"]
-    lines = _seg_table(rows, _decoder_name, paper.TABLE2, "decoder")
-    lines += ["", "The same budget and held-out problems as Table I, decoders on the NAT encoder."]
+    lines = _seg_table(rows, paper.TABLE2, "decoder")
+    lines += ["", "The same budget and held-out problems as Table I, decoders on the NAT encoder; at the mini scale "
+              "the decoder widths are scaled as the encoder's (nat-mini is a quarter of NAT-Base's width), so "
+              "UPerHead-16 stands for the paper's UPerHead-64 and PUP-128 for PUP-512."]
     return lines
 
 
@@ -411,15 +418,16 @@ def render_table3(res: dict, ctx: Context) -> list[str]:
     e = tm.get("edage", {})
     learn = {r["label"]: r for r in res["rows"]}
     lines = ["| method | solutions, ms / sample | formatting, ms / sample | × EDaGe-PP (solutions / all) | "
-             "unsolved | PPNet trained on it: cost | success | paper: generation | paper: × EDaGe-PP | "
-             "paper: cost | paper: success |", "|---|---|---|---|---|---|---|---|---|---|---|"]
+             "unsolved | PPNet trained on it: cost | success | its greedy walk alone: success | its IoU | "
+             "paper: generation | paper: × EDaGe-PP | paper: cost | paper: success |",
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for m in METHODS + ("edage",):
         name = paper.PLANNER_NAMES[m]
         t = tm.get(m, {})
         q = paper.TABLE3[name]
         lr = learn.get(m, {})
         cost = f"{lr['cost_mean']:.2f} ± {lr['cost_std']:.2f}" if lr.get("cost_mean") is not None else "–"
-        succ = _pct(lr.get("success"))
+        succ = f"{_pct(lr.get('success'))} | {_pct(lr.get('greedy_success'))} | {_pct(lr.get('iou'))}"
         qp = (q[0], f"{q[1]}× / {q[2]}×", f"{q[3]} ± {q[4]}", f"{q[5]:.2f} %")
         if "skipped" in t or not t:
             lines.append(f"| {name} | {t.get('skipped', 'not run')} | | | | {cost} | {succ} | {' | '.join(qp)} |")
@@ -438,7 +446,10 @@ def render_table3(res: dict, ctx: Context) -> list[str]:
               "the planners. Learning half: SpaceSegNet "
               f"`{s.seg_preset}` {s.seg_iters} iterations and WaypointGenNet `{s.gen_preset}` {s.gen_iters} "
               f"iterations × {s.ppnet_batch} on each training set (Table III's data part), the default PPNet "
-              f"planner on the same {s.ppnet_eval} held-out problems (seed {TEST_SEED}); success = verified."]
+              f"planner on the same {s.ppnet_eval} held-out problems (seed {TEST_SEED}); success = verified. The "
+              "default extraction searches the predicted space and bridges gaps with A* over safe cells, so its "
+              "success says little about what the networks learnt; the greedy walk on M alone (the paper's walk "
+              "with ppnet's safe cells) and the IoU do."]
     return lines
 
 

@@ -135,6 +135,12 @@ PRESETS: dict[str, SegConfig] = {
     "nat-mini-uper256": replace(_NAT_MINI_UPER, decoder_channels=256),
     "nat-mini-uper512": replace(_NAT_MINI_UPER, decoder_channels=512),
     "nat-mini-pup512": replace(_NAT_MINI_UPER, decoder="pup", decoder_channels=512),
+    # the same with the decoders scaled as the encoder is (nat-mini is 1/4 of NAT-Base's width):
+    # the paper's UPerHead-64..512 and PUP-512 become 16..128 and PUP-128 (what `ppnet report
+    # --scale cpu` trains: the 512-wide heads take ~5 s per iteration on a 2-core CPU)
+    "nat-mini-uper16": replace(_NAT_MINI_UPER, decoder_channels=16),
+    "nat-mini-uper32": replace(_NAT_MINI_UPER, decoder_channels=32),
+    "nat-mini-pup128": replace(_NAT_MINI_UPER, decoder="pup", decoder_channels=128),
     # real-time presets (issue 9): depthwise-separable U-Net, 96 px (fully convolutional: runs at any size)
     "ds-rt": SegConfig(_DS_RT, "unet", 256, aux_stage=-1, dice_weight=1.0, image_size=96),
     "ds-rt-s": SegConfig(_DS_RT_S, "unet", 160, aux_stage=-1, dice_weight=1.0, image_size=96),

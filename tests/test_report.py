@@ -1,0 +1,83 @@
+"""ppnet report: every part runs in miniature, writes its result and its section, and a second
+run skips what is done."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from ppnet.bench import reproduce
+from ppnet.bench.reproduce import PARTS, SCALES, parse_parts, run_report, u_turn_problem
+from ppnet.cli import main
+
+
+@pytest.fixture(scope="module")
+def report(tmp_path_factory):
+    out = tmp_path_factory.mktemp("report")
+    lines = []
+    run_report(out, SCALES["test"], progress=False, log=lines.append)
+    return out, lines
+
+
+def test_every_part_writes_its_result_and_section(report):
+    out, _ = report
+    text = (out / "results.md").read_text()
+    assert "Not run" not in text
+    for name, (_run, _render, title) in PARTS.items():
+        res = json.loads((out / "parts" / name / "result.json").read_text())
+        meta = res["meta"]
+        assert meta["command"].endswith(f"--parts {name}") and meta["wall_s"] >= 0 and meta["seeds"]
+        assert f"## {title}" in text
+    for png in ("fig1_ppnet_vs_rrtstar.png", "fig4_clearance.png", "fig56_random.png", "fig56_u-turn.png"):
+        assert (out / "results_figures" / png).stat().st_size > 1000
+    assert "paper: IoU" in text and "94.68 %" in text and "0.219 ± 0.278" in text  # quoted columns beside
+
+
+def test_measured_rows_are_consistent(report):
+    out, _ = report
+    t4 = json.loads((out / "parts" / "table4" / "result.json").read_text())
+    assert t4["planners"][0] == "ppnet" and len([n for n in t4["planners"] if n.startswith("mpnet_")]) == 5
+    for n in t4["planners"]:
+        sm = t4["summary"][n]
+        assert sm["problems"] == SCALES["test"].test_count and 0 <= sm["successes"] <= sm["problems"]
+    t5 = json.loads((out / "parts" / "table5" / "result.json").read_text())
+    for pct in ("0", "2", "5"):
+        for n in t5["planners"]:
+            tg = t5["ratios"][pct][n]["target"]
+            assert 0 <= tg["reached"] <= t5["ratios"][pct][n]["problems"]
+    data = json.loads((out / "parts" / "data" / "result.json").read_text())
+    assert {r["method"] for r in data["rows"]} == {"edage", *reproduce.METHODS}
+    assert all(r["count"] == SCALES["test"].train_count for r in data["rows"])
+
+
+def test_second_run_skips_finished_parts(report):
+    out, _ = report
+    before = {n: (out / "parts" / n / "result.json").read_bytes() for n in PARTS}
+    lines = []
+    run_report(out, SCALES["test"], progress=False, log=lines.append)
+    assert all("skipped" in line for line in lines) and len(lines) == len(PARTS)
+    assert before == {n: (out / "parts" / n / "result.json").read_bytes() for n in PARTS}
+
+
+def test_a_folder_keeps_its_scale(report):
+    out, _ = report
+    with pytest.raises(ValueError, match="scale"):
+        run_report(out, SCALES["smoke"], ["fig4"], progress=False)
+
+
+def test_bad_part_is_one_line(tmp_path, capsys):
+    with pytest.raises(ValueError, match="valid:"):
+        parse_parts("table9")
+    assert main(["report", "--out", str(tmp_path / "r"), "--parts", "table1,nope"]) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "nope" in err[0]
+
+
+def test_u_turn_world_is_valid_and_needs_the_turn():
+    from ppnet.planners import make_planner_local
+
+    p = u_turn_problem()
+    r = make_planner_local("optimum").plan(p)
+    straight = abs(p.goal[1] - p.start[1])
+    assert r.success and r.cost > 2.5 * straight  # out through the open side and back around
