@@ -154,3 +154,17 @@ def test_seg_study_records_a_diverged_run(tmp_path, monkeypatch):
     with monkeypatch.context() as m:
         _no_training(m)
         assert seg_study(["nat-micro"], tmp_path, **kw) == [row]
+
+
+def test_torchrun_command_parses_back_to_the_same_settings():
+    from ppnet.cli import build_parser
+    from ppnet.commands.nets import _train_config
+    from ppnet.nn.study import torchrun_command
+    from ppnet.nn.train import TrainConfig
+
+    cfg = TrainConfig(task="gen", preset="gen-rt", data="a,b", out="runs/x", iters=7, lr=2e-3, image_size=96,
+                      seed=3)
+    cmd = torchrun_command(cfg, 4)
+    assert cmd[1:5] == ["-m", "torch.distributed.run", "--standalone", "--nproc_per_node=4"]
+    args = build_parser().parse_args(cmd[cmd.index("ppnet.cli") + 1:])
+    assert _train_config(args) == cfg

@@ -18,3 +18,17 @@ class DictConfig:
 
     def to_dict(self) -> dict:
         return asdict(self)
+
+    def cli_flags(self, skip=("task",)) -> list[str]:
+        """The command-line flags that set every field (``--name value``; booleans
+        ``--name`` / ``--no-name``): what ``ppnet train`` parses back into the same settings."""
+        out = []
+        for f in fields(self):
+            if f.name in skip:
+                continue
+            v, flag = getattr(self, f.name), "--" + f.name.replace("_", "-")
+            if isinstance(v, bool):
+                out.append(flag if v else "--no-" + f.name.replace("_", "-"))
+            else:
+                out += [flag, repr(v) if isinstance(v, float) else str(v)]
+        return out

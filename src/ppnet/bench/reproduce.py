@@ -85,13 +85,13 @@ class ReportScale:
 
 
 SCALES = {
-    "test": ReportScale("test", test_count=6, time_limit=0.1, table5_count=3, datagen_count=2,
-                        datagen_time_limit=0.2, train_count=6, label_time_limit=0.5, workers=1,
+    "test": ReportScale("test", test_count=4, time_limit=0.05, table5_count=2, datagen_count=2,
+                        datagen_time_limit=0.2, train_count=4, label_time_limit=0.5, workers=1,
                         study_iters=2, study_batch=2, study_image=64, study_eval=2,
                         table1=(("nat-mini-pup", "NAT"),), table2=(("nat-mini-uper16", "UPerHead-64"),),
                         seg_iters=2, gen_iters=2, ppnet_batch=2, ppnet_eval=2,
                         mpnet_cae_iters=2, mpnet_pnet_iters=4, mpnet_val=2, fig1_budgets=(0.05,),
-                        fig_time_limit=0.1, fig4_count=1, maps_per_kind=1),
+                        fig_time_limit=0.05, fig4_count=1, maps_per_kind=1),
     "smoke": ReportScale("smoke", test_count=50, time_limit=0.25, table5_count=10, datagen_count=10,
                          datagen_time_limit=1.0, train_count=40, label_time_limit=1.0, workers=2,
                          study_iters=10, study_batch=4, study_image=64, study_eval=10,

@@ -95,7 +95,16 @@ def cmd_train(args) -> int:
         figs = train_mpnet(cfg)
         print(json.dumps({"out": cfg.out, **figs}))
         return 0
-    from ppnet.nn.train import TrainConfig, train
+    from ppnet.nn.train import train
+
+    cfg = _train_config(args)
+    figs = train(cfg)
+    print(json.dumps({"out": cfg.out, **figs}))
+    return 0
+
+
+def _train_config(args):
+    from ppnet.nn.train import TrainConfig
 
     d = {f.name: getattr(args, f.name) for f in fields(TrainConfig) if getattr(args, f.name, None) is not None}
     d["task"] = args.task
@@ -103,10 +112,7 @@ def cmd_train(args) -> int:
         d["out"] = f"runs/{args.task}"
     if "preset" not in d and args.task == "gen":
         d["preset"] = "gen-mini"
-    cfg = TrainConfig.from_dict(d)
-    figs = train(cfg)
-    print(json.dumps({"out": cfg.out, **figs}))
-    return 0
+    return TrainConfig.from_dict(d)
 
 
 def cmd_export(args) -> int:

@@ -28,6 +28,9 @@ from __future__ import annotations
 
 import csv
 import json
+import os
+import subprocess
+import sys
 import time
 from dataclasses import replace
 from pathlib import Path
@@ -68,14 +71,31 @@ def _done_iter(run: Path) -> int:
     return int(json.loads(p.read_text())["meta"]["iter"]) if p.exists() else 0
 
 
+NPROC_ENV = "PPNET_TRAIN_NPROC"  # > 1: each training run is launched by torchrun on that many processes (GPUs)
+
+
+def torchrun_command(cfg, nproc: int) -> list[str]:
+    """The ``torchrun`` command line that trains ``cfg`` with DDP on ``nproc`` processes."""
+    return [sys.executable, "-m", "torch.distributed.run", "--standalone", f"--nproc_per_node={nproc}",
+            "-m", "ppnet.cli", "train", cfg.task, *cfg.cli_flags()]
+
+
 def _train(cfg) -> tuple[float, int, str]:
-    """Train (or resume) ``cfg``: (wall seconds of this call, iteration it resumed from, status)."""
+    """Train (or resume) ``cfg``: (wall seconds of this call, iteration it resumed from, status).
+    With ``PPNET_TRAIN_NPROC`` > 1 in the environment (a multi-GPU machine) the run is launched
+    by ``torchrun`` on that many processes (DDP, :mod:`ppnet.nn.train`) and this waits for it."""
     from ppnet.nn.train import train
 
     start = _done_iter(Path(cfg.out))
     t = time.perf_counter()
+    nproc = int(os.environ.get(NPROC_ENV, "1") or 1)
     try:
-        train(cfg)
+        if nproc > 1:
+            done = subprocess.run(torchrun_command(cfg, nproc))
+            if done.returncode != 0:
+                raise RuntimeError(f"torchrun training of {cfg.out} exited with {done.returncode}")
+        else:
+            train(cfg)
         status = "ok"
     except FloatingPointError as e:  # the loss turned NaN: the run cannot go on
         status = f"diverged: {e}"
