@@ -81,3 +81,13 @@ def test_u_turn_world_is_valid_and_needs_the_turn():
     r = make_planner_local("optimum").plan(p)
     straight = abs(p.goal[1] - p.start[1])
     assert r.success and r.cost > 2.5 * straight  # out through the open side and back around
+
+
+@pytest.mark.slow
+def test_smoke_scale_from_the_command_line(tmp_path):
+    """The README's command at the smoke scale (about 10 minutes here): every part written."""
+    out = tmp_path / "smoke"
+    assert main(["report", "--out", str(out), "--scale", "smoke", "--quiet"]) == 0
+    text = (out / "results.md").read_text()
+    assert "Not run" not in text
+    assert all((out / "parts" / n / "result.json").exists() for n in PARTS)

@@ -622,22 +622,21 @@ def _row_brief(r: BenchRow) -> dict:
 
 
 def render_fig1(res: dict, ctx: Context) -> list[str]:
-    lines = [f"![Fig. 1](results_figures/{res['figure']})", "",
-             "| planner | time, s | cost | paper: time, s | paper: cost |", "|---|---|---|---|---|"]
-    quoted = list(paper.FIG1.items())
-    for i, r in enumerate(res["rows"]):
-        q = quoted[i] if i < len(quoted) else None
-        lines.append(f"| {r['planner']} | {r['time_ms'] / 1e3:.3f} | {_f(r['cost'], 2) if r['success'] else 'failed'} | "
-                     f"{f'{q[1][0]} ({q[0]})' if q else '–'} | {q[1][1] if q else '–'} |")
+    lines = [f"![Fig. 1](results_figures/{res['figure']})", "", "| planner | time, s | cost |", "|---|---|---|"]
+    for r in res["rows"]:
+        lines.append(f"| {r['planner']} | {r['time_ms'] / 1e3:.3f} | {_f(r['cost'], 2) if r['success'] else 'failed'} |")
     rc = res.get("reach")
-    lines.append("")
-    lines.append(f"Held-out problem {res['problem']}: the one of the first 50 whose optimum detours most from the "
-                 "straight line. RRT* runs for each fixed budget (its cost at the end is shown); the paper's budgets "
-                 "were 15 / 30 / 60 s.")
     if rc:
-        lines.append("RRT* until within 5 % of PPNet's cost: "
-                     + (f"reached after {rc['threshold_ms'] / 1e3:.3f} s." if rc.get("threshold_reached")
-                        else "not reached within the largest budget."))
+        lines.append("| RRT* until within 5 % of PPNet's cost | "
+                     + (f"{rc['threshold_ms'] / 1e3:.3f} | {_f(rc['cost'], 2)} |" if rc.get("threshold_reached")
+                        else f"not reached in {max(ctx.scale.fig1_budgets):g} s | |"))
+    q = paper.FIG1
+    lines += ["", "Paper (quoted; its own problem, not this one): PPNet "
+              f"{q['PPNet'][0]} s, cost {q['PPNet'][1]}; RRT* after 15 / 30 / 60 s: cost "
+              f"{q['RRT* 15 s'][1]} / {q['RRT* 30 s'][1]} / {q['RRT* 60 s'][1]}, i.e. within 5 % of PPNet's only "
+              "after a tree of over 20,000 vertices.", "",
+              f"Held-out problem {res['problem']}: the one of the first 50 whose optimum detours most from the "
+              "straight line. RRT* runs for each fixed budget (its cost at the end is shown)."]
     return lines
 
 
