@@ -21,6 +21,7 @@ scale's budget.
 from __future__ import annotations
 
 import datetime as _dt
+import functools
 import json
 import os
 import platform
@@ -197,6 +198,9 @@ def train_sets(ctx: Context) -> dict[str, Path]:
     sets = {}
     for m in ("edage",) + METHODS:
         folder = ctx.data / f"{m}_c1"
+        if m != "edage" and not _has_planner(m) and not (folder / "manifest.json").exists():
+            ctx.say(f"training set {m}: planner not installed here, left out (make venv-ompl17)")
+            continue
         man = folder / "manifest.json"
         if man.exists():
             if not _same_set(json.loads(man.read_text()), s.train_count, TRAIN_SEED, m):
@@ -230,8 +234,13 @@ def bench_once(ctx: Context, folder: Path, problems: list[Problem], planners: li
     return summary, rows
 
 
+@functools.lru_cache(maxsize=None)
+def _available() -> frozenset:
+    return frozenset(available_planners())
+
+
 def _has_planner(name: str) -> bool:
-    return name in available_planners()
+    return name in _available()
 
 
 def _pct(x) -> str:
@@ -352,10 +361,8 @@ def part_table3(ctx: Context) -> dict:
     import tempfile
 
     from ppnet.bench.run import label_solver
-    from ppnet.data.dataset import GenerateJob, generate_dataset
     from ppnet.data.edage import EdageConfig
     from ppnet.data.planned import generate_planner_dataset
-    from ppnet.data.registry import generate_sample
     from ppnet.planners import make_planner_local
 
     s = ctx.scale
@@ -369,16 +376,7 @@ def part_table3(ctx: Context) -> dict:
         timing = {}
         with tempfile.TemporaryDirectory(dir=ctx.out) as tmp:
             ctx.say(f"Table III: generation time, {s.datagen_count} samples per method")
-            t = time.perf_counter()
-            for i in range(s.datagen_count):
-                generate_sample(TIME_SEED, i, cfg)
-            solve_s = time.perf_counter() - t
-            t = time.perf_counter()
-            generate_dataset(GenerateJob(out=Path(tmp) / "edage", cfg=cfg, seed=TIME_SEED, count=s.datagen_count),
-                             workers=1, progress=False)
-            total = time.perf_counter() - t
-            timing["edage"] = {"samples": s.datagen_count, "solve_s": solve_s, "format_s": max(total - solve_s, 0.0),
-                               "total_s": total, "attempts": s.datagen_count, "failures": 0}
+            timing["edage"] = _edage_timing(Path(tmp) / "edage", s.datagen_count, cfg)
             ppnet = make_planner_local("ppnet")
             ppnet_ok = []
 
@@ -410,6 +408,33 @@ def part_table3(ctx: Context) -> dict:
                         eval_count=s.ppnet_eval, eval_seed=TEST_SEED, clearance=1.0, threads=1,
                         progress=ctx.progress)
     return {"time": timing, "rows": learn}
+
+
+def _edage_timing(folder: Path, count: int, cfg) -> dict:
+    """EDaGe-PP's time per sample, split as a planner method's is: solutions = drawing the
+    problem with its path (the whole sample, less the formatting it contains); formatting =
+    what a planner's path gets (``ppnet.data.planned``: circles raster, tube and waypoint masks,
+    problem image) plus writing the files. Compiled code is warmed up first."""
+    from ppnet.data.planned import _format_sample
+    from ppnet.data.registry import generate_sample
+    from ppnet.data.sample import sample_files, write_sample
+
+    generate_sample(TIME_SEED, 10**6, cfg)  # compile once, outside the clock
+    solve = fmt = 0.0
+    for i in range(count):
+        t0 = time.perf_counter()
+        smp = generate_sample(TIME_SEED, i, cfg)
+        t1 = time.perf_counter()
+        p = smp.problem
+        again = _format_sample(i, p, np.asarray(smp.path), cfg, {})
+        t2 = time.perf_counter()
+        (folder / sample_files(i)["problem"]).parent.mkdir(parents=True, exist_ok=True)
+        write_sample(folder, again)
+        t3 = time.perf_counter()
+        solve += max((t1 - t0) - (t2 - t1), 0.0)
+        fmt += t3 - t1
+    return {"samples": count, "solve_s": solve, "format_s": fmt, "total_s": solve + fmt, "attempts": count,
+            "failures": 0}
 
 
 def render_table3(res: dict, ctx: Context) -> list[str]:
@@ -464,7 +489,7 @@ def mpnet_runs(ctx: Context, sets: dict[str, Path]) -> dict[str, Path]:
     s = ctx.scale
     every = min(1000, s.mpnet_pnet_iters)
     runs = {}
-    for m in ("edage",) + METHODS:
+    for m in sets:  # "edage" first
         out = ctx.runs / "mpnet" / m
         if not _mpnet_finished(out, s.mpnet_pnet_iters, m, s.train_count):
             ctx.say(f"MPNet on the {m} set: {s.mpnet_pnet_iters} Pnet iterations")
@@ -862,7 +887,8 @@ def _json_default(o):
 
 
 def write_results(out, scale: ReportScale) -> Path:
-    """``results.md`` from every finished part (the others are listed as not run)."""
+    """``results.md`` from every finished part (the others are listed as not run); a part's
+    ``DIR/notes/<part>.md``, when present, follows its table (the hand-written discussion)."""
     out = Path(out)
     ctx = Context(out, scale, progress=False)
     done = {n: json.loads((out / "parts" / n / "result.json").read_text())
@@ -880,6 +906,9 @@ def write_results(out, scale: ReportScale) -> Path:
         m = res["meta"]
         lines += [f"## {title}", ""]
         lines += render(res, ctx)
+        note = out / "notes" / f"{name}.md"
+        if note.exists():  # a reader's paragraph on where and why the result differs (written by hand)
+            lines += ["", note.read_text().strip()]
         lines += ["", f"<sub>`{m['command']}` · started {m['started']}, {m['wall_s']:.0f} s · load {m['load_start']} → "
                       f"{m['load_end']} · seeds: " + "; ".join(f"{k} {v}" for k, v in m["seeds"].items())
                   + f" · {m['machine']} · commit {m['commit']}</sub>", ""]
