@@ -899,6 +899,8 @@ def write_results(out, scale: ReportScale) -> Path:
              "measured by the part's command, on the machine named under it.", ""]
     if len(done) < len(PARTS):
         lines += [f"Not run (yet): {', '.join(n for n in PARTS if n not in done)}.", ""]
+    if (out / "notes" / "summary.md").exists():
+        lines += [(out / "notes" / "summary.md").read_text().strip(), ""]
     for name, (_run, render, title) in PARTS.items():
         if name not in done:
             continue
