@@ -58,10 +58,11 @@ class ReportScale:
     train_count: int  # samples per training set (Tables III, IV)
     label_time_limit: float  # planners' budget per training-set label, s
     workers: int  # processes for labelling the training sets
-    study_iters: int  # Tables I, II: SpaceSegNet iterations per preset (equal budget)
+    study_iters: int  # Tables I, II: SpaceSegNet iterations per preset (equal budget within a table)
     study_batch: int
     study_image: int  # their image side, px
     study_eval: int  # their held-out problems
+    table1_iters: int = 0  # Table I's budget when it differs (0 = study_iters)
     study_optimizer: str = "adamw"  # Tables I, II: the shipped models' optimiser (converges in a CPU budget)
     study_lr: float = 2e-3
     # (preset, the paper's row it stands for)
@@ -101,7 +102,7 @@ SCALES = {
                          fig_time_limit=1.0, fig4_count=2, maps_per_kind=2),
     "cpu": ReportScale("cpu", test_count=500, time_limit=1.0, table5_count=100, datagen_count=100,
                        datagen_time_limit=5.0, train_count=4000, label_time_limit=5.0, workers=2,
-                       study_iters=600, study_batch=8, study_image=64, study_eval=100),
+                       study_iters=600, study_batch=8, study_image=64, study_eval=100, table1_iters=2000),
     "paper": ReportScale("paper", test_count=10_000, time_limit=60.0, table5_count=10_000, datagen_count=10_000,
                          datagen_time_limit=60.0, train_count=320_000, label_time_limit=60.0, workers=16,
                          study_iters=80_000, study_batch=8, study_image=224, study_eval=10_000,
@@ -260,12 +261,12 @@ def _pm(st: dict | None, nd=3, scale=1.0) -> str:
 # ----------------------------------------------------------------------------- Tables I and II
 
 
-def _seg_study(ctx: Context, pairs) -> list[dict]:
+def _seg_study(ctx: Context, pairs, iters: int) -> list[dict]:
     from ppnet.nn.study import seg_study
 
     s = ctx.scale
     ctx.seeds.update({"held-out problems": TEST_SEED, "training data": "online, seed 0", "model init": 0})
-    rows = seg_study([p for p, _ in pairs], ctx.runs / "seg_study", iters=s.study_iters, batch=s.study_batch,
+    rows = seg_study([p for p, _ in pairs], ctx.runs / "seg_study", iters=iters, batch=s.study_batch,
                      image_size=s.study_image, eval_count=s.study_eval, eval_seed=TEST_SEED, clearance=1.0,
                      threads=1, progress=ctx.progress, optimizer=s.study_optimizer, lr=s.study_lr)
     for r, (_p, name) in zip(rows, pairs):
@@ -274,11 +275,11 @@ def _seg_study(ctx: Context, pairs) -> list[dict]:
 
 
 def part_table1(ctx: Context) -> dict:
-    return {"rows": _seg_study(ctx, ctx.scale.table1)}
+    return {"rows": _seg_study(ctx, ctx.scale.table1, ctx.scale.table1_iters or ctx.scale.study_iters)}
 
 
 def part_table2(ctx: Context) -> dict:
-    return {"rows": _seg_study(ctx, ctx.scale.table2)}
+    return {"rows": _seg_study(ctx, ctx.scale.table2, ctx.scale.study_iters)}
 
 
 def _seg_table(rows: list[dict], quoted: dict, label: str) -> list[str]:
@@ -304,7 +305,8 @@ def render_table1(res: dict, ctx: Context) -> list[str]:
     lines = _seg_table(rows, paper.TABLE1, "encoder")
     ok = [r for r in rows if r.get("iou") is not None]
     best = max(ok, key=lambda r: r["iou"]) if ok else None
-    lines += ["", f"Each SpaceSegNet trained {s.study_iters} iterations × {s.study_batch} samples at "
+    lines += ["", f"Each SpaceSegNet trained {rows[0]['iters'] if rows else s.study_iters} iterations × "
+              f"{s.study_batch} samples at "
               f"{s.study_image} px ({s.study_optimizer or 'sgd'}, lr {s.study_lr or 0.08:g}; online EDaGe-PP data, "
               f"c = 1), evaluated on {s.study_eval} held-out problems "
               f"(seed {TEST_SEED}); corridor success = the corridor search in the predicted space gives an exactly "
@@ -321,7 +323,8 @@ def render_table1(res: dict, ctx: Context) -> list[str]:
 def render_table2(res: dict, ctx: Context) -> list[str]:
     rows = res["rows"]
     lines = _seg_table(rows, paper.TABLE2, "decoder")
-    lines += ["", "The same budget and held-out problems as Table I, decoders on the NAT encoder; at the mini scale "
+    lines += ["", f"{rows[0]['iters'] if rows else ''} iterations each, the held-out problems and settings of Table I, "
+              "decoders on the NAT encoder; at the mini scale "
               "the decoder widths are scaled as the encoder's (nat-mini is a quarter of NAT-Base's width), so "
               "UPerHead-16 stands for the paper's UPerHead-64 and PUP-128 for PUP-512."]
     return lines
