@@ -31,7 +31,7 @@ def test_every_part_writes_its_result_and_section(report):
         assert f"## {title}" in text
     for png in ("fig1_ppnet_vs_rrtstar.png", "fig4_clearance.png", "fig56_random.png", "fig56_u-turn.png"):
         assert (out / "results_figures" / png).stat().st_size > 1000
-    assert "paper: IoU" in text and "94.68 %" in text and "0.219 ± 0.278" in text  # quoted columns beside
+    assert "paper: IoU" in text and "94.68 %" in text and "0.118 ± 1.088" in text  # quoted columns beside
 
 
 def test_measured_rows_are_consistent(report):

@@ -84,6 +84,7 @@ class ReportScale:
     fig_time_limit: float = 10.0  # Fig. 5 / 6: each planner's budget to PPNet's cost, s
     fig4_count: int = 3
     maps_per_kind: int = 40
+    classical: tuple = METHODS  # Table V's and Fig. 5/6's OMPL planners (the test scale runs two)
 
 
 SCALES = {
@@ -93,7 +94,7 @@ SCALES = {
                         table1=(("nat-mini-pup", "NAT"),), table2=(("nat-mini-uper16", "UPerHead-64"),),
                         seg_iters=2, gen_iters=2, ppnet_batch=2, ppnet_eval=2,
                         mpnet_cae_iters=2, mpnet_pnet_iters=4, mpnet_val=2, fig1_budgets=(0.05,),
-                        fig_time_limit=0.05, fig4_count=1, maps_per_kind=1),
+                        fig_time_limit=0.05, fig4_count=1, maps_per_kind=1, classical=("bitstar", "abitstar")),
     "smoke": ReportScale("smoke", test_count=50, time_limit=0.25, table5_count=10, datagen_count=10,
                          datagen_time_limit=1.0, train_count=40, label_time_limit=1.0, workers=2,
                          study_iters=10, study_batch=4, study_image=64, study_eval=10,
@@ -562,9 +563,9 @@ def part_table5(ctx: Context) -> dict:
     d = ctx.part_dir("table5")
     problems = test_problems(ctx)[: s.table5_count]
     summary, _ = bench_once(ctx, d / "ppnet", problems, ["ppnet"], RunConfig(time_limit=s.time_limit))
-    planners = [m for m in METHODS if _has_planner(m)]
+    planners = [m for m in s.classical if _has_planner(m)]
     out = {"ppnet": summary["planners"]["ppnet"], "planners": planners, "ratios": {},
-           "missing": [m for m in METHODS if m not in planners]}
+           "missing": [m for m in s.classical if m not in planners]}
     ctx.seeds.update({"held-out problems": TEST_SEED, "OMPL": 0})
     for pct, ratio in ((0, 1.0), (2, 1.02), (5, 1.05)):
         targeted, left_out = attach_targets([Problem(p.id, p.world_size, p.start, p.goal, p.clearance, p.circles,
@@ -695,7 +696,7 @@ def part_fig56(ctx: Context) -> dict:
     for key, p in worlds.items():
         [pp] = run_planner("ppnet", [p], RunConfig(), progress=False)
         rows = [pp]
-        for name in list(variants) + [n for n in FIG_PLANNERS[1:]]:
+        for name in list(variants) + [n for n in FIG_PLANNERS[1:] if n not in METHODS or n in s.classical]:
             if name not in variants and not _has_planner(name):
                 continue
             q = Problem(p.id, p.world_size, p.start, p.goal, p.clearance, p.circles,
