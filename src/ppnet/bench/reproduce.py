@@ -27,7 +27,7 @@ import os
 import platform
 import shutil
 import time
-from dataclasses import asdict, dataclass, field
+from dataclasses import asdict, dataclass, field, replace
 from pathlib import Path
 
 import numpy as np
@@ -419,7 +419,7 @@ def _edage_timing(folder: Path, count: int, cfg) -> dict:
     problem with its path (the whole sample, less the formatting it contains); formatting =
     what a planner's path gets (``ppnet.data.planned``: circles raster, tube and waypoint masks,
     problem image) plus writing the files. Compiled code is warmed up first."""
-    from ppnet.data.planned import _format_sample
+    from ppnet.data.planned import format_sample
     from ppnet.data.registry import generate_sample
     from ppnet.data.sample import sample_files, write_sample
 
@@ -430,7 +430,7 @@ def _edage_timing(folder: Path, count: int, cfg) -> dict:
         smp = generate_sample(TIME_SEED, i, cfg)
         t1 = time.perf_counter()
         p = smp.problem
-        again = _format_sample(i, p, np.asarray(smp.path), cfg, {})
+        again = format_sample(i, p, np.asarray(smp.path), cfg, {})
         t2 = time.perf_counter()
         (folder / sample_files(i)["problem"]).parent.mkdir(parents=True, exist_ok=True)
         write_sample(folder, again)
@@ -567,13 +567,12 @@ def part_table5(ctx: Context) -> dict:
     out = {"ppnet": summary["planners"]["ppnet"], "planners": planners, "ratios": {},
            "missing": [m for m in s.classical if m not in planners]}
     ctx.seeds.update({"held-out problems": TEST_SEED, "OMPL": 0})
+    targeted, out["left_out"] = attach_targets([replace(p, extra=dict(p.extra)) for p in problems],
+                                               d / "ppnet" / "ppnet.jsonl")
     for pct, ratio in ((0, 1.0), (2, 1.02), (5, 1.05)):
-        targeted, left_out = attach_targets([Problem(p.id, p.world_size, p.start, p.goal, p.clearance, p.circles,
-                                                     extra=dict(p.extra)) for p in problems], d / "ppnet" / "ppnet.jsonl")
         cfg = RunConfig(time_limit=s.time_limit, until=ratio, reference="target_cost")
         sm, _ = bench_once(ctx, d / f"plus{pct}", targeted, planners, cfg)
         out["ratios"][str(pct)] = {n: sm["planners"][n] for n in planners}
-        out["left_out"] = left_out
     return out
 
 
@@ -633,7 +632,7 @@ def part_fig1(ctx: Context) -> dict:
         rows.append(r)
     reach = None
     if pp.success:
-        q = Problem(p.id, p.world_size, p.start, p.goal, p.clearance, p.circles, extra={"target_cost": pp.cost})
+        q = replace(p, extra={"target_cost": pp.cost})
         [reach] = run_planner("rrtstar", [q], RunConfig(time_limit=max(s.fig1_budgets), until=1.05,
                                                          reference="target_cost"), progress=False)
     ctx.figures.mkdir(parents=True, exist_ok=True)
@@ -699,8 +698,7 @@ def part_fig56(ctx: Context) -> dict:
         for name in list(variants) + [n for n in FIG_PLANNERS[1:] if n not in METHODS or n in s.classical]:
             if name not in variants and not _has_planner(name):
                 continue
-            q = Problem(p.id, p.world_size, p.start, p.goal, p.clearance, p.circles,
-                        extra={"target_cost": pp.cost} if pp.success else {})
+            q = replace(p, extra={"target_cost": pp.cost} if pp.success else {})
             until = {"until": 1.0, "reference": "target_cost"} if pp.success else {}
             [r] = run_planner(name, [q], RunConfig(time_limit=s.fig_time_limit, variants=variants, **until),
                               progress=False)
@@ -740,7 +738,7 @@ def part_fig4(ctx: Context) -> dict:
     panels, rows = [], []
     for p in ps:
         for c in (1.0, 3.0):
-            q = Problem(p.id, p.world_size, p.start, p.goal, c, p.circles)
+            q = replace(p, clearance=c, extra={})
             [r] = run_planner("ppnet", [q], RunConfig(), progress=False)
             panels.append((q, r, f"c = {c:g}: " + (f"cost {r.cost:.2f}, {r.time_ms:.1f} ms" if r.success else "failed")))
             rows.append({"problem": p.id, "clearance": c, **_row_brief(r), "model": r.extras.get("model")})

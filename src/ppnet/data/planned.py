@@ -42,7 +42,7 @@ from ppnet.problem import Problem, dumps_record
 from ppnet.render import circles_grid
 
 
-def _format_sample(index: int, problem: Problem, path: np.ndarray, cfg: EdageConfig, extra: dict) -> Sample:
+def format_sample(index: int, problem: Problem, path: np.ndarray, cfg: EdageConfig, extra: dict) -> Sample:
     """The Sample of a solved circle problem (label = ``path``)."""
     grid = circles_grid(problem.circles, problem.world_size, cfg.image_size)
     return labelled_sample(index, path, grid, problem.clearance, problem.world_size, cfg.marker,
@@ -114,7 +114,7 @@ def generate_planner_dataset(out_dir, count: int, clearance: float = 1.0, seed: 
                 continue
             k = len(records)
             t = time.perf_counter()
-            sample = _format_sample(k, p, np.asarray(res["path"], dtype=np.float64), cfg,
+            sample = format_sample(k, p, np.asarray(res["path"], dtype=np.float64), cfg,
                                     {"source_index": int(p.id), "label_cost": label, "method": method,
                                      "solve_ms": res.get("time_ms"), "threshold_ms": res.get("threshold_ms")})
             (out / sample_files(k)["problem"]).parent.mkdir(parents=True, exist_ok=True)
