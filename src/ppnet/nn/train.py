@@ -23,6 +23,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 
 from ppnet.config import DictConfig
 from ppnet.io import atomic_write_bytes, atomic_write_text
@@ -62,6 +63,9 @@ class TrainConfig(DictConfig):
     val_obstacles: str = "circles"  # obstacle families of the held-out problems, e.g. "mixed,maps"
     seg_model: str = ""  # gen only: SpaceSegNet model.pt whose predictions feed part of each batch
     pred_frac: float = 0.5  # gen only: fraction of each batch whose input is the predicted space
+    teacher: str = ""  # distillation (beyond the paper): a model.pt of the same task and resolution whose
+    #                    outputs on each batch are soft targets (seg: its class probabilities, gen: its map M)
+    distill: float = 0.5  # with --teacher: loss = (1 - distill) x label loss + distill x teacher loss
     workers: int = 1  # DataLoader worker processes (0 = generate in the main process)
     threads: int = 0  # torch intra-op threads (0 = torch's default)
     device: str = "auto"  # auto | cpu | cuda | cuda:K
@@ -84,6 +88,8 @@ class TrainConfig(DictConfig):
             self.warmup = min(1500, self.iters // 10)
         if self.image_size < 0:
             raise ValueError(f"image_size must be 0 (the preset's) or positive, got {self.image_size=}")
+        if not 0.0 <= self.distill <= 1.0:
+            raise ValueError(f"distill must be in [0, 1], got {self.distill=}")
         if self.iters <= 0 or self.batch <= 0 or self.ckpt_every <= 0:
             raise ValueError(f"iters, batch and ckpt_every must be positive, got {self.iters=}, {self.batch=}, "
                              f"{self.ckpt_every=}")
@@ -109,6 +115,21 @@ def build(cfg: TrainConfig):
     if cfg.image_size:
         mcfg = replace(mcfg, image_size=cfg.image_size)
     return Net(mcfg), mcfg.image_size
+
+
+def load_teacher(cfg: TrainConfig, model, device):
+    """The distillation teacher (frozen, eval mode): a model of the same task at the student's resolution
+    (both see the same batch)."""
+    from ppnet.nn.checkpoint import model_kind
+
+    teacher, _ = load_model(cfg.teacher, map_location=device)
+    if model_kind(teacher) != cfg.task:
+        raise ValueError(f"--teacher {cfg.teacher} is a {model_kind(teacher)} model, not {cfg.task}")
+    if teacher.cfg.image_size != model.cfg.image_size:
+        raise ValueError(f"--teacher {cfg.teacher} runs at {teacher.cfg.image_size} px, the student at "
+                         f"{model.cfg.image_size} px; distillation needs the same resolution")
+    teacher.float().eval().requires_grad_(False)
+    return teacher
 
 
 def pick_device(name: str) -> torch.device:
@@ -244,14 +265,18 @@ def train(cfg: TrainConfig, stop_after: int | None = None) -> dict:
         seg_model, _ = load_model(cfg.seg_model, map_location=device)
         seg_model.requires_grad_(False)
 
+    teacher = load_teacher(cfg, model, device) if cfg.teacher else None
+
     start, best = 0, {}
     ck = out / "ckpt.pt"
     if ck.exists():
         state = torch.load(ck, map_location="cpu", weights_only=False)
         old = json.loads(state["train_config"])
-        for k in ("task", "preset", "image_size", "data", "batch", "seed", "data_seed", "iters", "optimizer", "lr"):
-            if old.get(k, 0) != getattr(cfg, k):  # runs from before image_size had the preset's (0)
-                raise ValueError(f"{out} holds a run with {k}={old.get(k, 0)!r}, not {getattr(cfg, k)!r}; "
+        for k in ("task", "preset", "image_size", "data", "batch", "seed", "data_seed", "iters", "optimizer", "lr",
+                  "teacher", "distill"):
+            was = old.get(k, TrainConfig.__dataclass_fields__[k].default)  # runs from before a field existed
+            if was != getattr(cfg, k):
+                raise ValueError(f"{out} holds a run with {k}={was!r}, not {getattr(cfg, k)!r}; "
                                  f"use another --out or the same settings to resume")
         model.load_state_dict(state["model"])
         opt.load_state_dict(state["optimizer"])
@@ -326,7 +351,12 @@ def train(cfg: TrainConfig, stop_after: int | None = None) -> dict:
         img = batch["image"].to(device, non_blocking=True)
         with torch.autocast(device.type, dtype=torch.bfloat16, enabled=amp):
             if cfg.task == "seg":
-                _, loss = model(img, batch["space"].to(device))
+                logits, loss = model(img, batch["space"].to(device))
+                if teacher is not None:
+                    with torch.no_grad():
+                        soft = teacher(img)[0].float().log_softmax(1)
+                    kd = F.kl_div(logits.float().log_softmax(1), soft, log_target=True, reduction="none").sum(1).mean()
+                    loss = (1 - cfg.distill) * loss + cfg.distill * kd
             else:
                 space = batch["space"].to(device).float()[:, None]  # (B, 1, N, N)
                 if seg_model is not None:
@@ -335,7 +365,12 @@ def train(cfg: TrainConfig, stop_after: int | None = None) -> dict:
                         with torch.no_grad():
                             pred = (seg_model(img[:k])[0].argmax(1) == 1).float()[:, None]
                         space = torch.cat([pred, space[k:]])
-                _, loss = model(space, batch["target"].to(device))
+                logits, loss = model(space, batch["target"].to(device))
+                if teacher is not None:
+                    with torch.no_grad():
+                        soft = teacher(space)[0].float().sigmoid()
+                    kd = F.mse_loss(logits.float().sigmoid(), soft)  # the same scale as the label loss (MSE on M)
+                    loss = (1 - cfg.distill) * loss + cfg.distill * kd
         opt.zero_grad(set_to_none=True)
         loss.backward()
         if cfg.grad_clip:
