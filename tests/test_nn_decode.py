@@ -235,3 +235,14 @@ def test_paper_rule_is_the_walk_alone_and_the_default_stages_differ():
     assert check_path(free, default).cost <= check_path(free, path).cost
     with pytest.raises(ValueError, match="probability map"):
         extract_path(free, space, None, "paper")
+
+
+def test_blur_is_scipys_gaussian_filter():
+    from scipy.ndimage import gaussian_filter
+
+    from ppnet.nn.decode import blur
+
+    rng = np.random.default_rng(3)
+    for shape, sigma in (((96, 96), 1.0), ((40, 57), 0.6), ((12, 9), 2.5)):
+        a = rng.random(shape)
+        np.testing.assert_allclose(blur(a, sigma), gaussian_filter(a, sigma, mode="nearest"), atol=1e-12)

@@ -126,3 +126,28 @@ def test_warm_start_and_two_dataset_folders(tmp_path):
     with pytest.raises(ValueError, match="not a"):
         train(TrainConfig(task="gen", preset="gen-micro", out=str(tmp_path / "c"), iters=1, batch=2,
                           init=str(tmp_path / "a" / "model.pt"), val_count=1, workers=0, progress=False))
+
+
+def test_distillation_from_a_teacher(tmp_path):
+    """--teacher: the student learns from the teacher's outputs as well as the labels; a teacher
+    of the other task or another resolution is refused in one line."""
+    torch.set_num_threads(1)
+    train(tiny(tmp_path / "t", iters=3))
+    teacher = tmp_path / "t" / "model.pt"
+    figs = train(tiny(tmp_path / "s", teacher=str(teacher), distill=0.7))
+    assert "val_iou" in figs
+    meta = json.loads((tmp_path / "s" / "model.json").read_text())["meta"]
+    assert meta["train_config"]["teacher"] == str(teacher) and meta["train_config"]["distill"] == 0.7
+    # the teacher term changes the loss: the same run without it logs another first loss
+    train(tiny(tmp_path / "n"))
+    first = [(tmp_path / d / "log.csv").read_text().splitlines()[1].split(",")[1] for d in ("s", "n")]
+    assert first[0] != first[1]
+    train(tiny(tmp_path / "g", "gen", iters=3))
+    with pytest.raises(ValueError, match="is a gen model, not seg"):
+        train(tiny(tmp_path / "x", teacher=str(tmp_path / "g" / "model.pt")))
+    with pytest.raises(ValueError, match="distillation needs the same resolution"):
+        train(tiny(tmp_path / "y", teacher=str(teacher), image_size=96))
+    with pytest.raises(ValueError, match="distill"):
+        TrainConfig(distill=1.5)
+    with pytest.raises(ValueError, match="teacher"):  # a run keeps its teacher
+        train(tiny(tmp_path / "s", teacher=""))

@@ -41,7 +41,26 @@ def path_length(path: np.ndarray) -> float:
     path = np.asarray(path, dtype=np.float64)
     if len(path) < 2:
         return 0.0 if len(path) == 1 else float("inf")
-    return float(np.sum(np.linalg.norm(np.diff(path, axis=0), axis=1)))
+    return _polyline(np.ascontiguousarray(path.reshape(-1, 2)), 0.0)[0]
+
+
+@numba.njit(cache=True)
+def _polyline(P, world):  # pragma: no cover - compiled
+    """(length, every coordinate finite, every vertex inside [0, world]^2) of a (k, 2) polyline
+    in one pass (the extraction checks a handful of short paths per problem: numpy's per-call
+    overhead was most of their cost)."""
+    length = 0.0
+    finite = True
+    inside = True
+    for i in range(P.shape[0]):
+        x, y = P[i, 0], P[i, 1]
+        if not (math.isfinite(x) and math.isfinite(y)):
+            finite = False
+        elif x < 0.0 or y < 0.0 or x > world or y > world:
+            inside = False
+        if i:
+            length += math.sqrt((x - P[i - 1, 0]) ** 2 + (y - P[i - 1, 1]) ** 2)
+    return length, finite, inside
 
 
 class _Checker:
@@ -73,14 +92,15 @@ class _Checker:
             return PathCheck(False, "path is not a list of [x, y]", float("inf"), float("nan"))
         if len(P) < 2:
             return PathCheck(False, "path has fewer than 2 vertices", float("inf"), float("nan"))
-        if not np.all(np.isfinite(P)):
+        P = np.ascontiguousarray(P)
+        cost, finite, inside = _polyline(P, self.world_size)
+        if not finite:
             return PathCheck(False, "path has non-finite coordinates", float("inf"), float("nan"))
-        cost = path_length(P)
-        if start is not None and np.hypot(*(P[0] - start)) > ENDPOINT_TOL:
+        if start is not None and math.hypot(P[0, 0] - start[0], P[0, 1] - start[1]) > ENDPOINT_TOL:
             return PathCheck(False, "path does not start at start", cost, float("nan"))
-        if goal is not None and np.hypot(*(P[-1] - goal)) > ENDPOINT_TOL:
+        if goal is not None and math.hypot(P[-1, 0] - goal[0], P[-1, 1] - goal[1]) > ENDPOINT_TOL:
             return PathCheck(False, "path does not end at goal", cost, float("nan"))
-        if not np.all((P >= 0.0) & (P <= self.world_size)):
+        if not inside:
             return PathCheck(False, "path leaves the world", cost, float("nan"))
         d = self.segment_clearance(P[:-1], P[1:])
         dmin = float(d.min()) if len(d) else float("inf")

@@ -12,6 +12,7 @@ search; safe cells and line of sight come from :mod:`ppnet.geometry.fields`.
 
 from __future__ import annotations
 
+import math
 from dataclasses import asdict, dataclass
 
 import numba
@@ -59,6 +60,43 @@ def _walk(vals, w, cur, gr, gc, r2, max_steps, exclude_trail, offs):  # pragma: 
         path[k_path] = cur
         k_path += 1
     return path[:0]
+
+
+def blur(img: np.ndarray, sigma: float) -> np.ndarray:
+    """``scipy.ndimage.gaussian_filter(img, sigma, mode="nearest")`` in float64 (the same kernel:
+    radius int(4 sigma + 0.5), rows then columns), compiled: scipy's per-call overhead was a
+    quarter of the extraction's time on 96 px maps."""
+    r = int(4.0 * sigma + 0.5)
+    x = np.arange(-r, r + 1, dtype=np.float64)
+    w = np.exp(-0.5 * x * x / (sigma * sigma))
+    return _blur(np.ascontiguousarray(img, dtype=np.float64), w / w.sum())
+
+
+@numba.njit(cache=True)
+def _blur(img, w):  # pragma: no cover - compiled
+    n0, n1 = img.shape
+    m = w.shape[0]
+    r = (m - 1) // 2
+    tmp = np.zeros((n0, n1 + 2 * r))  # rows blurred, columns padded by edge values for the second pass
+    for i in range(n0):
+        for k in range(m):
+            src = img[min(max(i + k - r, 0), n0 - 1)]
+            dst = tmp[i, r:r + n1]
+            wk = w[k]
+            for j in range(n1):  # contiguous rows: vectorised
+                dst[j] += wk * src[j]
+        for j in range(r):
+            tmp[i, j] = tmp[i, r]
+            tmp[i, n1 + r + j] = tmp[i, n1 + r - 1]
+    out = np.zeros_like(img)
+    for i in range(n0):
+        dst = out[i]
+        for k in range(m):
+            src = tmp[i, k:k + n1]
+            wk = w[k]
+            for j in range(n1):
+                dst[j] += wk * src[j]
+    return out
 
 
 def greedy_walk(prob: np.ndarray, start_rc, goal_rc, goal_radius: float = 1.5,
@@ -125,10 +163,14 @@ def rc_path_to_xy(rc: np.ndarray, start_xy, goal_xy, world_size: float, n: int) 
 
 
 def start_goal_rc(problem, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Pixels of the start and goal on an n x n map of the problem's world."""
-    s = xy_to_rc(np.asarray(problem.start), problem.world_size, n)[0]
-    g = xy_to_rc(np.asarray(problem.goal), problem.world_size, n)[0]
-    return s, g
+    """Pixels of the start and goal on an n x n map of the problem's world (as ``xy_to_rc``)."""
+    px = problem.world_size / n
+
+    def rc(xy):
+        return np.array([min(max(math.floor(float(xy[1]) / px), 0), n - 1),
+                         min(max(math.floor(float(xy[0]) / px), 0), n - 1)], dtype=np.int64)
+
+    return rc(problem.start), rc(problem.goal)
 
 
 DECODERS = ("greedy", "astar", "hybrid", "bridge", "paper")
@@ -184,9 +226,7 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None,
         return paper_path(problem, prob, cfg.goal_radius)
     chk = checker or make_checker(problem)
     if prob is not None and cfg.smooth_px > 0 and cfg.decoder in ("greedy", "hybrid"):
-        from scipy.ndimage import gaussian_filter
-
-        prob = gaussian_filter(np.asarray(prob, dtype=np.float64), cfg.smooth_px, mode="nearest")
+        prob = blur(prob, cfg.smooth_px)
     free = None
     if cfg.safe:
         m = space if space is not None else prob
