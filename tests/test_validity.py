@@ -99,3 +99,22 @@ def test_segment_polygon_distance_matches_dense_sampling(a, b, ctr, w, h, ang):
     dense = np.where(inside, 0.0, dd).min()
     step = np.hypot(b[0] - a[0], b[1] - a[1]) / 2000
     assert d <= dense + 1e-9 and dense - d <= step + 1e-9
+
+
+def test_feature_transform_is_exact():
+    """The compiled feature transform: scipy's distances, and each pixel's feature is a blocked
+    pixel at exactly that distance (ties may go to another equally near pixel)."""
+    from scipy.ndimage import distance_transform_edt
+
+    from ppnet.geometry.validity import _edt
+
+    rng = np.random.default_rng(0)
+    for _ in range(200):
+        n0, n1 = (int(v) for v in rng.integers(1, 40, size=2))
+        g = rng.random((n0, n1)) < rng.choice([0.01, 0.1, 0.5, 0.9])
+        g[rng.integers(n0), rng.integers(n1)] = True
+        feat, d2 = _edt(g)
+        np.testing.assert_allclose(np.sqrt(d2), distance_transform_edt(~g))
+        r, c = np.indices(g.shape)
+        assert g[feat[0], feat[1]].all()
+        assert np.array_equal((feat[0] - r) ** 2 + (feat[1] - c) ** 2, d2)

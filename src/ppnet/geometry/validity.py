@@ -136,21 +136,89 @@ _FEATURES_MAX = 8
 
 def feature_transform(grid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     """(nearest blocked (row, col) per pixel as (2, N, N) int32, centre distance to it (N, N)) of a
-    bool grid: scipy's Euclidean feature transform, computed once per map content (the last
-    few maps are kept: many queries on one map, as in a MovingAI scenario, pay for it once).
-    The arrays are shared between checkers: never write to them."""
+    bool grid with at least one blocked pixel: the exact Euclidean feature transform
+    (:func:`_edt`; the same distances as ``scipy.ndimage.distance_transform_edt``, ties between
+    equally near pixels may go another way), computed once per map content (the last few maps
+    are kept: many queries on one map, as in a MovingAI scenario, pay for it once). The arrays
+    are shared between checkers: never write to them."""
     import hashlib
-
-    from scipy.ndimage import distance_transform_edt
 
     key = (grid.shape, hashlib.blake2b(np.packbits(grid).tobytes(), digest_size=16).digest())
     if key not in _FEATURES:
-        dist, idx = distance_transform_edt(~grid, return_indices=True)
-        feat = idx.astype(np.int32)
+        feat, d2 = _edt(np.ascontiguousarray(grid, dtype=np.bool_))
+        dist = np.sqrt(d2)
         if len(_FEATURES) >= _FEATURES_MAX:
             _FEATURES.pop(next(iter(_FEATURES)))
         _FEATURES[key] = (feat, dist)
     return _FEATURES[key]
+
+
+@numba.njit(cache=True)
+def _edt(blocked):  # pragma: no cover - compiled
+    """Squared Euclidean distance to the nearest blocked pixel and that pixel's (row, col), for
+    every pixel of a 2-D bool grid with at least one blocked pixel: per column the nearest
+    blocked row (two sweeps), then per row the lower envelope of the parabolas (j - q)^2 + f(q)
+    of the columns q that hold a blocked pixel (Felzenszwalb and Huttenlocher, 2012). O(N^2):
+    scipy's feature transform was a third of PPNet's extraction time on 256 px maps."""
+    n0, n1 = blocked.shape
+    near = np.empty((n0, n1), np.int64)  # nearest blocked row in the same column (or -1); row-major sweeps
+    for i in range(n0):
+        for j in range(n1):
+            near[i, j] = i if blocked[i, j] else (near[i - 1, j] if i > 0 else -1)
+    below = np.full(n1, -1, np.int64)
+    for i in range(n0 - 1, -1, -1):
+        for j in range(n1):
+            if blocked[i, j]:
+                below[j] = i
+            b = below[j]
+            if b >= 0 and (near[i, j] < 0 or b - i < i - near[i, j]):
+                near[i, j] = b
+    cols = np.empty(n1, np.int64)  # the columns holding a blocked pixel (f finite)
+    m = 0
+    for j in range(n1):
+        if near[0, j] >= 0:
+            cols[m] = j
+            m += 1
+    feat = np.empty((2, n0, n1), np.int32)
+    d2 = np.empty((n0, n1))
+    v = np.empty(m, np.int64)
+    z = np.empty(m + 1)
+    f = np.empty(n1)
+    for i in range(n0):
+        for t in range(m):
+            q = cols[t]
+            dq = i - near[i, q]
+            f[q] = float(dq * dq)
+        k = 0
+        v[0] = cols[0]
+        z[0] = -np.inf
+        z[1] = np.inf
+        for t in range(1, m):
+            q = cols[t]
+            while True:
+                p = v[k]
+                s = ((f[q] + q * q) - (f[p] + p * p)) / (2.0 * (q - p))
+                if s <= z[k] and k > 0:
+                    k -= 1
+                else:
+                    break
+            if s <= z[k]:  # k == 0 and the new parabola is lower everywhere to the left
+                v[0] = q
+                z[1] = np.inf
+                continue
+            k += 1
+            v[k] = q
+            z[k] = s
+            z[k + 1] = np.inf
+        k = 0
+        for j in range(n1):
+            while z[k + 1] < j:
+                k += 1
+            q = v[k]
+            d2[i, j] = (j - q) * (j - q) + f[q]
+            feat[0, i, j] = near[i, q]
+            feat[1, i, j] = q
+    return feat, d2
 
 
 class GridChecker(_Checker):
