@@ -63,6 +63,13 @@ def test_batch_plans_match_single(model_dir):
     batch = pl.plan_batch(probs, batch=2)
     assert [r.path for r in single] == [r.path for r in batch]
     assert all(r.extras["batch"] == 2 for r in batch)
+    from ppnet.nn import planner as planner_mod
+
+    old, planner_mod.NET_CHUNK = planner_mod.NET_CHUNK, 1  # a batch larger than a network call
+    try:
+        assert [r.path for r in pl.plan_batch(probs, batch=2)] == [r.path for r in single]
+    finally:
+        planner_mod.NET_CHUNK = old
 
 
 def test_bad_model_names_raise(model_dir):

@@ -48,6 +48,16 @@ from ppnet.render import problem_tensor
 VIEW_STEP = 32  # network input sides are multiples of this (the U-Nets halve the side five times)
 
 
+NET_CHUNK = 16  # problems per network call: larger batches ran slower per problem on this CPU (README)
+
+
+def _chunked(net, x: np.ndarray) -> np.ndarray:
+    """``net(x)`` in calls of at most NET_CHUNK problems (throughput must not fall as the batch grows)."""
+    if len(x) <= NET_CHUNK:
+        return net(x)
+    return np.concatenate([net(x[a:a + NET_CHUNK]) for a in range(0, len(x), NET_CHUNK)])
+
+
 @dataclass
 class PPNetMaps:
     """One problem's intermediate maps, (N, N) at the view side (:meth:`PPNetPlanner.view_size`)."""
@@ -183,13 +193,13 @@ class PPNetPlanner:
         for k, p in enumerate(problems):
             problem_tensor(p.occupancy(n), p.start, p.goal, p.world_size, out=x[k])
         t = time.perf_counter()
-        logits = self.seg(x)  # (B, 2, N, N)
+        logits = _chunked(self.seg, x)  # (B, 2, N, N)
         diff = logits[:, 1] - logits[:, 0]  # (B, N, N): logit of P(space)
         space, corridor = diff > 0, diff > self.corridor_logit
         t1 = time.perf_counter()
         prob = None
         if self.gen is not None:
-            m = self.gen(space[:, None].astype(np.float32))  # (B, N, N) logits
+            m = _chunked(self.gen, space[:, None].astype(np.float32))  # (B, N, N) logits
             prob = 1.0 / (1.0 + np.exp(-m))
         t2 = time.perf_counter()
         space_prob = 1.0 / (1.0 + np.exp(-np.clip(diff, -30.0, 30.0)))
