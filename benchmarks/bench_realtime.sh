@@ -10,13 +10,17 @@
 #                                                              -> out/realtime/throughput.txt
 #   frontier    speed / accuracy of the variants (runtime, precision, model), A* in the same run
 #                                                              -> out/realtime/frontier_c1
-# STAGES selects (default "test maps throughput frontier"); OLD=DIR adds the previous shipped
-# model folder to the frontier and to the c = 1 map suite (-> out/realtime/maps_c1_old).
+#   runtimes    onnxruntime vs its pixel-shuffle form vs OpenVINO (if installed) on the shipped nets
+#                                                              -> out/realtime/runtimes.json
+# STAGES selects (default "test maps throughput frontier runtimes"); OLD=DIR adds the previous
+# shipped model folder (OLD_LABEL names it) to the frontier and to the c = 1 map suite
+# (-> out/realtime/maps_c1_old).
 set -euo pipefail
 PPNET=${PPNET:-.venv/bin/ppnet}
 PY=${PY:-.venv/bin/python}
 OUT=${OUT:-out/realtime}
-STAGES=${STAGES:-test maps throughput frontier}
+STAGES=${STAGES:-test maps throughput frontier runtimes}
+OLD_LABEL=${OLD_LABEL:-previous default}
 mkdir -p "$OUT"
 uptime | tee "$OUT/uptime_start.txt"
 for c in 1 3; do
@@ -45,13 +49,15 @@ for stage in $STAGES; do
         --batch 1 16 64 --workers 1 2 | tee $OUT/throughput.txt ;;
     frontier)
       extra=()
-      [ -n "${OLD:-}" ] && extra=(--variant "conv-mini+gen-mini 128 px (previous), onnx=model=$OLD,backend=onnx")
+      [ -n "${OLD:-}" ] && extra=(--variant "$OLD_LABEL, onnx=model=$OLD,backend=onnx")
       $PY benchmarks/bench_frontier.py --problems data/test_c1/problems.jsonl --count 300 \
-        --variant "ds-rt+gen-rt 96 px, onnx fp32=model=ppnet-c1,backend=onnx" \
-        --variant "ds-rt+gen-rt 96 px, onnx int8=model=ppnet-c1,backend=onnx-int8" \
-        --variant "ds-rt+gen-rt 96 px, torch=model=ppnet-c1,backend=torch" \
-        --variant "ds-rt+gen-rt 96 px, onnx 2 threads=model=ppnet-c1,backend=onnx,threads=2" \
+        --variant "ds-xs+gen-rt 96 px, onnx fp32=model=ppnet-c1,backend=onnx" \
+        --variant "ds-xs+gen-rt 96 px, onnx int8=model=ppnet-c1,backend=onnx-int8" \
+        --variant "ds-xs+gen-rt 96 px, torch=model=ppnet-c1,backend=torch" \
+        --variant "ds-xs+gen-rt 96 px, onnx 2 threads=model=ppnet-c1,backend=onnx,threads=2" \
         "${extra[@]}" --out $OUT/frontier_c1 ;;
+    runtimes)
+      $PY benchmarks/bench_runtimes.py --model ppnet-c1 --out $OUT/runtimes.json ;;
   esac
 done
 uptime | tee "$OUT/uptime_end.txt"

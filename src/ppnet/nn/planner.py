@@ -35,6 +35,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from scipy.special import expit
 
 from ppnet.geometry.paths import pull_taut
 from ppnet.geometry.validity import make_checker
@@ -200,9 +201,9 @@ class PPNetPlanner:
         prob = None
         if self.gen is not None:
             m = _chunked(self.gen, space[:, None].astype(np.float32))  # (B, N, N) logits
-            prob = 1.0 / (1.0 + np.exp(-m))
+            prob = expit(m)
         t2 = time.perf_counter()
-        space_prob = 1.0 / (1.0 + np.exp(-np.clip(diff, -30.0, 30.0)))
+        space_prob = expit(diff)
         out = [PPNetMaps(space[k], corridor[k], None if prob is None else prob[k], space_prob[k])
                for k in range(len(problems))]
         return out, (t1 - t) * 1e3, (t2 - t1) * 1e3
