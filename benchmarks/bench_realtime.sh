@@ -51,10 +51,10 @@ for stage in $STAGES; do
       extra=()
       [ -n "${OLD:-}" ] && extra=(--variant "$OLD_LABEL, onnx=model=$OLD,backend=onnx")
       $PY benchmarks/bench_frontier.py --problems data/test_c1/problems.jsonl --count 300 \
-        --variant "ds-xs+gen-rt 96 px, onnx fp32=model=ppnet-c1,backend=onnx" \
-        --variant "ds-xs+gen-rt 96 px, onnx int8=model=ppnet-c1,backend=onnx-int8" \
-        --variant "ds-xs+gen-rt 96 px, torch=model=ppnet-c1,backend=torch" \
-        --variant "ds-xs+gen-rt 96 px, onnx 2 threads=model=ppnet-c1,backend=onnx,threads=2" \
+        --variant "ds-rt+gen-rt 96 px, onnx fp32=model=ppnet-c1,backend=onnx" \
+        --variant "ds-rt+gen-rt 96 px, onnx int8=model=ppnet-c1,backend=onnx-int8" \
+        --variant "ds-rt+gen-rt 96 px, torch=model=ppnet-c1,backend=torch" \
+        --variant "ds-rt+gen-rt 96 px, onnx 2 threads=model=ppnet-c1,backend=onnx,threads=2" \
         "${extra[@]}" --out $OUT/frontier_c1 ;;
     runtimes)
       $PY benchmarks/bench_runtimes.py --model ppnet-c1 --out $OUT/runtimes.json ;;
