@@ -52,16 +52,9 @@ def _shuffle_form(model):
     return model
 
 
-class _Logits(torch.nn.Module):
-    def __init__(self, net):
-        super().__init__()
-        self.net = net
-
-    def forward(self, x):
-        return self.net(x)[0]
-
-
 def _export(model, x, path):
+    from ppnet.nn.export import _LogitsOnly as _Logits
+
     with contextlib.redirect_stdout(io.StringIO()), contextlib.redirect_stderr(io.StringIO()):
         torch.onnx.export(_Logits(model).eval(), (torch.from_numpy(x),), dynamo=True, input_names=["x"]).save(path)
 
