@@ -121,7 +121,10 @@ def _clearance_at(x, y, mode, circles, feat, n, px):  # pragma: no cover - compi
         return _grid_point(x, y, feat, n, px)
     best = np.inf
     for k in range(circles.shape[0]):
-        best = min(best, math.hypot(x - circles[k, 0], y - circles[k, 1]) - circles[k, 2])
+        dx, dy = abs(x - circles[k, 0]), abs(y - circles[k, 1])
+        if max(dx, dy) - circles[k, 2] > best:  # hypot >= max(|dx|, |dy|): cannot be nearer (exact skip)
+            continue
+        best = min(best, math.hypot(dx, dy) - circles[k, 2])
     return max(best, 0.0)
 
 
