@@ -332,3 +332,15 @@ def test_shortcut_of_a_long_path_looks_a_window_ahead():
     out = shortcut_exact(P, chk)
     assert 2 <= len(out) <= 4 and np.array_equal(out[0], P[0]) and np.array_equal(out[-1], P[-1])
     assert chk.check_path(out).valid
+
+
+def test_resample_grid_blocks_a_pixel_when_any_input_pixel_is():
+    from ppnet.render import resample_grid
+
+    rng = np.random.default_rng(5)
+    for N, n in ((256, 96), (100, 96), (97, 32), (300, 128)):
+        g = rng.random((N, N)) < 0.02
+        edges = (np.arange(n) * N) // n
+        ref = np.maximum.reduceat(np.maximum.reduceat(g.astype(np.uint8), edges, axis=0), edges, axis=1) > 0
+        assert np.array_equal(resample_grid(g, n), ref)
+    assert np.array_equal(resample_grid(g, 300), g) and resample_grid(g, 300) is not g

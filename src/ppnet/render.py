@@ -173,6 +173,26 @@ def problem_tensor(grid: np.ndarray, start, goal, world_size: float, marker: int
     return x
 
 
+@numba.njit(cache=True)
+def _any_pool(grid, edges):  # pragma: no cover - compiled
+    """(n, n) bool: output (i, j) blocked when any input pixel of rows edges[i]:edges[i + 1] and
+    columns edges[j]:edges[j + 1] is (numpy's two reduceat passes took 1.9 ms for 256 -> 96 px)."""
+    n = edges.shape[0] - 1
+    rows = np.zeros((n, grid.shape[1]), np.bool_)
+    for i in range(n):
+        for r in range(edges[i], edges[i + 1]):
+            for c in range(grid.shape[1]):
+                rows[i, c] |= grid[r, c]
+    out = np.zeros((n, n), np.bool_)
+    for i in range(n):
+        for j in range(n):
+            for c in range(edges[j], edges[j + 1]):
+                if rows[i, c]:
+                    out[i, j] = True
+                    break
+    return out
+
+
 def resample_grid(grid: np.ndarray, n: int) -> np.ndarray:
     """Occupancy grid resampled to n x n; an output pixel is blocked if any input pixel it covers is."""
     grid = np.asarray(grid, dtype=bool)
@@ -180,9 +200,6 @@ def resample_grid(grid: np.ndarray, n: int) -> np.ndarray:
     if N == n:
         return grid.copy()
     if N > n:
-        edges = (np.arange(n) * N) // n
-        g = np.maximum.reduceat(grid.astype(np.uint8), edges, axis=0)
-        g = np.maximum.reduceat(g, edges, axis=1)
-        return g.astype(bool)
+        return _any_pool(np.ascontiguousarray(grid), (np.arange(n + 1) * N) // n)
     idx = (np.arange(n) * N) // n  # upsampling: nearest
     return grid[idx][:, idx]
