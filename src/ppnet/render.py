@@ -176,7 +176,7 @@ def problem_tensor(grid: np.ndarray, start, goal, world_size: float, marker: int
 @numba.njit(cache=True)
 def _any_pool(grid, edges):  # pragma: no cover - compiled
     """(n, n) bool: output (i, j) blocked when any input pixel of rows edges[i]:edges[i + 1] and
-    columns edges[j]:edges[j + 1] is (numpy's two reduceat passes took 1.9 ms for 256 -> 96 px)."""
+    columns edges[j]:edges[j + 1] is (in one compiled pass, not numpy's two reduceat passes)."""
     n = edges.shape[0] - 1
     rows = np.zeros((n, grid.shape[1]), np.bool_)
     for i in range(n):

@@ -158,8 +158,7 @@ def _edt(blocked):  # pragma: no cover - compiled
     """Squared Euclidean distance to the nearest blocked pixel and that pixel's (row, col), for
     every pixel of a 2-D bool grid with at least one blocked pixel: per column the nearest
     blocked row (two sweeps), then per row the lower envelope of the parabolas (j - q)^2 + f(q)
-    of the columns q that hold a blocked pixel (Felzenszwalb and Huttenlocher, 2012). O(N^2):
-    scipy's feature transform was a third of PPNet's extraction time on 256 px maps."""
+    of the columns q that hold a blocked pixel (Felzenszwalb and Huttenlocher, 2012). O(N^2)."""
     n0, n1 = blocked.shape
     near = np.empty((n0, n1), np.int64)  # nearest blocked row in the same column (or -1); row-major sweeps
     for i in range(n0):
@@ -202,10 +201,6 @@ def _edt(blocked):  # pragma: no cover - compiled
                     k -= 1
                 else:
                     break
-            if s <= z[k]:  # k == 0 and the new parabola is lower everywhere to the left
-                v[0] = q
-                z[1] = np.inf
-                continue
             k += 1
             v[k] = q
             z[k] = s

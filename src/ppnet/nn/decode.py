@@ -12,7 +12,6 @@ search; safe cells and line of sight come from :mod:`ppnet.geometry.fields`.
 
 from __future__ import annotations
 
-import math
 from dataclasses import asdict, dataclass
 
 import numba
@@ -64,8 +63,8 @@ def _walk(vals, w, cur, gr, gc, r2, max_steps, exclude_trail, offs):  # pragma: 
 
 def blur(img: np.ndarray, sigma: float) -> np.ndarray:
     """``scipy.ndimage.gaussian_filter(img, sigma, mode="nearest")`` in float64 (the same kernel:
-    radius int(4 sigma + 0.5), rows then columns), compiled: scipy's per-call overhead was a
-    quarter of the extraction's time on 96 px maps."""
+    radius int(4 sigma + 0.5), rows then columns), compiled: one call per problem without scipy's
+    per-call overhead."""
     r = int(4.0 * sigma + 0.5)
     x = np.arange(-r, r + 1, dtype=np.float64)
     w = np.exp(-0.5 * x * x / (sigma * sigma))
@@ -163,14 +162,9 @@ def rc_path_to_xy(rc: np.ndarray, start_xy, goal_xy, world_size: float, n: int) 
 
 
 def start_goal_rc(problem, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Pixels of the start and goal on an n x n map of the problem's world (as ``xy_to_rc``)."""
-    px = problem.world_size / n
-
-    def rc(xy):
-        return np.array([min(max(math.floor(float(xy[1]) / px), 0), n - 1),
-                         min(max(math.floor(float(xy[0]) / px), 0), n - 1)], dtype=np.int64)
-
-    return rc(problem.start), rc(problem.goal)
+    """Pixels of the start and goal on an n x n map of the problem's world (one ``xy_to_rc`` call)."""
+    s, g = xy_to_rc(np.array([problem.start, problem.goal], dtype=np.float64), problem.world_size, n)
+    return s, g
 
 
 DECODERS = ("greedy", "astar", "hybrid", "bridge", "paper")

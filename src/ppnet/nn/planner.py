@@ -49,7 +49,7 @@ from ppnet.render import problem_tensor
 VIEW_STEP = 32  # network input sides are multiples of this (the U-Nets halve the side five times)
 
 
-NET_CHUNK = 4  # problems per network call: batches of 1-64 cost within ~15 % per problem here, 2-4 the least
+NET_CHUNK = 4  # problems per network call (README, batched throughput)
 
 
 def _chunked(net, x: np.ndarray) -> np.ndarray:

@@ -27,7 +27,7 @@ import torch.nn.functional as F
 
 from ppnet.config import DictConfig
 from ppnet.io import atomic_write_bytes, atomic_write_text
-from ppnet.nn.checkpoint import git_commit, load_model, save_model, torch_bytes
+from ppnet.nn.checkpoint import git_commit, load_model, model_kind, save_model, torch_bytes
 from ppnet.nn.data import ONLINE, VAL_SEED, DataConfig, ResumableSampler, make_dataset, validation_samples
 
 TASKS = ("seg", "gen")
@@ -120,8 +120,6 @@ def build(cfg: TrainConfig):
 def load_teacher(cfg: TrainConfig, model, device):
     """The distillation teacher (frozen, eval mode): a model of the same task at the student's resolution
     (both see the same batch)."""
-    from ppnet.nn.checkpoint import model_kind
-
     teacher, _ = load_model(cfg.teacher, map_location=device)
     if model_kind(teacher) != cfg.task:
         raise ValueError(f"--teacher {cfg.teacher} is a {model_kind(teacher)} model, not {cfg.task}")
