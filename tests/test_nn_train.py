@@ -1,6 +1,7 @@
 """Training loop: the schedule, self-describing checkpoints, and resume == uninterrupted."""
 
 import json
+from dataclasses import replace
 
 import pytest
 import torch
@@ -126,6 +127,37 @@ def test_warm_start_and_two_dataset_folders(tmp_path):
     with pytest.raises(ValueError, match="not a"):
         train(TrainConfig(task="gen", preset="gen-micro", out=str(tmp_path / "c"), iters=1, batch=2,
                           init=str(tmp_path / "a" / "model.pt"), val_count=1, workers=0, progress=False))
+
+
+def test_warm_start_at_another_resolution(tmp_path):
+    """--init of a model trained at one side into a run at another: the convolutions carry over
+    unchanged and WaypointGenNet's position embedding is resized; another preset is refused."""
+    import torch.nn.functional as F
+
+    from ppnet.nn.gennet import WaypointGenNet
+    from ppnet.nn.train import warm_state
+
+    torch.set_num_threads(1)
+    train(tiny(tmp_path / "g64", task="gen", iters=1))
+    small, _ = load_model(tmp_path / "g64" / "model.pt")
+    big_cfg = replace(small.cfg, image_size=96)
+    target = WaypointGenNet(big_cfg)
+    state = warm_state(small, target, "g64")
+    target.load_state_dict(state)
+    for k, v in small.state_dict().items():
+        if k.split(".")[-1] == "pos":  # (1, g, g, w): 8 x 8 at 64 px, 12 x 12 at 96
+            want = tuple(target.state_dict()[k].shape)
+            assert tuple(v.shape) != want and tuple(state[k].shape) == want
+            resized = F.interpolate(v.permute(0, 3, 1, 2), size=want[1:3], mode="bilinear",
+                                    align_corners=False).permute(0, 2, 3, 1)
+            assert torch.allclose(state[k], resized)
+        else:
+            assert torch.equal(state[k], v), k
+    assert any(k.split(".")[-1] == "pos" for k in state)
+    train(tiny(tmp_path / "g96", task="gen", iters=1, image_size=96, init=str(tmp_path / "g64" / "model.pt")))
+    assert load_model(tmp_path / "g96" / "model.pt")[0].cfg.image_size == 96
+    with pytest.raises(ValueError, match="not a"):
+        warm_state(small, WaypointGenNet(replace(big_cfg, stem=16)), "g64", "gen-micro")
 
 
 def test_distillation_from_a_teacher(tmp_path):

@@ -39,7 +39,7 @@ class TrainConfig(DictConfig):
     preset: str = "nat-mini"  # model preset (ppnet.nn.segnet / gennet PRESETS)
     image_size: int = 0  # model resolution: the preset's image_size replaced by this (0 = the preset's)
     data: str = ONLINE  # "online" (generated in loader workers), a dataset folder, or folders "a,b"
-    init: str = ""  # warm start: a model.pt (or run folder) whose weights start a new run
+    init: str = ""  # warm start: a model.pt (or run folder) of the same preset, at any resolution (warm_state)
     out: str = "runs/seg"  # run folder: ckpt.pt, model.pt, model.json, log.csv, config.json
     iters: int = 80_000  # total iterations (paper: 80k for SpaceSegNet)
     batch: int = 8  # samples per iteration and rank (paper: 8)
@@ -224,6 +224,29 @@ def truncate_log(path: Path, upto: int) -> None:
     atomic_write_text(path, "".join(",".join(r) + "\n" for r in keep))
 
 
+def warm_state(init_model, model, name: str = "--init", preset: str = "") -> dict:
+    """The state dict that warm-starts ``model`` from ``init_model``: the same preset, at the
+    same resolution or another one (``--init`` of a 96 px model into a 64 px run). The
+    convolutions carry over as they are; a learned position embedding ``pos`` of shape
+    (1, g, g, w) is resized bilinearly to the new grid, as the model itself does at other input
+    sides. Anything else that differs is refused in one line."""
+    a, b = dict(init_model.cfg.to_dict()), dict(model.cfg.to_dict())
+    a.pop("image_size", None), b.pop("image_size", None)
+    if a != b:
+        raise ValueError(f"--init {name} is not a {preset or 'model of this'} model")
+    state, want = init_model.state_dict(), model.state_dict()
+    out = {}
+    for k, v in want.items():
+        w = state[k]
+        if w.shape != v.shape:
+            if not (k.split(".")[-1] == "pos" and w.ndim == 4 and w.shape[0] == 1 and w.shape[3] == v.shape[3]):
+                raise ValueError(f"--init {name}: {k} has shape {tuple(w.shape)}, the run needs {tuple(v.shape)}")
+            w = F.interpolate(w.permute(0, 3, 1, 2).float(), size=tuple(v.shape[1:3]),
+                                                mode="bilinear", align_corners=False).permute(0, 2, 3, 1)
+        out[k] = w.to(v.dtype)
+    return out
+
+
 def train(cfg: TrainConfig, stop_after: int | None = None) -> dict:
     """Train (or resume) the run in ``cfg.out``; returns the last validation figures.
 
@@ -287,9 +310,7 @@ def train(cfg: TrainConfig, stop_after: int | None = None) -> dict:
             truncate_log(out / "log.csv", start)
     elif cfg.init:
         init_model, _ = load_model(cfg.init, map_location="cpu")
-        if init_model.cfg.to_dict() != model.cfg.to_dict():
-            raise ValueError(f"--init {cfg.init} is not a {cfg.preset} model")
-        model.load_state_dict(init_model.state_dict())
+        model.load_state_dict(warm_state(init_model, model, cfg.init, cfg.preset))
     if main:
         atomic_write_text(out / "config.json", json.dumps({"train": cfg.to_dict(), "model": model.cfg.to_dict(),
                                                            "data": dcfg.to_dict()}, indent=2) + "\n")
