@@ -55,21 +55,3 @@ def test_auto_planner_warns_for_other_clearances(capsys):
         assert check_path(p, res.path).valid  # a success keeps the asked clearance, not the model's
     else:
         assert res.reason and res.cost == float("inf") and res.extras.get("solved_by") is None
-
-
-def test_model_follows_the_problem_kind(monkeypatch):
-    """A card's "kinds" limits a model to circle worlds or maps; among models of one clearance
-    the one made for the problem's kind alone wins."""
-    from ppnet.nn import zoo
-
-    cards = {"any-c1": {"clearance": 1.0}, "circ-c1": {"clearance": 1.0, "kinds": ["circles"]},
-             "any-c3": {"clearance": 3.0}, "old-c1": {"clearance": 1.0, "kinds": ["circles"], "default": False}}
-    monkeypatch.setattr(zoo, "shipped_cards", lambda: cards)
-    assert zoo.model_for_clearance(1.0, 50.0, "circles")[0] == "circ-c1"
-    assert zoo.model_for_clearance(1.0, 50.0, "map")[0] == "any-c1"
-    assert zoo.model_for_clearance(2.9, 50.0, "circles")[0] == "any-c3"  # the clearance comes first
-    with pytest.raises(ValueError, match="unknown problem kind"):
-        zoo.model_for_clearance(1.0, 50.0, "maze")
-    monkeypatch.setattr(zoo, "shipped_cards", lambda: {"circ-c1": cards["circ-c1"]})
-    with pytest.raises(ValueError, match="no trained model for map problems"):
-        zoo.model_for_clearance(1.0, 50.0, "map")

@@ -309,25 +309,24 @@ def _worker_plan(problems, batch) -> list[PlanResult]:  # pragma: no cover - run
 
 
 class AutoPPNetPlanner:
-    """PPNet with the shipped model chosen per problem by its kind (circle world or map) and its
-    clearance relative to the world's side (the clearance in the network's pixels);
-    ``extras["model"]`` names it."""
+    """PPNet with the shipped model chosen per problem by its clearance relative to the world's
+    side (the clearance in the network's pixels); ``extras["model"]`` names it."""
 
     name = "ppnet"
 
     def __init__(self, **options):
         self.options = options  # passed to every PPNetPlanner (backend, decoder, ...)
         self._planners: dict[str, PPNetPlanner] = {}
-        self._chosen: dict[tuple[float, float, str], str] = {}  # (clearance, world size, kind) -> model name
+        self._chosen: dict[tuple[float, float], str] = {}  # (clearance, world size) -> model name
 
-    def model_name(self, clearance: float, world_size: float = TRAIN_WORLD, kind: str = "circles") -> str:
-        """The shipped model for problems of ``kind`` with ``clearance`` in a world of side
-        ``world_size`` (:func:`ppnet.nn.zoo.model_for_clearance`: by the clearance relative to
-        the world, i.e. in the network's pixels), chosen once per triple (the cards are read
-        then); says so on stderr when the model was trained for another relative clearance."""
-        key = (float(clearance), float(world_size), kind)
+    def model_name(self, clearance: float, world_size: float = TRAIN_WORLD) -> str:
+        """The shipped model for ``clearance`` in a world of side ``world_size``
+        (:func:`ppnet.nn.zoo.model_for_clearance`: by the clearance relative to the world, i.e.
+        in the network's pixels), chosen once per pair (the cards are read then); says so on
+        stderr when the model was trained for another relative clearance."""
+        key = (float(clearance), float(world_size))
         if key not in self._chosen:
-            name, c = model_for_clearance(clearance, world_size, kind)
+            name, c = model_for_clearance(clearance, world_size)
             rel = TRAIN_WORLD * clearance / world_size
             if abs(c - rel) > 1e-9:
                 print(f"ppnet: warning: no shipped model for clearance {clearance:g} in a {world_size:g}-unit world "
@@ -336,26 +335,26 @@ class AutoPPNetPlanner:
             self._chosen[key] = name
         return self._chosen[key]
 
-    def planner_for(self, clearance: float, world_size: float = TRAIN_WORLD, kind: str = "circles") -> PPNetPlanner:
+    def planner_for(self, clearance: float, world_size: float = TRAIN_WORLD) -> PPNetPlanner:
         """The planner of :meth:`model_name`'s model."""
-        name = self.model_name(clearance, world_size, kind)
+        name = self.model_name(clearance, world_size)
         if name not in self._planners:
             self._planners[name] = PPNetPlanner(model=name, **self.options)
         return self._planners[name]
 
     def for_problem(self, problem) -> PPNetPlanner:
-        return self.planner_for(problem.clearance, problem.world_size, problem.kind)
+        return self.planner_for(problem.clearance, problem.world_size)
 
     def plan(self, problem):
         res = self.for_problem(problem).plan(problem)
-        res.extras["model"] = self.model_name(problem.clearance, problem.world_size, problem.kind)
+        res.extras["model"] = self.model_name(problem.clearance, problem.world_size)
         return res
 
     def plan_batch(self, problems, batch: int = 16, workers: int = 1):
         out = [None] * len(problems)
         groups: dict[str, list[int]] = {}
         for i, p in enumerate(problems):
-            groups.setdefault(self.model_name(p.clearance, p.world_size, p.kind), []).append(i)
+            groups.setdefault(self.model_name(p.clearance, p.world_size), []).append(i)
         for name, idx in groups.items():
             pl = self.for_problem(problems[idx[0]])
             for i, r in zip(idx, pl.plan_batch([problems[i] for i in idx], batch, workers)):

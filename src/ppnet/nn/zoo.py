@@ -1,10 +1,8 @@
 """Shipped models: ``ppnet/weights/<name>/`` with ``seg.pt``, ``gen.pt`` and ``model_card.json``.
 
-The card's ``"clearance"`` says which problems a model was trained for, and its optional
-``"kinds"`` which problems it is shipped for (``["circles"]``: circle worlds only; without it,
-every kind); :func:`model_for_clearance` picks the nearest clearance relative to the world's
-side among the models of the problem's kind, preferring the one made for that kind alone
-(``ppnet.nn.planner.AutoPPNetPlanner`` plans with it). A model is a folder holding ``seg.pt`` and ``gen.pt`` (``ppnet.nn.checkpoint``
+The card's ``"clearance"`` says which problems a model was trained for;
+:func:`model_for_clearance` picks the nearest relative to the world's side (``ppnet.nn.planner.AutoPPNetPlanner`` plans
+with it). A model is a folder holding ``seg.pt`` and ``gen.pt`` (``ppnet.nn.checkpoint``
 files), or the name of such a folder shipped in ``ppnet/weights/``.
 """
 
@@ -51,28 +49,16 @@ def shipped_cards() -> dict[str, dict]:
 TRAIN_WORLD = 50.0  # world side of the training problems when a card does not say
 
 
-KINDS = ("circles", "map")  # ppnet.problem.Problem.kind
-
-
-def model_kinds(card: dict) -> tuple[str, ...]:
-    """The problem kinds a shipped model is for: its card's ``"kinds"``, else every kind."""
-    return tuple(card.get("kinds", KINDS))
-
-
-def model_for_clearance(clearance: float, world_size: float = TRAIN_WORLD, kind: str = "circles") -> tuple[str, float]:
-    """(model name, its clearance) of the shipped model for problems of ``kind`` (circle worlds
-    or maps, :func:`model_kinds`) whose clearance, relative to its training world's side, is
-    nearest (by ratio) to ``clearance / world_size``: what matters is how many pixels the
-    clearance spans in the network's view, not its value in the user's units (c = 0.3 m on a
-    20 m floor plan is the c = 0.75 of a 50-unit world). Among equals: the model whose card does
-    not say "default": false, then the one made for fewer kinds (a circle-world model before a
-    general one), then by name."""
-    if kind not in KINDS:
-        raise ValueError(f"unknown problem kind {kind!r}; valid: {', '.join(KINDS)}")
-    cards = {n: c for n, c in shipped_cards().items() if kind in model_kinds(c)}
+def model_for_clearance(clearance: float, world_size: float = TRAIN_WORLD) -> tuple[str, float]:
+    """(model name, its clearance) of the shipped model whose clearance, relative to its training
+    world's side, is nearest (by ratio) to ``clearance / world_size``: what matters is how many
+    pixels the clearance spans in the network's view, not its value in the user's units (c = 0.3 m
+    on a 20 m floor plan is the c = 0.75 of a 50-unit world). Among equals: the model whose card
+    does not say "default": false, then by name."""
+    cards = shipped_cards()
     if not cards:
-        raise ValueError(f"no trained model for {kind} problems is shipped in this installation "
-                         "(ppnet/weights); pass --model FOLDER")
+        raise ValueError("no trained model is shipped in this installation (ppnet/weights is empty); "
+                         "pass --model FOLDER")
     if not (clearance > 0 and world_size > 0):
         raise ValueError(f"clearance and world size must be > 0, got {clearance!r}, {world_size!r}")
     rel = clearance / world_size
@@ -81,8 +67,7 @@ def model_for_clearance(clearance: float, world_size: float = TRAIN_WORLD, kind:
         c = float(cards[n]["clearance"]) / float(cards[n].get("world_size", TRAIN_WORLD))
         return abs(math.log(c / rel))
 
-    name = min(cards, key=lambda n: (round(gap(n), 12), cards[n].get("default", True) is False,
-                                     len(model_kinds(cards[n])), n))
+    name = min(cards, key=lambda n: (round(gap(n), 12), cards[n].get("default", True) is False, n))
     return name, float(cards[name]["clearance"])
 
 
