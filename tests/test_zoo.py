@@ -3,28 +3,30 @@
 import pytest
 
 from ppnet.nn.planner import AutoPPNetPlanner
-from ppnet.nn.zoo import model_for_clearance, shipped_cards
+from ppnet.nn.zoo import cascade_for_clearance, model_for_clearance, shipped_cards
 from ppnet.problem import problem_from_dict
 
 pytestmark = pytest.mark.skipif(not shipped_cards(), reason="no shipped weights in this checkout")
 
 
 def test_nearest_clearance():
-    assert model_for_clearance(1.0) == ("ppnet-c1", 1.0)
-    assert model_for_clearance(3.0) == ("ppnet-c3", 3.0)
-    assert model_for_clearance(2.6)[0] == "ppnet-c3"
+    assert model_for_clearance(1.0) == ("ppnet-c1-64", 1.0)  # the first of the cascade
+    assert model_for_clearance(3.0) == ("ppnet-c3-64", 3.0)
+    assert model_for_clearance(2.6)[0] == "ppnet-c3-64"
+    assert cascade_for_clearance(1.0) == (["ppnet-c1-64", "ppnet-c1"], 1.0)  # 64 px, then 96 px
+    assert cascade_for_clearance(3.0) == (["ppnet-c3-64", "ppnet-c3"], 3.0)
     for card in shipped_cards().values():
         assert {"seg", "gen", "training", "clearance"} <= set(card)
         if card.get("default", True) is False:  # a kept older model says where it is still better
             assert "superseded" in card
-    assert shipped_cards()["ppnet-c1"]["image_size"] == 96
+    assert shipped_cards()["ppnet-c1"]["image_size"] == 96 and shipped_cards()["ppnet-c1-64"]["image_size"] == 64
 
 
 def test_model_follows_the_clearance_relative_to_the_world():
     # what the network sees: c / S. 0.3 m on a 20 m floor plan is c = 0.75 of a 50-unit world
-    assert model_for_clearance(0.3, 20.0)[0] == "ppnet-c1"
-    assert model_for_clearance(3.0, 150.0)[0] == "ppnet-c1"  # 3 units, but 1 in a 50-unit world
-    assert model_for_clearance(12.0, 200.0)[0] == "ppnet-c3"
+    assert model_for_clearance(0.3, 20.0)[0] == "ppnet-c1-64"
+    assert model_for_clearance(3.0, 150.0)[0] == "ppnet-c1-64"  # 3 units, but 1 in a 50-unit world
+    assert model_for_clearance(12.0, 200.0)[0] == "ppnet-c3-64"
     with pytest.raises(ValueError, match="must be > 0"):
         model_for_clearance(1.0, 0.0)
 
@@ -50,8 +52,54 @@ def test_auto_planner_warns_for_other_clearances(capsys):
     p = _problem(1.2)
     res = AutoPPNetPlanner().plan(p)
     assert "no shipped model for clearance 1.2 in a 50-unit world" in capsys.readouterr().err
-    assert res.extras["model"] == "ppnet-c1" and res.extras["model_size"] > 0  # c = 1 model, judged at 1.2
+    assert res.extras["model"] in ("ppnet-c1-64", "ppnet-c1") and res.extras["model_size"] > 0  # c = 1, judged at 1.2
+    assert res.extras["models_tried"][0] == "ppnet-c1-64"
     if res.success:
         assert check_path(p, res.path).valid  # a success keeps the asked clearance, not the model's
     else:
         assert res.reason and res.cost == float("inf") and res.extras.get("solved_by") is None
+
+
+class _Fixed:
+    """A stand-in planner whose answer is fixed: success or failure in ``ms``."""
+
+    def __init__(self, ok: bool, ms: float, stage: str = "greedy"):
+        self.ok, self.ms, self.stage, self.calls = ok, ms, stage, 0
+
+    def result(self, p):
+        from ppnet.planners.base import PlanResult
+
+        self.calls += 1
+        if self.ok:
+            path = [list(p.start), list(p.goal)]
+            return PlanResult(p.id, True, path, 40.0, self.ms, "", {"solved_by": self.stage})
+        return PlanResult(p.id, False, [], float("inf"), self.ms, "no path extracted", {})
+
+    def plan(self, p):
+        return self.result(p)
+
+    def plan_batch(self, problems, batch=16, workers=1):
+        return [self.result(p) for p in problems]
+
+
+def test_cascade_runs_the_next_model_only_where_the_first_failed():
+    p, q = _problem(1.0), _problem(1.0)
+    auto = AutoPPNetPlanner()
+    auto._chosen[(1.0, 50.0)] = ["fast", "slow"]
+    auto._planners = {"fast": _Fixed(False, 2.0), "slow": _Fixed(True, 5.0, "fine")}
+    r = auto.plan(p)
+    assert r.success and r.extras["models_tried"] == ["fast", "slow"] and r.extras["model"] == "slow"
+    assert r.extras["solved_by"] == "fine (slow)" and r.time_ms == pytest.approx(7.0)
+    auto._planners["fast"] = _Fixed(True, 2.0)
+    rs = auto.plan_batch([p, q], batch=2)
+    assert all(x.success and x.extras["models_tried"] == ["fast"] for x in rs)
+    assert rs[0].extras["solved_by"] == "greedy" and auto._planners["slow"].calls == 1  # not run again
+    # ppnet_astar: grid A* only after the last model failed, and its time is added
+    fb = AutoPPNetPlanner(fallback="astar")
+    fb._chosen[(1.0, 50.0)] = ["fast", "slow"]
+    fb._planners = {"fast": _Fixed(False, 2.0), "slow": _Fixed(False, 5.0)}
+    r = fb.plan(p)
+    assert r.success and r.extras["fallback_used"] and r.extras["solved_by"] == "fallback astar"
+    assert r.extras["models_tried"] == ["fast", "slow"] and r.time_ms > 7.0
+    with pytest.raises(ValueError, match="unknown fallback"):
+        AutoPPNetPlanner(fallback="rrt")

@@ -41,7 +41,7 @@ from ppnet.geometry.paths import pull_taut
 from ppnet.geometry.validity import make_checker
 from ppnet.nn.decode import DECODERS, ExtractConfig, extract_path
 from ppnet.nn.runtime import make_net, resolve_backend
-from ppnet.nn.zoo import TRAIN_WORLD, model_for_clearance, resolve_model
+from ppnet.nn.zoo import TRAIN_WORLD, cascade_for_clearance, resolve_model
 from ppnet.planners.base import PlanResult, finish
 from ppnet.render import problem_tensor
 
@@ -220,17 +220,11 @@ class PPNetPlanner:
         extras["extract_ms"] = (t_check - t) * 1e3
         res = finish(problem, path, t0, extras, reason_if_none="no path extracted", checker=chk)
         res.extras["check_ms"] = (time.perf_counter() - t_check) * 1e3
-        if self.fallback is not None:
-            res.extras.update(fallback_used=False, no_path=False)
-            if not res.success:  # grid A* from scratch (its own exact re-check, its no-path proof)
-                fb = self.fallback.plan(problem)
-                reach = {k: fb.extras[k] for k in ("reach_ms", "reach_cells") if k in fb.extras}
-                res = PlanResult(problem.id, fb.success, fb.path, fb.cost, 0.0, fb.reason,
-                                 {**res.extras, "fallback_used": True, "no_path": fb.extras["no_path"],
-                                  "ppnet_reason": res.reason, "fallback_ms": fb.time_ms, **reach})
-        stage = "fallback astar" if res.extras.get("fallback_used") else figs.get("decoder_used")
+        stage = figs.get("decoder_used")
         if res.success and stage:  # the stage that produced the path (benchmark summaries count them)
             res.extras["solved_by"] = stage
+        if self.fallback is not None:
+            res = with_fallback(problem, res, self.fallback)
         res.time_ms = (time.perf_counter() - t0) * 1e3
         return res
 
@@ -293,6 +287,23 @@ class PPNetPlanner:
             pass
 
 
+def with_fallback(problem, res: PlanResult, fallback) -> PlanResult:
+    """``res`` flagged ``fallback_used`` / ``no_path``; when it failed, grid A* from scratch
+    instead (its own exact re-check, its no-path proof; ``solved_by`` "fallback astar",
+    ``fallback_ms``, PPNet's own reason kept as ``ppnet_reason``). ``time_ms`` is left to the
+    caller."""
+    res.extras.update(fallback_used=False, no_path=False)
+    if res.success:
+        return res
+    fb = fallback.plan(problem)
+    reach = {k: fb.extras[k] for k in ("reach_ms", "reach_cells") if k in fb.extras}
+    extras = {**res.extras, "fallback_used": True, "no_path": fb.extras["no_path"], "ppnet_reason": res.reason,
+              "fallback_ms": fb.time_ms, **reach}
+    if fb.success:
+        extras["solved_by"] = "fallback astar"
+    return PlanResult(problem.id, fb.success, fb.path, fb.cost, res.time_ms + fb.time_ms, fb.reason, extras)
+
+
 _WORKER: dict = {}
 
 
@@ -309,57 +320,106 @@ def _worker_plan(problems, batch) -> list[PlanResult]:  # pragma: no cover - run
 
 
 class AutoPPNetPlanner:
-    """PPNet with the shipped model chosen per problem by its clearance relative to the world's
-    side (the clearance in the network's pixels); ``extras["model"]`` names it."""
+    """PPNet with the shipped models chosen per problem by its clearance relative to the world's
+    side (the clearance in the network's pixels; :func:`ppnet.nn.zoo.cascade_for_clearance`).
+    Where several are shipped for that clearance they form a cascade: the first (the fastest)
+    plans every problem, the next only those its predecessor did not solve (two views of one
+    problem fail on different problems). ``extras["model"]`` names the model whose result is
+    returned, ``extras["models_tried"]`` every model that ran; a success of a later model is
+    counted as ``solved_by`` "STAGE (MODEL)". ``time_ms`` is the sum of every model's time.
+    ``fallback="astar"`` (planner ``ppnet_astar``): grid A* after the last model
+    (:func:`with_fallback`)."""
 
     name = "ppnet"
 
-    def __init__(self, **options):
+    def __init__(self, fallback: str | None = None, **options):
+        if fallback not in (None, "", "astar"):
+            raise ValueError(f"unknown fallback {fallback!r}; valid: astar (or none)")
+        self.fallback = None
+        if fallback:
+            from ppnet.planners.astar import AStarPlanner
+
+            self.fallback = AStarPlanner()
         self.options = options  # passed to every PPNetPlanner (backend, decoder, ...)
         self._planners: dict[str, PPNetPlanner] = {}
-        self._chosen: dict[tuple[float, float], str] = {}  # (clearance, world size) -> model name
+        self._chosen: dict[tuple[float, float], list[str]] = {}  # (clearance, world size) -> model names
 
-    def model_name(self, clearance: float, world_size: float = TRAIN_WORLD) -> str:
-        """The shipped model for ``clearance`` in a world of side ``world_size``
-        (:func:`ppnet.nn.zoo.model_for_clearance`: by the clearance relative to the world, i.e.
+    def model_names(self, clearance: float, world_size: float = TRAIN_WORLD) -> list[str]:
+        """The cascade of shipped models for ``clearance`` in a world of side ``world_size``
+        (:func:`ppnet.nn.zoo.cascade_for_clearance`: by the clearance relative to the world, i.e.
         in the network's pixels), chosen once per pair (the cards are read then); says so on
-        stderr when the model was trained for another relative clearance."""
+        stderr when the models were trained for another relative clearance."""
         key = (float(clearance), float(world_size))
         if key not in self._chosen:
-            name, c = model_for_clearance(clearance, world_size)
+            names, c = cascade_for_clearance(clearance, world_size)
             rel = TRAIN_WORLD * clearance / world_size
             if abs(c - rel) > 1e-9:
                 print(f"ppnet: warning: no shipped model for clearance {clearance:g} in a {world_size:g}-unit world "
-                      f"(= {rel:.3g} in the {TRAIN_WORLD:g}-unit training worlds); using {name} (trained for {c:g})",
-                      file=sys.stderr)
-            self._chosen[key] = name
+                      f"(= {rel:.3g} in the {TRAIN_WORLD:g}-unit training worlds); using {', '.join(names)} "
+                      f"(trained for {c:g})", file=sys.stderr)
+            self._chosen[key] = names
         return self._chosen[key]
 
-    def planner_for(self, clearance: float, world_size: float = TRAIN_WORLD) -> PPNetPlanner:
-        """The planner of :meth:`model_name`'s model."""
-        name = self.model_name(clearance, world_size)
+    def model_name(self, clearance: float, world_size: float = TRAIN_WORLD) -> str:
+        """The first model of :meth:`model_names`."""
+        return self.model_names(clearance, world_size)[0]
+
+    def planner(self, name: str) -> PPNetPlanner:
+        """The planner of shipped model ``name`` (made once)."""
         if name not in self._planners:
             self._planners[name] = PPNetPlanner(model=name, **self.options)
         return self._planners[name]
 
+    def planner_for(self, clearance: float, world_size: float = TRAIN_WORLD) -> PPNetPlanner:
+        """The planner of the cascade's first model."""
+        return self.planner(self.model_name(clearance, world_size))
+
     def for_problem(self, problem) -> PPNetPlanner:
         return self.planner_for(problem.clearance, problem.world_size)
 
-    def plan(self, problem):
-        res = self.for_problem(problem).plan(problem)
-        res.extras["model"] = self.model_name(problem.clearance, problem.world_size)
+    def _finish(self, problem, res: PlanResult, tried: list[str], total_ms: float) -> PlanResult:
+        res.extras["model"], res.extras["models_tried"] = tried[-1], list(tried)
+        if res.success and len(tried) > 1:
+            res.extras["solved_by"] = f"{res.extras['solved_by']} ({tried[-1]})"
+        res.time_ms = total_ms
+        if self.fallback is not None:
+            t = time.perf_counter()
+            res = with_fallback(problem, res, self.fallback)
+            res.time_ms = total_ms + (time.perf_counter() - t) * 1e3
         return res
 
+    def plan(self, problem):
+        tried, total = [], 0.0
+        for name in self.model_names(problem.clearance, problem.world_size):
+            res = self.planner(name).plan(problem)
+            tried.append(name)
+            total += res.time_ms
+            if res.success:
+                break
+        return self._finish(problem, res, tried, total)
+
     def plan_batch(self, problems, batch: int = 16, workers: int = 1):
+        """:meth:`plan` for many: each model of a cascade runs on the problems still unsolved, in
+        batches (``workers`` processes for the first model; the few left over run here)."""
         out = [None] * len(problems)
-        groups: dict[str, list[int]] = {}
+        groups: dict[tuple[str, ...], list[int]] = {}
         for i, p in enumerate(problems):
-            groups.setdefault(self.model_name(p.clearance, p.world_size), []).append(i)
-        for name, idx in groups.items():
-            pl = self.for_problem(problems[idx[0]])
-            for i, r in zip(idx, pl.plan_batch([problems[i] for i in idx], batch, workers)):
-                r.extras["model"] = name
-                out[i] = r
+            groups.setdefault(tuple(self.model_names(p.clearance, p.world_size)), []).append(i)
+        for names, idx in groups.items():
+            tried = {i: [] for i in idx}
+            total = dict.fromkeys(idx, 0.0)
+            todo = idx
+            for k, name in enumerate(names):
+                got = self.planner(name).plan_batch([problems[i] for i in todo], batch, workers if k == 0 else 1)
+                for i, r in zip(todo, got):
+                    out[i] = r
+                    tried[i].append(name)
+                    total[i] += r.time_ms
+                todo = [i for i in todo if not out[i].success]
+                if not todo:
+                    break
+            for i in idx:
+                out[i] = self._finish(problems[i], out[i], tried[i], total[i])
         return out
 
     def close(self) -> None:

@@ -1,8 +1,10 @@
 """Shipped models: ``ppnet/weights/<name>/`` with ``seg.pt``, ``gen.pt`` and ``model_card.json``.
 
 The card's ``"clearance"`` says which problems a model was trained for;
-:func:`model_for_clearance` picks the nearest relative to the world's side (``ppnet.nn.planner.AutoPPNetPlanner`` plans
-with it). A model is a folder holding ``seg.pt`` and ``gen.pt`` (``ppnet.nn.checkpoint``
+:func:`model_for_clearance` picks the nearest relative to the world's side, and
+:func:`cascade_for_clearance` the models shipped for that clearance in the order of their
+cards' ``"cascade"`` (``ppnet.nn.planner.AutoPPNetPlanner`` plans with them: the first on every
+problem, the next on what the one before it did not solve). A model is a folder holding ``seg.pt`` and ``gen.pt`` (``ppnet.nn.checkpoint``
 files), or the name of such a folder shipped in ``ppnet/weights/``.
 """
 
@@ -54,7 +56,8 @@ def model_for_clearance(clearance: float, world_size: float = TRAIN_WORLD) -> tu
     world's side, is nearest (by ratio) to ``clearance / world_size``: what matters is how many
     pixels the clearance spans in the network's view, not its value in the user's units (c = 0.3 m
     on a 20 m floor plan is the c = 0.75 of a 50-unit world). Among equals: the model whose card
-    does not say "default": false, then by name."""
+    does not say "default": false, then the lowest ``"cascade"`` (the first of a cascade), then
+    by name."""
     cards = shipped_cards()
     if not cards:
         raise ValueError("no trained model is shipped in this installation (ppnet/weights is empty); "
@@ -67,8 +70,22 @@ def model_for_clearance(clearance: float, world_size: float = TRAIN_WORLD) -> tu
         c = float(cards[n]["clearance"]) / float(cards[n].get("world_size", TRAIN_WORLD))
         return abs(math.log(c / rel))
 
-    name = min(cards, key=lambda n: (round(gap(n), 12), cards[n].get("default", True) is False, n))
+    name = min(cards, key=lambda n: (round(gap(n), 12), cards[n].get("default", True) is False,
+                                     int(cards[n].get("cascade", 0)), n))
     return name, float(cards[name]["clearance"])
+
+
+def cascade_for_clearance(clearance: float, world_size: float = TRAIN_WORLD) -> tuple[list[str], float]:
+    """(model names, their clearance): :func:`model_for_clearance`'s model and every other
+    default model shipped for the same clearance and training world, in the order of their
+    cards' ``"cascade"`` (0 first; then by name). A model that is not the default is only in a
+    cascade when it is the nearest one itself."""
+    name, c = model_for_clearance(clearance, world_size)
+    cards = shipped_cards()
+    same = [n for n, card in cards.items()
+            if n == name or (card.get("default", True) is not False and float(card["clearance"]) == c
+                             and float(card.get("world_size", TRAIN_WORLD)) == float(cards[name].get("world_size", TRAIN_WORLD)))]
+    return sorted(same, key=lambda n: (int(cards[n].get("cascade", 0)), n)), c
 
 
 def write_model_card(folder, clearance: float, **fields) -> dict:
