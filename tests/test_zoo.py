@@ -78,6 +78,9 @@ class _Fixed:
     def plan(self, p):
         return self.result(p)
 
+    def plan_with_maps(self, p):
+        return self.result(p), ("maps of", self.ms)
+
     def plan_batch(self, problems, batch=16, workers=1):
         return [self.result(p) for p in problems]
 
@@ -101,5 +104,7 @@ def test_cascade_runs_the_next_model_only_where_the_first_failed():
     r = fb.plan(p)
     assert r.success and r.extras["fallback_used"] and r.extras["solved_by"] == "fallback astar"
     assert r.extras["models_tried"] == ["fast", "slow"] and r.time_ms > 7.0
+    r, maps = fb.plan_with_maps(p)  # what `ppnet plan --png` draws: the cascade and the fallback too
+    assert r.extras["fallback_used"] and maps == ("maps of", 5.0)
     with pytest.raises(ValueError, match="unknown fallback"):
         AutoPPNetPlanner(fallback="rrt")

@@ -250,9 +250,7 @@ def plan_and_draw(name: str, problem: Problem, cfg: RunConfig, png) -> BenchRow:
     from ppnet.figures import ppnet_figure
 
     planner = make_planner_local(name, **planner_options(name, cfg))
-    if hasattr(planner, "for_problem"):
-        planner = planner.for_problem(problem)
-    res, maps = planner.plan_with_maps(problem)
+    res, maps = planner.plan_with_maps(problem)  # the shipped cascade (and ppnet_astar's fallback) included
     row = BenchRow.from_result(name, res)
     if post_process(name, cfg).polish:
         row = polish_row(problem, row)

@@ -389,14 +389,19 @@ class AutoPPNetPlanner:
         return res
 
     def plan(self, problem):
+        return self.plan_with_maps(problem)[0]
+
+    def plan_with_maps(self, problem) -> tuple[PlanResult, PPNetMaps]:
+        """The cascade's result and the maps of the last model that ran (the one whose result
+        is returned; grid A*'s path when the fallback answered)."""
         tried, total = [], 0.0
         for name in self.model_names(problem.clearance, problem.world_size):
-            res = self.planner(name).plan(problem)
+            res, maps = self.planner(name).plan_with_maps(problem)
             tried.append(name)
             total += res.time_ms
             if res.success:
                 break
-        return self._finish(problem, res, tried, total)
+        return self._finish(problem, res, tried, total), maps
 
     def plan_batch(self, problems, batch: int = 16, workers: int = 1):
         """:meth:`plan` for many: each model of a cascade runs on the problems still unsolved, in
