@@ -230,8 +230,8 @@ def warm_state(init_model, model, name: str = "--init", preset: str = "") -> dic
     convolutions carry over as they are; a learned position embedding ``pos`` of shape
     (1, g, g, w) is resized bilinearly to the new grid, as the model itself does at other input
     sides. Anything else that differs is refused in one line."""
-    a, b = dict(init_model.cfg.to_dict()), dict(model.cfg.to_dict())
-    a.pop("image_size", None), b.pop("image_size", None)
+    a = {k: v for k, v in init_model.cfg.to_dict().items() if k != "image_size"}
+    b = {k: v for k, v in model.cfg.to_dict().items() if k != "image_size"}
     if a != b:
         raise ValueError(f"--init {name} is not a {preset or 'model of this'} model")
     state, want = init_model.state_dict(), model.state_dict()
@@ -241,8 +241,8 @@ def warm_state(init_model, model, name: str = "--init", preset: str = "") -> dic
         if w.shape != v.shape:
             if not (k.split(".")[-1] == "pos" and w.ndim == 4 and w.shape[0] == 1 and w.shape[3] == v.shape[3]):
                 raise ValueError(f"--init {name}: {k} has shape {tuple(w.shape)}, the run needs {tuple(v.shape)}")
-            w = F.interpolate(w.permute(0, 3, 1, 2).float(), size=tuple(v.shape[1:3]),
-                                                mode="bilinear", align_corners=False).permute(0, 2, 3, 1)
+            w = F.interpolate(w.permute(0, 3, 1, 2).float(), size=tuple(v.shape[1:3]), mode="bilinear",
+                              align_corners=False).permute(0, 2, 3, 1)  # (1, g', g', w)
         out[k] = w.to(v.dtype)
     return out
 
