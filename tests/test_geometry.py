@@ -252,22 +252,6 @@ def test_centre_bound_is_a_lower_bound_of_the_obstacle_distance():
         assert (b <= true + 1e-9).all() and (b >= true - chk.px).all()
 
 
-def test_centre_clearance_is_point_clearance_at_the_centres():
-    """The compiled centre grid gives point_clearance at every cell centre (capped at 4 S),
-    bit for bit, at the map's own side and others, empty maps included."""
-    rng = np.random.default_rng(7)
-    for k in range(8):
-        n = int(rng.integers(16, 80))
-        g = _random_map(rng, n) if k else np.zeros((n, n), dtype=bool)
-        S = float(rng.uniform(10.0, 120.0))
-        chk = GridChecker(g, S, 1.0)
-        for m in (n, int(rng.integers(5, 100))):
-            ctr = (np.arange(m) + 0.5) * (S / m)
-            X, Y = np.meshgrid(ctr, ctr)  # X along columns, Y along rows
-            ref = np.minimum(chk.point_clearance(np.stack([X.ravel(), Y.ravel()], axis=1)), 4.0 * S)
-            assert np.array_equal(chk.centre_clearance(m), ref.reshape(m, m))
-
-
 def _repair_reference(path, checker, step, margin=0.05, iters=20):
     """The numpy loop of repair (all offending vertices at once), as it was before compiling."""
     from ppnet.render import densify

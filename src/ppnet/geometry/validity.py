@@ -254,9 +254,10 @@ class GridChecker(_Checker):
         square lies within that of its centre), capped at 4 S; free with the feature transform."""
         if "_bound" not in self.__dict__:
             if self.empty:
-                self._bound = np.full((self.n, self.n), 4.0 * self.world_size)
+                b = np.full((self.n, self.n), 4.0 * self.world_size)
             else:
-                self._bound = _centre_bound(self._centre_dist, 0.5 * math.sqrt(2.0), self.px, 4.0 * self.world_size)
+                b = np.clip((self._centre_dist - 0.5 * math.sqrt(2.0)) * self.px, 0.0, 4.0 * self.world_size)
+            self._bound = np.ascontiguousarray(b)
         return self._bound
 
     def centre_clearance(self, n: int) -> np.ndarray:
@@ -264,10 +265,10 @@ class GridChecker(_Checker):
         capped at 4 S (an empty map is all free); cached per n."""
         cache = self.__dict__.setdefault("_centres", {})
         if n not in cache:
-            if self.empty:
-                cache[n] = np.full((n, n), 4.0 * self.world_size)
-            else:  # (n, n): point_clearance at every centre, row r / column c at ((c + .5), (r + .5)) S / n
-                cache[n] = _grid_centres(n, self.world_size / n, self._feat, self.n, self.px, 4.0 * self.world_size)
+            ctr = (np.arange(n) + 0.5) * (self.world_size / n)
+            X, Y = np.meshgrid(ctr, ctr)  # X along columns, Y along rows
+            d = self.point_clearance(np.stack([X.ravel(), Y.ravel()], axis=1))
+            cache[n] = np.ascontiguousarray(np.minimum(d, 4.0 * self.world_size).reshape(n, n))
         return cache[n]
 
 
@@ -286,27 +287,6 @@ def _grid_point(x, y, feat, n, px):  # pragma: no cover - compiled
             dy = max(abs(y - (feat[0, r, c] + 0.5) * px) - px / 2, 0.0)
             best = min(best, math.sqrt(dx * dx + dy * dy))
     return best
-
-
-@numba.njit(cache=True)
-def _centre_bound(dist, half_diag, px, cap):  # pragma: no cover - compiled
-    """clip((dist - half_diag) x px, 0, cap), elementwise, in one pass."""
-    out = np.empty(dist.shape)
-    for r in range(dist.shape[0]):
-        for c in range(dist.shape[1]):
-            out[r, c] = min(max((dist[r, c] - half_diag) * px, 0.0), cap)
-    return out
-
-
-@numba.njit(cache=True)
-def _grid_centres(m, step, feat, n, px, cap):  # pragma: no cover - compiled
-    """min(_grid_point, cap) at the centres of an m x m grid of cells of side ``step``."""
-    out = np.empty((m, m))
-    for r in range(m):
-        y = (r + 0.5) * step
-        for c in range(m):
-            out[r, c] = min(_grid_point((c + 0.5) * step, y, feat, n, px), cap)
-    return out
 
 
 @numba.njit(cache=True)
