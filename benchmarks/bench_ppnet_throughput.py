@@ -6,8 +6,9 @@ process or spread over W worker processes (one inference thread each).
 
 Without ``--model``: the shipped cascade of the problems' clearance, as planner ``ppnet`` runs
 it (``ppnet.nn.planner.AutoPPNetPlanner``: the first model in the worker processes, the next
-one here on what it did not solve; both loaded before the timed calls). Every result is re-checked exactly (the planner contract); prints verified successes and
-problems/s per (workers, batch). Worker processes are started and warmed up once per worker
+one here on what it did not solve; both loaded before the timed calls). Every result is
+re-checked exactly (the planner contract); prints verified successes and problems/s per
+(workers, batch). Worker processes are started and warmed up once per worker
 count before the timed calls (their start-up time is printed separately).
 """
 

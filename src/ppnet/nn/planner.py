@@ -86,15 +86,9 @@ class PPNetPlanner:
         backend = resolve_backend(backend, device)
         if decoder not in DECODERS:
             raise ValueError(f"unknown decoder {decoder!r}; valid: {', '.join(DECODERS)}")
-        if fallback not in (None, "", "astar"):
-            raise ValueError(f"unknown fallback {fallback!r}; valid: astar (or none)")
+        self.fallback = make_fallback(fallback)
         if not 0.0 < corridor_threshold < 1.0:
             raise ValueError(f"corridor_threshold must be in (0, 1), got {corridor_threshold}")
-        self.fallback = None
-        if fallback:
-            from ppnet.planners.astar import AStarPlanner
-
-            self.fallback = AStarPlanner()
         if model is not None:
             d = resolve_model(model)
             seg = seg or d / "seg.pt"
@@ -287,11 +281,22 @@ class PPNetPlanner:
             pass
 
 
+def make_fallback(fallback: str | None):
+    """The planner behind ``fallback="astar"`` (grid A*), or None for no fallback."""
+    if fallback not in (None, "", "astar"):
+        raise ValueError(f"unknown fallback {fallback!r}; valid: astar (or none)")
+    if not fallback:
+        return None
+    from ppnet.planners.astar import AStarPlanner
+
+    return AStarPlanner()
+
+
 def with_fallback(problem, res: PlanResult, fallback) -> PlanResult:
     """``res`` flagged ``fallback_used`` / ``no_path``; when it failed, grid A* from scratch
     instead (its own exact re-check, its no-path proof; ``solved_by`` "fallback astar",
-    ``fallback_ms``, PPNet's own reason kept as ``ppnet_reason``). ``time_ms`` is left to the
-    caller."""
+    ``fallback_ms``, PPNet's own reason kept as ``ppnet_reason``; ``time_ms`` = PPNet's time +
+    grid A*'s)."""
     res.extras.update(fallback_used=False, no_path=False)
     if res.success:
         return res
@@ -333,13 +338,7 @@ class AutoPPNetPlanner:
     name = "ppnet"
 
     def __init__(self, fallback: str | None = None, **options):
-        if fallback not in (None, "", "astar"):
-            raise ValueError(f"unknown fallback {fallback!r}; valid: astar (or none)")
-        self.fallback = None
-        if fallback:
-            from ppnet.planners.astar import AStarPlanner
-
-            self.fallback = AStarPlanner()
+        self.fallback = make_fallback(fallback)
         self.options = options  # passed to every PPNetPlanner (backend, decoder, ...)
         self._planners: dict[str, PPNetPlanner] = {}
         self._chosen: dict[tuple[float, float], list[str]] = {}  # (clearance, world size) -> model names
@@ -382,11 +381,7 @@ class AutoPPNetPlanner:
         if res.success and len(tried) > 1:
             res.extras["solved_by"] = f"{res.extras['solved_by']} ({tried[-1]})"
         res.time_ms = total_ms
-        if self.fallback is not None:
-            t = time.perf_counter()
-            res = with_fallback(problem, res, self.fallback)
-            res.time_ms = total_ms + (time.perf_counter() - t) * 1e3
-        return res
+        return res if self.fallback is None else with_fallback(problem, res, self.fallback)
 
     def plan(self, problem):
         return self.plan_with_maps(problem)[0]

@@ -4,8 +4,9 @@ The card's ``"clearance"`` says which problems a model was trained for;
 :func:`model_for_clearance` picks the nearest relative to the world's side, and
 :func:`cascade_for_clearance` the models shipped for that clearance in the order of their
 cards' ``"cascade"`` (``ppnet.nn.planner.AutoPPNetPlanner`` plans with them: the first on every
-problem, the next on what the one before it did not solve). A model is a folder holding ``seg.pt`` and ``gen.pt`` (``ppnet.nn.checkpoint``
-files), or the name of such a folder shipped in ``ppnet/weights/``.
+problem, the next on what the one before it did not solve). A model is a folder holding
+``seg.pt`` and ``gen.pt`` (``ppnet.nn.checkpoint`` files), or the name of such a folder shipped
+in ``ppnet/weights/``.
 """
 
 from __future__ import annotations
@@ -58,7 +59,11 @@ def model_for_clearance(clearance: float, world_size: float = TRAIN_WORLD) -> tu
     on a 20 m floor plan is the c = 0.75 of a 50-unit world). Among equals: the model whose card
     does not say "default": false, then the lowest ``"cascade"`` (the first of a cascade), then
     by name."""
-    cards = shipped_cards()
+    return _nearest(shipped_cards(), clearance, world_size)
+
+
+def _nearest(cards: dict[str, dict], clearance: float, world_size: float) -> tuple[str, float]:
+    """:func:`model_for_clearance` among ``cards``."""
     if not cards:
         raise ValueError("no trained model is shipped in this installation (ppnet/weights is empty); "
                          "pass --model FOLDER")
@@ -80,11 +85,12 @@ def cascade_for_clearance(clearance: float, world_size: float = TRAIN_WORLD) -> 
     default model shipped for the same clearance and training world, in the order of their
     cards' ``"cascade"`` (0 first; then by name). A model that is not the default is only in a
     cascade when it is the nearest one itself."""
-    name, c = model_for_clearance(clearance, world_size)
-    cards = shipped_cards()
+    cards = shipped_cards()  # read once
+    name, c = _nearest(cards, clearance, world_size)
+    world = float(cards[name].get("world_size", TRAIN_WORLD))
     same = [n for n, card in cards.items()
             if n == name or (card.get("default", True) is not False and float(card["clearance"]) == c
-                             and float(card.get("world_size", TRAIN_WORLD)) == float(cards[name].get("world_size", TRAIN_WORLD)))]
+                             and float(card.get("world_size", TRAIN_WORLD)) == world)]
     return sorted(same, key=lambda n: (int(cards[n].get("cascade", 0)), n)), c
 
 
