@@ -55,7 +55,7 @@ from ppnet.data.sample import Sample, labelled_sample
 from ppnet.geometry.distance import point_segment_distance, segment_polygon_distance
 from ppnet.render import circles_grid, polygons_grid
 
-OBSTACLES = ("circles", "mixed", "maps")  # obstacle families; ppnet.data.registry maps each to its generator
+OBSTACLES = ("circles", "mixed", "maps", "cspace")  # obstacle families; ppnet.data.registry maps each to its generator
 
 
 @dataclass
@@ -80,7 +80,8 @@ class EdageConfig:
     max_random_circles: int = 50  # random circles drawn per problem (0..this)
     random_radius: tuple[float, float] = (0.2, 5.0)  # radius range of random circles
     placement_retries: int = 50  # rotations tried before the path is redrawn
-    obstacles: str = "circles"  # "circles" (the paper), "mixed" (+ rectangles, walls) or "maps" (map-kind, A*-labelled)
+    obstacles: str = "circles"  # "circles" (the paper), "mixed" (+ rectangles, walls), "maps" (map-kind, A*-labelled)
+    #                          or "cspace" (large maps seen in their clearance view, A*-labelled)
     max_random_boxes: int = 8  # mixed: random rectangles drawn per problem (0..this)
     box_size: tuple[float, float] = (1.5, 10.0)  # mixed: side range of rectangles
     max_random_walls: int = 8  # mixed: random walls (thin rectangles) per problem (0..this)

@@ -400,6 +400,88 @@ def map_suite(out: str | os.PathLike, per_kind: int = 20, clearance: float = 1.0
     return recs
 
 
+# ---------------------------------------------------------------- clearance-view training data ("cspace")
+
+CSPACE_CELLS = 4  # map cells per view pixel of a "cspace" training map (a 128 px view of a 512 px map)
+CSPACE_SPACE_PX = 1.5  # the path space label: the tube of at least this many view pixels about the label
+CSPACE_KINDS = ("rooms", "doorway_rooms", "maze", "forest", "maps")
+CSPACE_WEIGHTS = (0.25, 0.15, 0.25, 0.15, 0.2)
+
+
+def cspace_map(rng, n: int, clearance: float, world_size: float) -> tuple[str, np.ndarray]:
+    """A random large map for the "cspace" family: rooms with doorways 2c + 0.1..0.6 wide (3..8
+    per side), doorway rooms with thin walls (2..8 per side), mazes of up to 16 cells, forests,
+    or a ``training_map`` (bug traps, rectangles, walls, rooms with wide doors). (kind, grid)."""
+    kind = CSPACE_KINDS[int(rng.choice(len(CSPACE_KINDS), p=CSPACE_WEIGHTS))]
+    S, c = world_size, clearance
+    if kind == "rooms":
+        return kind, narrow(rng, n, c, S, k=(3, 9))
+    if kind == "doorway_rooms":
+        wall_px = max(1, int(round(float(rng.uniform(0.8, 2.0)) * n / S)))
+        return kind, doorway_rooms(rng, n, c, S, int(rng.integers(2, 9)), wall_px=wall_px)
+    if kind == "maze":
+        wall = float(rng.uniform(0.005, 0.015))
+        most = int(np.clip(S / (2 * c + 2 + wall * S), 4, 16))
+        return kind, maze(rng, n, cells=int(rng.integers(4, most + 1)), wall=wall)[0]
+    if kind == "forest":
+        return kind, forest(rng, n, S, density=float(rng.uniform(0.006, 0.02)))
+    return training_map(rng, n, c, S)[:2]
+
+
+def cspace_arrays(grid: np.ndarray, path: np.ndarray, start, goal, world_size: float, clearance: float,
+                  n: int, marker: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(problem image, path space, waypoints) at n x n of a "cspace" sample: the map's
+    clearance view (``ppnet.geometry.fields.clearance_view``) with the label's pixel line
+    kept open, the tube of max(c, CSPACE_SPACE_PX view pixels) about the label, its pixel line."""
+    from ppnet.geometry.fields import clearance_view
+    from ppnet.render import problem_image, tube_mask, waypoint_mask
+
+    S = world_size
+    wp = waypoint_mask(path, S, n)
+    view = clearance_view(grid, S, clearance, n) & ~wp
+    space = tube_mask(path, max(clearance, CSPACE_SPACE_PX * S / n), S, n)
+    return problem_image(view, start, goal, S, marker), space, wp
+
+
+def cspace_sample(seed: int, index: int, cfg) -> Sample:
+    """Sample ``index`` of a "cspace" dataset (``cfg``: an ``EdageConfig`` with
+    ``obstacles="cspace"``): a ``cspace_map`` of CSPACE_CELLS x ``cfg.image_size`` cells over
+    ``cfg.world_size``, a start and goal at least 35 % of the side apart, labelled by grid A*
+    on the map's own cells + its shortcut (the label passes the exact check on the map). The
+    problem is the map itself; the image is its clearance view at the image size
+    (:func:`cspace_arrays`), what ``ppnet.nn.planner.PPNetPlanner`` shows a model trained on
+    this family. Pure function of (seed, index, cfg)."""
+    from ppnet.geometry.gridpath import AStarConfig
+    from ppnet.geometry.validity import GridChecker
+    from ppnet.problem import Problem
+
+    rng = np.random.default_rng([int(seed), int(index), 11])
+    S, c, N = cfg.world_size, cfg.clearance, cfg.image_size
+    m = CSPACE_CELLS * N
+    for attempt in range(cfg.max_restarts):
+        kind, grid = cspace_map(rng, m, c, S)
+        grid = np.ascontiguousarray(grid)
+        pts = rng.uniform(0, S, (400, 2))
+        pts = pts[GridChecker(grid, S, c).points_valid(pts)]
+        if len(pts) < 2:
+            continue
+        s = pts[0]
+        far = np.nonzero(np.hypot(*(pts - s).T) >= 0.35 * S)[0]
+        if len(far) == 0:
+            continue
+        g = pts[far[int(rng.integers(len(far)))]]
+        problem = Problem(int(index), S, tuple(map(float, s)), tuple(map(float, g)), c, grid=grid)
+        label = _astar_label(problem, AStarConfig(resolution=0))
+        if label is not None:
+            break
+    else:  # pragma: no cover - would mean impossible settings
+        raise RuntimeError(f"cspace: no solvable problem after {cfg.max_restarts} draws ({cfg})")
+    image, space, wp = cspace_arrays(grid, label, s, g, S, c, N, cfg.marker)
+    cost = float(np.sum(np.hypot(*np.diff(label, axis=0).T)))
+    problem.extra = {"path": label.tolist(), "cost": cost, "map_kind": kind}
+    return Sample(int(index), problem, image, space, wp, label, {"restarts": attempt, "kind": kind})
+
+
 # ---------------------------------------------------------------- training maps ("maps" obstacles)
 
 TRAIN_KINDS = ("maze", "bugtrap", "rooms", "rectangles", "walls")

@@ -8,6 +8,9 @@ by the manifest (its ``"generator"`` field names the generator that made the dat
   the label is the (tightened) path. Circle worlds, or circles + rectangles + walls.
 * ``map-kind-astar/1``: the map-kind generator (:mod:`ppnet.data.mapkind`): a maze, bug trap,
   rooms, rectangles or walls first; the label is grid A* + shortcut.
+* ``map-kind-cspace/1``: large maps (:func:`ppnet.data.mapkind.cspace_sample`) at 4 cells per
+  image pixel, the image their clearance view (``ppnet.geometry.fields.clearance_view``); the
+  label is grid A* on the map's own cells + shortcut. For the large-map model.
 * ``planner-labelled/1``: EDaGe-PP circle problems labelled by a classical planner
   (:mod:`ppnet.data.planned`, the paper's Table III); ``labels.method`` says which.
 
@@ -21,7 +24,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 from ppnet.data.edage import OBSTACLES, EdageConfig, edage_sample
-from ppnet.data.mapkind import map_sample
+from ppnet.data.mapkind import cspace_sample, map_sample
 from ppnet.data.sample import Sample
 
 SAMPLED = "edage"  # the --method of the per-sample generators (no planner in the loop)
@@ -44,6 +47,8 @@ GENERATORS: dict[str, Generator] = {
                        SAMPLED, ("circles", "mixed"), edage_sample),
     "map-kind": Generator("map-kind-astar/1", "mazes, bug traps, rooms, rectangles, walls; label = grid A* + "
                           "shortcut (not EDaGe-PP)", SAMPLED, ("maps",), map_sample),
+    "map-kind-cspace": Generator("map-kind-cspace/1", "large rooms, mazes, forests, map kinds seen in their clearance "
+                                 "view; label = grid A* on the map's cells + shortcut", SAMPLED, ("cspace",), cspace_sample),
     **{m: Generator("planner-labelled/1", f"EDaGe-PP circle problems; label = {m} until 1.05 x EDaGe-PP's cost",
                     m, ("circles",)) for m in LABEL_PLANNERS},
 }

@@ -13,8 +13,8 @@ import math
 import numba
 import numpy as np
 
-from ppnet.geometry.validity import GridChecker
-from ppnet.render import circles_mask
+from ppnet.geometry.validity import GridChecker, feature_transform
+from ppnet.render import circles_mask, resample_grid
 
 SQRT2 = math.sqrt(2.0)
 
@@ -118,3 +118,27 @@ def visible(checker, A: np.ndarray, B: np.ndarray) -> np.ndarray:
     if D is None:
         return checker.segments_valid(A, B)
     return los_field_many(D, checker.world_size, checker.clearance, A, B)
+
+
+# ----------------------------------------------------------------------------- clearance view
+
+
+def clearance_view(grid: np.ndarray, world_size: float, clearance: float, n: int) -> np.ndarray:
+    """(n, n) bool, True = blocked: a map seen at n x n pixels in its configuration space, the
+    input of a model trained on such views (data family "cspace"). A view pixel is free when
+    any map cell it covers may be a cell the fine corridor search steps on: its centre's
+    distance to the nearest blocked cell centre, less half a cell (an upper bound of its exact
+    obstacle distance), is at least the clearance plus the 8-neighbour move margin of the map's
+    cells. Every passage the clearance allows on the map's own grid thus stays open in the
+    view, however narrow; a wall stays closed where its configuration-space thickness spans a
+    whole view pixel (about twice the map cells a view pixel covers)."""
+    g = np.asarray(grid, dtype=bool)
+    m = g.shape[0]
+    px = world_size / m
+    if not g.any():
+        return np.zeros((n, n), dtype=bool)
+    if g.all():
+        return np.ones((n, n), dtype=bool)
+    dist = feature_transform(g)[1]
+    free = (dist - 0.5) * px >= clearance + move_margin(px, 8, clearance)
+    return ~resample_grid(free, n)
