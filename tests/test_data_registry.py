@@ -26,7 +26,8 @@ def test_label_planners_are_planners_and_write_whole_datasets():
 def test_manifest_names_the_generator_that_ran(tmp_path):
     names = {o: GenerateJob(tmp_path, EdageConfig(obstacles=o), seed=0, count=1).manifest()["generator"]
              for o in OBSTACLES}
-    assert names == {"circles": "edage-pp/1", "mixed": "edage-pp/1", "maps": "map-kind-astar/1"}
+    assert names == {"circles": "edage-pp/1", "mixed": "edage-pp/1", "maps": "map-kind-astar/1",
+                     "cspace": "map-kind-cspace/1"}
 
 
 def test_generate_sample_picks_the_generator_of_the_config():
@@ -74,3 +75,22 @@ def test_a_planner_labelled_dataset_names_its_label_source_and_verifies(tmp_path
     man = read_manifest(tmp_path / "ds")
     assert s["generated"] == 2 and man["generator"] == "planner-labelled/1" and man["labels"]["method"] == "bitstar"
     assert verify_dataset(tmp_path / "ds", progress=False) == (2, [])
+
+
+def test_cspace_samples_are_pure_and_their_label_is_valid_on_the_map():
+    import numpy as np
+
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.mapkind import CSPACE_CELLS, cspace_arrays
+    from ppnet.data.registry import GENERATORS, generate_sample
+    from ppnet.geometry.validity import check_path
+
+    cfg = EdageConfig(clearance=1.0, world_size=200.0, image_size=32, obstacles="cspace")
+    a, b = generate_sample(3, 1, cfg), generate_sample(3, 1, cfg)
+    assert np.array_equal(a.image, b.image) and np.array_equal(a.path, b.path)
+    assert a.problem.grid.shape == (CSPACE_CELLS * 32,) * 2  # the problem is the map itself
+    assert check_path(a.problem, a.path).valid
+    img, space, wp = cspace_arrays(a.problem.grid, a.path, a.problem.start, a.problem.goal, 200.0, 1.0, 32, cfg.marker)
+    assert np.array_equal(img, a.image) and np.array_equal(space, a.space) and np.array_equal(wp, a.waypoints)
+    assert space.sum() > wp.sum()  # the tube is wider than the line
+    assert GENERATORS["map-kind-cspace"].version == "map-kind-cspace/1"

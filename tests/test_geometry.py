@@ -344,3 +344,29 @@ def test_resample_grid_blocks_a_pixel_when_any_input_pixel_is():
         ref = np.maximum.reduceat(np.maximum.reduceat(g.astype(np.uint8), edges, axis=0), edges, axis=1) > 0
         assert np.array_equal(resample_grid(g, n), ref)
     assert np.array_equal(resample_grid(g, 300), g) and resample_grid(g, 300) is not g
+
+
+def test_clearance_view_keeps_a_narrow_doorway_and_a_closed_wall():
+    from scipy.ndimage import label
+
+    from ppnet.geometry.fields import clearance_view
+    from ppnet.render import resample_grid
+
+    S, c, m, n = 200.0, 1.0, 512, 64  # 0.39 units per map cell, 8 cells per view pixel
+    px = S / m
+    g = np.zeros((m, m), bool)
+    g[:, 250:262] = True  # a wall 4.7 units thick
+    door = int(np.ceil((2 * c + 0.3) / px))  # 2c + 0.3 units, rounded up to whole cells
+    g[300:300 + door, 250:262] = False
+
+    def joined(blocked):
+        lab, _ = label(~blocked, structure=np.ones((3, 3)))
+        return lab[32, 5] != 0 and lab[32, 5] == lab[32, 58]
+
+    assert not joined(resample_grid(g, n))  # pooled, the doorway is gone
+    view = clearance_view(g, S, c, n)
+    assert joined(view)  # the clearance view keeps it
+    g[300:300 + door, 250:262] = True
+    assert not joined(clearance_view(g, S, c, n))  # and a wall without one stays closed
+    assert not clearance_view(np.zeros((m, m), bool), S, c, n).any()
+    assert clearance_view(np.ones((m, m), bool), S, c, n).all()

@@ -8,7 +8,7 @@ from ppnet.nn.checkpoint import save_model
 from ppnet.nn.gennet import PRESETS as GEN
 from ppnet.nn.gennet import WaypointGenNet
 from ppnet.nn.planner import PPNetPlanner
-from ppnet.nn.zoo import resolve_model
+from ppnet.nn.zoo import resolve_model, shipped_models
 from ppnet.nn.segnet import PRESETS as SEG
 from ppnet.nn.segnet import SpaceSegNet
 from ppnet.problem import Problem
@@ -173,6 +173,34 @@ def test_view_side_follows_the_clearance_when_asked(model_dir):
     assert PPNetPlanner(model=model_dir, decoder="astar", threads=1, backend="torch").view_size(big) == 64  # default: the model's
     with pytest.raises(ValueError, match="view must be"):
         PPNetPlanner(model=model_dir, view=100, backend="torch")
+
+
+def test_clearance_view_model_sees_the_maps_clearance_view(tmp_path):
+    """A model trained on the "cspace" family is shown the map's clearance view, at a side
+    that keeps at most CSPACE_VIEW_CELLS map cells per view pixel."""
+    from ppnet.geometry.fields import clearance_view
+
+    torch.manual_seed(0)
+    meta = {"data": {"obstacles": "cspace", "clearance": 1.0, "world_size": 200.0}}
+    save_model(tmp_path / "seg.pt", SpaceSegNet(SEG["nat-micro"]).eval(), meta)
+    save_model(tmp_path / "gen.pt", WaypointGenNet(GEN["gen-micro"]).eval(), meta)
+    pl = PPNetPlanner(model=tmp_path, threads=1, backend="torch")
+    assert pl.render == "cspace" and pl.size == 64
+    g = np.zeros((512, 512), bool)
+    g[:, 250:262] = True
+    g[300:306, 250:262] = False  # a doorway 2.3 units wide at c = 1: gone when pooled to 64 px
+    p = Problem("door", 200.0, (20.0, 20.0), (180.0, 20.0), 1.0, grid=g)
+    assert pl.view_size(p) == 64
+    assert pl.view_size(Problem("big", 400.0, (5.0, 5.0), (395.0, 5.0), 1.0, grid=np.zeros((2048, 2048), bool))) == 256
+    view = pl.view_grid(p, 64)
+    assert np.array_equal(view, clearance_view(g, 200.0, 1.0, 64)) and not np.array_equal(view, p.occupancy(64))
+    r, maps = pl.plan_with_maps(p)
+    assert maps.space.shape == (64, 64) and r.extras["view"] == 64
+    if r.success:
+        assert check_path(p, r.path).valid
+    if "ppnet-c1-64" in shipped_models():  # a model trained on obstacles is shown them
+        plain = PPNetPlanner(model="ppnet-c1-64", threads=1)
+        assert plain.render == "grid" and np.array_equal(plain.view_grid(p, 64), p.occupancy(64))
 
 
 def _stub_networks(pl, ridge_row: int):

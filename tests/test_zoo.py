@@ -108,3 +108,27 @@ def test_cascade_runs_the_next_model_only_where_the_first_failed():
     assert r.extras["fallback_used"] and maps == ("maps of", 5.0)
     with pytest.raises(ValueError, match="unknown fallback"):
         AutoPPNetPlanner(fallback="rrt")
+
+
+def test_large_maps_go_to_the_large_map_models_first():
+    import numpy as np
+
+    from ppnet.nn.zoo import is_large_map_model
+
+    assert is_large_map_model({"render": "cspace"}) and not is_large_map_model({"clearance": 1.0})
+    assert all(not is_large_map_model(shipped_cards()[n]) for n in cascade_for_clearance(1.0)[0])
+    auto = AutoPPNetPlanner()
+    auto._chosen[(1.0, 200.0)] = ["fast", "slow"]
+    auto._large = ["large"]
+    auto._planners = {"large": _Fixed(False, 9.0), "fast": _Fixed(True, 2.0), "slow": _Fixed(True, 5.0)}
+
+    def on_map(side):
+        from ppnet.problem import Problem
+
+        return Problem("m", 200.0, (5.0, 5.0), (195.0, 195.0), 1.0, grid=np.zeros((side, side), bool))
+
+    assert auto.problem_models(on_map(256)) == ["fast", "slow"]
+    assert auto.problem_models(on_map(512)) == ["large", "fast", "slow"]
+    r = auto.plan(on_map(1024))
+    assert r.success and r.extras["models_tried"] == ["large", "fast"] and r.extras["solved_by"] == "greedy (fast)"
+    assert r.time_ms == pytest.approx(11.0)

@@ -98,6 +98,10 @@ class DirSamples(torch.utils.data.Dataset):
         self.records = read_records(self.root)
         if not self.records:
             raise ValueError(f"{self.root}: the dataset is empty")
+        from ppnet.data.dataset import read_manifest
+
+        ecfg = read_manifest(self.root).get("config", {})
+        self.obstacles, self.marker = ecfg.get("obstacles", "maps"), int(ecfg.get("marker", 7))
         self.n, self.s = cfg.image_size, cfg.sigma()
 
     def __len__(self):
@@ -109,19 +113,25 @@ class DirSamples(torch.utils.data.Dataset):
         rec = self.records[i]
         img, space, wp = load_sample_arrays(self.root, rec)
         if img.shape[0] != self.n:
-            img, space, wp = render_sample(rec, self.root, self.n)
+            img, space, wp = render_sample(rec, self.root, self.n, self.obstacles, self.marker)
         if img.ndim == 2:
             img = np.repeat(img[..., None], 3, axis=2)
         return to_item(img[..., :3], space, wp, self.s, rec.get("index", i))
 
 
-def render_sample(rec: dict, root, n: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(image, path space, waypoints) of a dataset record at n x n, rendered like a planned problem."""
+def render_sample(rec: dict, root, n: int, obstacles: str = "maps",
+                  marker: int = 7) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(image, path space, waypoints) of a dataset record at n x n, rendered like a planned
+    problem (the dataset's ``obstacles`` family "cspace": its clearance view)."""
     from ppnet.problem import problem_from_dict
     from ppnet.render import problem_image, tube_mask, waypoint_mask
 
     p = problem_from_dict(rec, base_dir=root, check=False)
     path = np.asarray(rec["path"], dtype=np.float64)
+    if obstacles == "cspace":  # the map's clearance view at n
+        from ppnet.data.mapkind import cspace_arrays
+
+        return cspace_arrays(p.grid, path, p.start, p.goal, p.world_size, p.clearance, n, marker)
     img = problem_image(p.occupancy(n), p.start, p.goal, p.world_size)
     return img, tube_mask(path, p.clearance, p.world_size, n), waypoint_mask(path, p.world_size, n)
 

@@ -37,11 +37,12 @@ from pathlib import Path
 import numpy as np
 from scipy.special import expit
 
+from ppnet.geometry.fields import clearance_view
 from ppnet.geometry.paths import pull_taut
 from ppnet.geometry.validity import make_checker
 from ppnet.nn.decode import DECODERS, ExtractConfig, extract_path
 from ppnet.nn.runtime import make_net, resolve_backend
-from ppnet.nn.zoo import TRAIN_WORLD, cascade_for_clearance, resolve_model
+from ppnet.nn.zoo import LARGE_MAP_SIDE, TRAIN_WORLD, cascade_for_clearance, large_map_models, resolve_model
 from ppnet.planners.base import PlanResult, finish
 from ppnet.render import problem_tensor
 
@@ -50,6 +51,8 @@ VIEW_STEP = 32  # network input sides are multiples of this (the U-Nets halve th
 
 
 NET_CHUNK = 4  # problems per network call (README, batched throughput)
+CSPACE_VIEW_CELLS = 8  # a clearance-view model sees a map at its own side, or finer: at most this many cells
+#                        per view pixel (a 2048 px map at 256 px); its walls must span a view pixel to stay closed
 
 
 def _chunked(net, x: np.ndarray) -> np.ndarray:
@@ -121,6 +124,9 @@ class PPNetPlanner:
         self.view, self.view_max = view, int(view_max)
         data = self.seg.meta.get("data", {})  # the training problems' scale: the model's clearance in pixels
         self.clearance_px = float(data.get("clearance", 1.0)) * self.size / float(data.get("world_size", TRAIN_WORLD))
+        # what the networks are shown: the obstacles ("grid"), or the map's clearance view
+        # ("cspace": a model trained on the data family of that name, ppnet.geometry.fields.clearance_view)
+        self.render = "cspace" if "cspace" in str(data.get("obstacles", "")).split(",") else "grid"
         self.extract = ExtractConfig(decoder=decoder, repair=repair, shortcut=shortcut, goal_radius=goal_radius,
                                      bridge=bridge, fine=int(fine))
         self.corridor_logit = float(np.log(corridor_threshold / (1.0 - corridor_threshold)))
@@ -160,6 +166,9 @@ class PPNetPlanner:
         side. "auto" is measured, not the default: the shipped models, trained at one scale,
         solve fewer large maps at 192 or 384 px than at their own 96 (README, "Any map")."""
         if self.view == "model":
+            if self.render == "cspace" and problem.grid is not None:  # a wall must span a view pixel
+                want = -(-problem.grid.shape[0] // (CSPACE_VIEW_CELLS * VIEW_STEP)) * VIEW_STEP
+                return int(max(self.size, min(want, self.view_max)))
             return self.size
         if isinstance(self.view, int):
             return self.view
@@ -169,6 +178,15 @@ class PPNetPlanner:
             cap = min(cap, -(-problem.grid.shape[0] // VIEW_STEP) * VIEW_STEP)
         n = -(-int(np.ceil(want - 1e-9)) // VIEW_STEP) * VIEW_STEP
         return int(max(self.size, min(n, cap)))
+
+    def view_grid(self, problem, n: int) -> np.ndarray:
+        """(n, n) bool, True = blocked: the obstacles as the networks see them: pooled to the view
+        (``Problem.occupancy``), or, for a clearance-view model, the map's clearance view
+        (circle worlds: of their raster at 4 n)."""
+        if self.render != "cspace":
+            return problem.occupancy(n)
+        grid = problem.grid if problem.grid is not None else problem.occupancy(4 * n)
+        return clearance_view(grid, problem.world_size, problem.clearance, n)
 
     def maps(self, problems) -> tuple[list[PPNetMaps], float, float]:
         """The networks on a batch: (one PPNetMaps per problem, seg_ms, gen_ms) for the batch.
@@ -186,7 +204,7 @@ class PPNetPlanner:
         n = sizes[0]
         x = np.empty((len(problems), 3, n, n), np.float32)  # (B, 3, N, N): problem images / 255
         for k, p in enumerate(problems):
-            problem_tensor(p.occupancy(n), p.start, p.goal, p.world_size, out=x[k])
+            problem_tensor(self.view_grid(p, n), p.start, p.goal, p.world_size, out=x[k])
         t = time.perf_counter()
         logits = _chunked(self.seg, x)  # (B, 2, N, N)
         diff = logits[:, 1] - logits[:, 0]  # (B, N, N): logit of P(space)
@@ -332,8 +350,9 @@ class AutoPPNetPlanner:
     problem fail on different problems). ``extras["model"]`` names the model whose result is
     returned, ``extras["models_tried"]`` every model that ran; a success of a later model is
     counted as ``solved_by`` "STAGE (MODEL)". ``time_ms`` is the sum of every model's time.
-    ``fallback="astar"`` (planner ``ppnet_astar``): grid A* after the last model
-    (:func:`with_fallback`)."""
+    On maps of at least LARGE_MAP_SIDE cells per side the large-map models run first
+    (:meth:`problem_models`). ``fallback="astar"`` (planner ``ppnet_astar``): grid A* after the
+    last model (:func:`with_fallback`)."""
 
     name = "ppnet"
 
@@ -342,6 +361,7 @@ class AutoPPNetPlanner:
         self.options = options  # passed to every PPNetPlanner (backend, decoder, ...)
         self._planners: dict[str, PPNetPlanner] = {}
         self._chosen: dict[tuple[float, float], list[str]] = {}  # (clearance, world size) -> model names
+        self._large: list[str] | None = None  # the large-map models, read once
 
     def model_names(self, clearance: float, world_size: float = TRAIN_WORLD) -> list[str]:
         """The cascade of shipped models for ``clearance`` in a world of side ``world_size``
@@ -358,6 +378,17 @@ class AutoPPNetPlanner:
                       f"(trained for {c:g})", file=sys.stderr)
             self._chosen[key] = names
         return self._chosen[key]
+
+    def problem_models(self, problem) -> list[str]:
+        """The models that plan ``problem``, in order: on a map of at least LARGE_MAP_SIDE cells
+        per side the shipped large-map models first (:func:`ppnet.nn.zoo.large_map_models`),
+        then the clearance's cascade (:meth:`model_names`)."""
+        names = self.model_names(problem.clearance, problem.world_size)
+        if problem.grid is not None and max(problem.grid.shape) >= LARGE_MAP_SIDE:
+            if self._large is None:
+                self._large = large_map_models()
+            names = self._large + names
+        return names
 
     def model_name(self, clearance: float, world_size: float = TRAIN_WORLD) -> str:
         """The first model of :meth:`model_names`."""
@@ -390,7 +421,7 @@ class AutoPPNetPlanner:
         """The cascade's result and the maps of the last model that ran (the one whose result
         is returned; grid A*'s path when the fallback answered)."""
         tried, total = [], 0.0
-        for name in self.model_names(problem.clearance, problem.world_size):
+        for name in self.problem_models(problem):
             res, maps = self.planner(name).plan_with_maps(problem)
             tried.append(name)
             total += res.time_ms
@@ -404,7 +435,7 @@ class AutoPPNetPlanner:
         out = [None] * len(problems)
         groups: dict[tuple[str, ...], list[int]] = {}
         for i, p in enumerate(problems):
-            groups.setdefault(tuple(self.model_names(p.clearance, p.world_size)), []).append(i)
+            groups.setdefault(tuple(self.problem_models(p)), []).append(i)
         for names, idx in groups.items():
             tried = {i: [] for i in idx}
             total = dict.fromkeys(idx, 0.0)

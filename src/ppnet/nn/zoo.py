@@ -4,7 +4,9 @@ The card's ``"clearance"`` says which problems a model was trained for;
 :func:`model_for_clearance` picks the nearest relative to the world's side, and
 :func:`cascade_for_clearance` the models shipped for that clearance in the order of their
 cards' ``"cascade"`` (``ppnet.nn.planner.AutoPPNetPlanner`` plans with them: the first on every
-problem, the next on what the one before it did not solve). A model is a folder holding
+problem, the next on what the one before it did not solve). Large-map models (card ``"render":
+"cspace"``, :func:`large_map_models`) are chosen by the map's size instead and run first on
+maps of at least LARGE_MAP_SIDE cells per side. A model is a folder holding
 ``seg.pt`` and ``gen.pt`` (``ppnet.nn.checkpoint`` files), or the name of such a folder shipped
 in ``ppnet/weights/``.
 """
@@ -69,6 +71,9 @@ def _nearest(cards: dict[str, dict], clearance: float, world_size: float) -> tup
                          "pass --model FOLDER")
     if not (clearance > 0 and world_size > 0):
         raise ValueError(f"clearance and world size must be > 0, got {clearance!r}, {world_size!r}")
+    cards = {n: c for n, c in cards.items() if not is_large_map_model(c)}
+    if not cards:
+        raise ValueError("only large-map models are shipped in this installation; pass --model FOLDER")
     rel = clearance / world_size
 
     def gap(n: str) -> float:
@@ -80,12 +85,31 @@ def _nearest(cards: dict[str, dict], clearance: float, world_size: float) -> tup
     return name, float(cards[name]["clearance"])
 
 
+LARGE_MAP_SIDE = 512  # maps of at least this many cells per side go to the large-map models first
+
+
+def is_large_map_model(card: dict) -> bool:
+    """A model trained on the clearance views of large maps (card ``"render": "cspace"``,
+    data family "cspace"): it sees the clearance in its input, so it is chosen by the map's
+    size (:func:`large_map_models`), not by the clearance."""
+    return card.get("render") == "cspace"
+
+
+def large_map_models() -> list[str]:
+    """The shipped large-map models (:func:`is_large_map_model`) that are defaults, in the
+    order of their cards' ``"cascade"``: ``ppnet.nn.planner.AutoPPNetPlanner`` runs them first
+    on maps of at least LARGE_MAP_SIDE cells per side, before the clearance's cascade."""
+    cards = shipped_cards()
+    names = [n for n, c in cards.items() if is_large_map_model(c) and c.get("default", True) is not False]
+    return sorted(names, key=lambda n: (int(cards[n].get("cascade", 0)), n))
+
+
 def cascade_for_clearance(clearance: float, world_size: float = TRAIN_WORLD) -> tuple[list[str], float]:
     """(model names, their clearance): :func:`model_for_clearance`'s model and every other
     default model shipped for the same clearance and training world, in the order of their
     cards' ``"cascade"`` (0 first; then by name). A model that is not the default is only in a
     cascade when it is the nearest one itself."""
-    cards = shipped_cards()  # read once
+    cards = {n: c for n, c in shipped_cards().items() if not is_large_map_model(c)}  # read once
     name, c = _nearest(cards, clearance, world_size)
     world = float(cards[name].get("world_size", TRAIN_WORLD))
     same = [n for n, card in cards.items()
