@@ -69,6 +69,15 @@ def los_field(D, px, ax, ay, bx, by, need):  # pragma: no cover - compiled
     n = D.shape[0]
     L = math.hypot(bx - ax, by - ay)
     k = max(int(math.ceil(L / (0.25 * px))), 1)
+    stride = max(k // 16, 1)  # a few samples along the whole segment first: a blocked one is found sooner
+    for s in range(stride, k, stride):
+        t = s / k
+        x = ax + t * (bx - ax)
+        y = ay + t * (by - ay)
+        c = min(max(int(x / px), 0), n - 1)
+        r = min(max(int(y / px), 0), n - 1)
+        if D[r, c] - math.hypot(x - (c + 0.5) * px, y - (r + 0.5) * px) < need:
+            return False
     for s in range(k + 1):
         t = s / k
         x = ax + t * (bx - ax)
@@ -140,5 +149,25 @@ def clearance_view(grid: np.ndarray, world_size: float, clearance: float, n: int
     if g.all():
         return np.ones((n, n), dtype=bool)
     dist = feature_transform(g)[1]
-    free = (dist - 0.5) * px >= clearance + move_margin(px, 8, clearance)
-    return ~resample_grid(free, n)
+    need = (clearance + move_margin(px, 8, clearance)) / px + 0.5  # in cells, on the centre distance
+    if m < n:
+        return resample_grid(dist < need, n)
+    return ~_any_at_least(dist, need, (np.arange(n + 1) * m) // n)
+
+
+@numba.njit(cache=True)
+def _any_at_least(dist, need, edges):  # pragma: no cover - compiled
+    """(n, n) bool: some value of the block of rows edges[i]:edges[i + 1] and columns
+    edges[j]:edges[j + 1] is >= need (one pass; clearance_view's pooling)."""
+    n = edges.shape[0] - 1
+    out = np.zeros((n, n), np.bool_)
+    for i in range(n):
+        for r in range(edges[i], edges[i + 1]):
+            for j in range(n):
+                if out[i, j]:
+                    continue
+                for c in range(edges[j], edges[j + 1]):
+                    if dist[r, c] >= need:
+                        out[i, j] = True
+                        break
+    return out

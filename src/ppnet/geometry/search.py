@@ -165,48 +165,52 @@ def corridor_search(mask: np.ndarray, start_rc, goal_rc, pen: np.ndarray | None 
     return np.stack([flat // n1, flat % n1], 1).astype(np.int64)
 
 
-def _seeds(point, free, world_size, radius_cells, checker):
-    """Free cell centres within ``radius_cells`` that ``point`` sees: flat indices, lengths (cells)."""
-    n = free.shape[0]
-    px = world_size / n
-    r0, c0 = int(point[1] // px), int(point[0] // px)
+def _seeds(point, free, px, radius_cells, checker, origin=(0, 0)):
+    """Free cell centres within ``radius_cells`` that ``point`` sees: flat indices, lengths (cells).
+    Cell (r, c) of ``free`` is cell (r + origin[0], c + origin[1]) of a grid of ``px`` cells."""
+    n0, n1 = free.shape
+    r0, c0 = int(point[1] // px) - origin[0], int(point[0] // px) - origin[1]
     R = int(math.ceil(radius_cells))
     rows, cols = np.meshgrid(np.arange(r0 - R, r0 + R + 1), np.arange(c0 - R, c0 + R + 1), indexing="ij")
     rows, cols = rows.ravel(), cols.ravel()
-    ok = (rows >= 0) & (rows < n) & (cols >= 0) & (cols < n)
+    ok = (rows >= 0) & (rows < n0) & (cols >= 0) & (cols < n1)
     rows, cols = rows[ok], cols[ok]
     ok = free[rows, cols]
     rows, cols = rows[ok], cols[ok]
-    ctr = np.stack([(cols + 0.5) * px, (rows + 0.5) * px], axis=1)
+    ctr = np.stack([(cols + origin[1] + 0.5) * px, (rows + origin[0] + 0.5) * px], axis=1)
     d = np.hypot(*(ctr - point).T)
     ok = d <= radius_cells * px
     rows, cols, ctr, d = rows[ok], cols[ok], ctr[ok], d[ok]
     if len(d) and checker is not None:
         vis = checker.segments_valid(np.broadcast_to(point, ctr.shape), ctr)
         rows, cols, d = rows[vis], cols[vis], d[vis]
-    return (rows * n + cols).astype(np.int64), d / px
+    return (rows * n1 + cols).astype(np.int64), d / px
 
 
 def seeded_search(free: np.ndarray, start, goal, world_size: float, connectivity: int = 8,
                   checker=None, seed_radius: float = 2.5, stats: dict | None = None,
-                  pen: np.ndarray | None = None) -> np.ndarray | None:
+                  pen: np.ndarray | None = None, origin: tuple[int, int] | None = None,
+                  px: float | None = None) -> np.ndarray | None:
     """Search over free cell centres from the point ``start`` to the point ``goal`` (xy): both
     join the grid through the free centres within ``seed_radius`` cells that they see
     (``checker.segments_valid``; None: all); ``pen``: a step's cost multiplier per cell (None: 1).
-    Returns the (k, 2) xy path start, centres..., goal, or None."""
-    n = free.shape[0]
-    px = world_size / n
+    ``free`` covers the world square (cells of world_size / side), or, with ``origin`` (row,
+    col) and ``px``, a window of a grid of ``px`` cells whose cell (0, 0) is that grid's
+    ``origin``. Returns the (k, 2) xy path start, centres..., goal, or None."""
+    px = world_size / free.shape[0] if px is None else float(px)
+    o = (0, 0) if origin is None else (int(origin[0]), int(origin[1]))
+    n1 = free.shape[1]
     start = np.asarray(start, dtype=np.float64)
     goal = np.asarray(goal, dtype=np.float64)
-    s_idx, s_g = _seeds(start, free, world_size, seed_radius, checker)
-    t_idx, t_g = _seeds(goal, free, world_size, seed_radius, checker)
+    s_idx, s_g = _seeds(start, free, px, seed_radius, checker, o)
+    t_idx, t_g = _seeds(goal, free, px, seed_radius, checker, o)
     if len(s_idx) == 0 or len(t_idx) == 0:
         return None
-    seq = search(free, s_idx, s_g, t_idx, t_g, (int(goal[1] // px), int(goal[0] // px)), pen,
+    seq = search(free, s_idx, s_g, t_idx, t_g, (int(goal[1] // px) - o[0], int(goal[0] // px) - o[1]), pen,
                  connectivity=connectivity, stats=stats)
     if seq is None:
         return None
-    ctr = np.stack([(seq % n + 0.5) * px, (seq // n + 0.5) * px], axis=1)
+    ctr = np.stack([(seq % n1 + o[1] + 0.5) * px, (seq // n1 + o[0] + 0.5) * px], axis=1)
     return np.vstack([start[None], ctr, goal[None]])
 
 

@@ -304,17 +304,26 @@ def fine_search(problem, space_prob: np.ndarray, chk, cfg: ExtractConfig) -> tup
     px = S / m
     need = c + move_margin(px, 8, c)
     up = np.minimum((np.arange(m) * n) // m, n - 1)  # fine row / col -> model row / col
-    P = space_prob[np.ix_(up, up)]
-    pen = 1.0 + cfg.centre_weight * (1.0 - P)
+    pen_view = 1.0 + cfg.centre_weight * (1.0 - space_prob)
     D = np.zeros((m, m))  # centre clearance, computed only inside the corridors (0 elsewhere: blocked)
     known = np.zeros((m, m), dtype=bool)
+    ends = start_goal_rc(problem, n)
     figs = {"decoder_used": "fine", "fine_grid": m, "safe": True, "repaired": False}
     for k, (thr, dil) in enumerate(FINE_CORRIDORS):
-        corridor = binary_dilation(space_prob > thr, iterations=dil)[np.ix_(up, up)]
-        rr, cc = np.nonzero(corridor & ~known)
-        D[rr, cc] = chk.point_clearance(np.stack([(cc + 0.5) * px, (rr + 0.5) * px], axis=1))
-        known |= corridor
-        path = seeded_search(corridor & (D >= need), problem.start, problem.goal, S, 8, chk, 2.5, None, pen)
+        cv = binary_dilation(space_prob > thr, iterations=dil)
+        cv[tuple(ends[0])] = cv[tuple(ends[1])] = True
+        # the search runs in the window of fine cells under the corridor's bounding box
+        rows, cols = np.nonzero(cv.any(axis=1))[0], np.nonzero(cv.any(axis=0))[0]
+        r0, r1 = (rows[0] * m) // n, min(m, -(-((rows[-1] + 1) * m) // n))
+        c0, c1 = (cols[0] * m) // n, min(m, -(-((cols[-1] + 1) * m) // n))
+        ur, uc = up[r0:r1], up[c0:c1]
+        corridor = cv[np.ix_(ur, uc)]
+        Dw, kw = D[r0:r1, c0:c1], known[r0:r1, c0:c1]  # views into the full fields
+        rr, cc = np.nonzero(corridor & ~kw)
+        Dw[rr, cc] = chk.point_clearance(np.stack([(cc + c0 + 0.5) * px, (rr + r0 + 0.5) * px], axis=1))
+        kw |= corridor
+        path = seeded_search(corridor & (Dw >= need), problem.start, problem.goal, S, 8, chk, 2.5, None,
+                             pen_view[np.ix_(ur, uc)], origin=(r0, c0), px=px)
         if path is None:
             continue
         figs.update(cost_raw=path_length(path), waypoints_raw=len(path), fine_corridor=k)
