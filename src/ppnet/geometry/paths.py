@@ -47,7 +47,7 @@ def shortcut_exact(path: np.ndarray, checker) -> np.ndarray:
 
 
 @numba.njit(cache=True)
-def _shortcut(P, mode, circles, clearance, world, D, px, need):  # pragma: no cover - compiled
+def _shortcut(P, mode, circles, clearance, world, D, px, need, window=SHORTCUT_WINDOW):  # pragma: no cover
     """Kept vertex indices of the greedy shortcut; sight by :func:`_segment_ok` (mode 0: circles,
     1: the clearance field), scanning back from the last vertex, or from ``SHORTCUT_WINDOW``
     vertices ahead on longer paths (a 2048 px maze's 6,000-cell path otherwise costs seconds)."""
@@ -56,7 +56,7 @@ def _shortcut(P, mode, circles, clearance, world, D, px, need):  # pragma: no co
     i = 0
     last = P.shape[0] - 1
     while i < last:
-        j = min(last, i + SHORTCUT_WINDOW)
+        j = min(last, i + window)
         while j > i + 1 and not _segment_ok(P[i, 0], P[i, 1], P[j, 0], P[j, 1], mode, circles, clearance, world,
                                              D, px, need):
             j -= 1
@@ -66,14 +66,27 @@ def _shortcut(P, mode, circles, clearance, world, D, px, need):  # pragma: no co
     return keep[:m]
 
 
-def shortcut_field(path: np.ndarray, D: np.ndarray, world_size: float, clearance: float) -> np.ndarray:
+def shortcut_field(path: np.ndarray, D: np.ndarray, world_size: float, clearance: float,
+                   window: int = SHORTCUT_WINDOW) -> np.ndarray:
     """Greedy shortcut with line of sight judged on a clearance field (fast on maps; the
-    exact re-check still has the last word)."""
+    exact re-check still has the last word), looking ``window`` vertices ahead."""
     P = np.ascontiguousarray(path, dtype=np.float64)
     need = field_need(world_size, D.shape[0], clearance)
     keep = _shortcut(P, 1, np.zeros((0, 3)), clearance, world_size, np.ascontiguousarray(D, dtype=np.float64),
-                     world_size / D.shape[0], need)
+                     world_size / D.shape[0], need, int(window))
     return P[keep]
+
+
+FINE_WINDOW = 32  # shortcut_cells' first pass: vertices looked ahead on a cell path
+
+
+def shortcut_cells(path: np.ndarray, D: np.ndarray, world_size: float, clearance: float) -> np.ndarray:
+    """:func:`shortcut_field` for a long path of neighbouring cell centres (a fine search's on a
+    1024 px map has thousands): a first pass looking FINE_WINDOW vertices ahead, then the
+    usual one on its far fewer vertices. Scanning back from 512 cells ahead on every vertex
+    of a maze's path costs more than the search that found it."""
+    P = shortcut_field(path, D, world_size, clearance, FINE_WINDOW)
+    return shortcut_field(P, D, world_size, clearance) if len(P) > 2 else P
 
 
 def shortcut(path: np.ndarray, checker) -> np.ndarray:

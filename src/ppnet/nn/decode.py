@@ -17,8 +17,8 @@ from dataclasses import asdict, dataclass
 import numba
 import numpy as np
 
-from ppnet.geometry.fields import move_margin, safe_cells
-from ppnet.geometry.paths import pull_taut, repair, shortcut, shortcut_field
+from ppnet.geometry.fields import clearance_view, move_margin, safe_cells
+from ppnet.geometry.paths import pull_taut, repair, shortcut, shortcut_cells
 from ppnet.geometry.search import corridor_search, seeded_search
 from ppnet.geometry.validity import make_checker, path_length
 from ppnet.render import rc_to_xy, xy_to_rc
@@ -168,8 +168,10 @@ def start_goal_rc(problem, n: int) -> tuple[np.ndarray, np.ndarray]:
 
 
 DECODERS = ("greedy", "astar", "hybrid", "bridge", "paper")
-# fine corridor search: (P(space) threshold, corridor dilation in model pixels), tried in order
-FINE_CORRIDORS = ((0.1, 2), (0.02, 6))
+# fine corridor search: (P(space) threshold, corridor dilation in model pixels), tried in order,
+# each only when its view pixels join start and goal; the last two are what a large map's long
+# route needs where the prediction has gaps (README, "Large maps": which corridor solved each)
+FINE_CORRIDORS = ((0.1, 2), (0.02, 6), (0.005, 12), (0.001, 24))
 BRIDGE_WEIGHT = 10.0  # bridge decoder: a step outside the predicted space costs 11x one inside
 BRIDGE_MIN_INSIDE = 0.5  # ... and its path must have at least this fraction of cells inside it
 
@@ -291,9 +293,15 @@ def fine_search(problem, space_prob: np.ndarray, chk, cfg: ExtractConfig) -> tup
     only when m exceeds the model's n): 8-connected, over the cells whose centres keep the
     clearance plus the move margin (every move between them is then valid, as in grid A*),
     inside P(space) > t dilated by k model pixels and upsampled to m, each step costing
-    1 + centre_weight x (1 - P(space)). The corridors of ``FINE_CORRIDORS`` are tried in order.
-    Passages narrower than a model pixel survive here: the model's coarse view only has to say
-    which way to go. Returns (valid path or None, figures)."""
+    1 + centre_weight x (1 - P(space)). The corridors of ``FINE_CORRIDORS`` are tried in order,
+    each in the window of fine cells under its bounding box, and only when its view pixels join
+    start and goal on the map's clearance view (``clearance_view``: a necessary condition, so
+    nothing is lost by the skip). On the map's own grid the centre clearances come from the
+    checker's feature-transform bounds, exact distances only where the bounds straddle the
+    need. The path is shortened by ``shortcut_cells`` and pulled taut. Passages narrower than
+    a model pixel survive here: the model's coarse view only has to say which way to go.
+    Returns (valid path or None, figures; ``fine_corridor``: the index of the corridor that
+    gave the path)."""
     from scipy.ndimage import binary_dilation
 
     n = space_prob.shape[0]
@@ -306,12 +314,22 @@ def fine_search(problem, space_prob: np.ndarray, chk, cfg: ExtractConfig) -> tup
     up = np.minimum((np.arange(m) * n) // m, n - 1)  # fine row / col -> model row / col
     pen_view = 1.0 + cfg.centre_weight * (1.0 - space_prob)
     D = np.zeros((m, m))  # centre clearance, computed only inside the corridors (0 elsewhere: blocked)
+    # on the map's own grid the checker's feature transform bounds it: from below (centre_bound)
+    # and from above by slack more (its nearest blocked cell is within half a cell less than its
+    # centre); exact distances are needed only where need falls in between
+    bound = chk.centre_bound() if getattr(chk, "n", None) == m and not chk.empty else None
+    slack = (0.5 * np.sqrt(2.0) - 0.5) * px
     known = np.zeros((m, m), dtype=bool)
     ends = start_goal_rc(problem, n)
+    # a corridor whose view pixels do not join start and goal on the clearance view holds no
+    # fine path (every cell the search may step on lies in a free pixel of that view)
+    view_free = ~clearance_view(problem.grid, S, c, n)
     figs = {"decoder_used": "fine", "fine_grid": m, "safe": True, "repaired": False}
     for k, (thr, dil) in enumerate(FINE_CORRIDORS):
         cv = binary_dilation(space_prob > thr, iterations=dil)
         cv[tuple(ends[0])] = cv[tuple(ends[1])] = True
+        if not _joined(cv & view_free, ends):
+            continue
         # the search runs in the window of fine cells under the corridor's bounding box
         rows, cols = np.nonzero(cv.any(axis=1))[0], np.nonzero(cv.any(axis=0))[0]
         r0, r1 = (rows[0] * m) // n, min(m, -(-((rows[-1] + 1) * m) // n))
@@ -319,7 +337,12 @@ def fine_search(problem, space_prob: np.ndarray, chk, cfg: ExtractConfig) -> tup
         ur, uc = up[r0:r1], up[c0:c1]
         corridor = cv[np.ix_(ur, uc)]
         Dw, kw = D[r0:r1, c0:c1], known[r0:r1, c0:c1]  # views into the full fields
-        rr, cc = np.nonzero(corridor & ~kw)
+        new = corridor & ~kw
+        if bound is not None:  # the feature transform's bounds settle most cells: exact only in between
+            low = bound[r0:r1, c0:c1]
+            Dw[new] = low[new]
+            new &= (low < need) & (low + slack >= need)
+        rr, cc = np.nonzero(new)
         Dw[rr, cc] = chk.point_clearance(np.stack([(cc + c0 + 0.5) * px, (rr + r0 + 0.5) * px], axis=1))
         kw |= corridor
         path = seeded_search(corridor & (Dw >= need), problem.start, problem.goal, S, 8, chk, 2.5, None,
@@ -328,13 +351,28 @@ def fine_search(problem, space_prob: np.ndarray, chk, cfg: ExtractConfig) -> tup
             continue
         figs.update(cost_raw=path_length(path), waypoints_raw=len(path), fine_corridor=k)
         if cfg.shortcut:
-            path = shortcut_field(path, D, S, c)
+            path = shortcut_cells(path, D, S, c)
             if cfg.taut and len(path) > 2:
                 taut = pull_taut(path, chk)
                 path = taut if chk.check_path(taut).valid else path
         if chk.check_path(path).valid:
             return path, figs
     return None, figs
+
+
+def _joined(mask: np.ndarray, ends) -> bool:
+    """Whether one 8-connected component of ``mask`` touches the 3 x 3 pixels about both
+    ``ends`` (start, goal rc): the search's seeds lie within them."""
+    from scipy.ndimage import label
+
+    lab, _ = label(mask, structure=np.ones((3, 3), dtype=bool))
+    n0, n1 = mask.shape
+
+    def near(rc):
+        r, c = int(rc[0]), int(rc[1])
+        return set(np.unique(lab[max(r - 1, 0):r + 2, max(c - 1, 0):c + 2]).tolist()) - {0}
+
+    return bool(near(ends[0]) & near(ends[1]))
 
 
 def _extract_safe(problem, maps, decoder, cfg, chk, free):
