@@ -27,7 +27,9 @@ def register(sub) -> None:
     p.add_argument("--no-tighten", action="store_true", help="keep the paper's untightened label paths")
     p.add_argument("--obstacles", default="circles", choices=OBSTACLES,
                    help="circles (the paper); mixed: circles + rectangles + walls (map problems); maps: "
-                        "mazes, bug traps, rooms, rectangles, walls labelled by grid A* (not EDaGe-PP)")
+                        "mazes, bug traps, rooms, rectangles, walls labelled by grid A* (not EDaGe-PP); cspace: "
+                        "large maps of 4 cells per image pixel seen in their clearance view, labelled by grid A* "
+                        "(the large-map model's data)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_generate)
 
