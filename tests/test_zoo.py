@@ -127,8 +127,8 @@ def test_large_maps_go_to_the_large_map_models_first():
 
         return Problem("m", 200.0, (5.0, 5.0), (195.0, 195.0), 1.0, grid=np.zeros((side, side), bool))
 
-    assert auto.problem_models(on_map(256)) == ["fast", "slow"]
-    assert auto.problem_models(on_map(512)) == ["large", "fast", "slow"]
+    assert auto.problem_models(on_map(128)) == ["fast", "slow"]
+    assert auto.problem_models(on_map(256)) == ["large", "fast", "slow"]
     r = auto.plan(on_map(1024))
     assert r.success and r.extras["models_tried"] == ["large", "fast"] and r.extras["solved_by"] == "greedy (fast)"
     assert r.time_ms == pytest.approx(11.0)

@@ -85,7 +85,10 @@ def _nearest(cards: dict[str, dict], clearance: float, world_size: float) -> tup
     return name, float(cards[name]["clearance"])
 
 
-LARGE_MAP_SIDE = 512  # maps of at least this many cells per side go to the large-map models first
+# maps of at least this many cells per side go to the large-map models first: on the 256 px map
+# suite ppnet-large alone solves 199/200 (c = 1 and 3) against the cascade's 97.0 / 95.5 %, on
+# 128 px maps 90 / 73 % against the cascade's 99 % (README, "Any map")
+LARGE_MAP_SIDE = 256
 
 
 def is_large_map_model(card: dict) -> bool:
