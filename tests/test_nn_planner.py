@@ -192,6 +192,14 @@ def test_clearance_view_model_sees_the_maps_clearance_view(tmp_path):
     p = Problem("door", 200.0, (20.0, 20.0), (180.0, 20.0), 1.0, grid=g)
     assert pl.view_size(p) == 64
     assert pl.view_size(Problem("big", 400.0, (5.0, 5.0), (395.0, 5.0), 1.0, grid=np.zeros((2048, 2048), bool))) == 256
+    pl.size = 128  # as a 128 px model (ppnet-large): a 256 px map at 3/8 of its side, 1024 px at the model's side
+    small, big = (Problem("m", 50.0, (1.0, 1.0), (49.0, 1.0), 1.0, grid=np.zeros((s, s), bool)) for s in (256, 1024))
+    assert pl.view_size(small) == 96 and pl.view_size(big) == 128
+    pl.size = 64
+    from ppnet.nn.planner import AutoPPNetPlanner
+
+    again = AutoPPNetPlanner(threads=1, backend="torch").planner(f"{tmp_path}@128")  # a retry at a finer view
+    assert again.view == 128 and again.view_size(p) == 128 and again.render == "cspace"
     view = pl.view_grid(p, 64)
     assert np.array_equal(view, clearance_view(g, 200.0, 1.0, 64)) and not np.array_equal(view, p.occupancy(64))
     r, maps = pl.plan_with_maps(p)

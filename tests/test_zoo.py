@@ -63,8 +63,13 @@ def test_auto_planner_warns_for_other_clearances(capsys):
 class _Fixed:
     """A stand-in planner whose answer is fixed: success or failure in ``ms``."""
 
+    view_max = 512
+
     def __init__(self, ok: bool, ms: float, stage: str = "greedy"):
         self.ok, self.ms, self.stage, self.calls = ok, ms, stage, 0
+
+    def view_size(self, p):
+        return 128
 
     def result(self, p):
         from ppnet.planners.base import PlanResult
@@ -120,7 +125,8 @@ def test_large_maps_go_to_the_large_map_models_first():
     auto = AutoPPNetPlanner()
     auto._chosen[(1.0, 200.0)] = ["fast", "slow"]
     auto._large = ["large"]
-    auto._planners = {"large": _Fixed(False, 9.0), "fast": _Fixed(True, 2.0), "slow": _Fixed(True, 5.0)}
+    auto._planners = {"large": _Fixed(False, 9.0), "large@192": _Fixed(False, 20.0), "fast": _Fixed(True, 2.0),
+                      "slow": _Fixed(True, 5.0)}
 
     def on_map(side):
         from ppnet.problem import Problem
@@ -129,6 +135,12 @@ def test_large_maps_go_to_the_large_map_models_first():
 
     assert auto.problem_models(on_map(128)) == ["fast", "slow"]
     assert auto.problem_models(on_map(256)) == ["large", "fast", "slow"]
+    assert auto.problem_models(on_map(512)) == ["large", "fast", "slow"]  # 3/16 of 512 = 96: not finer than 128
+    assert auto.problem_models(on_map(1024)) == ["large", "large@192", "fast", "slow"]  # again at 192 px
     r = auto.plan(on_map(1024))
-    assert r.success and r.extras["models_tried"] == ["large", "fast"] and r.extras["solved_by"] == "greedy (fast)"
-    assert r.time_ms == pytest.approx(11.0)
+    assert r.success and r.extras["models_tried"] == ["large", "large@192", "fast"]
+    assert r.extras["solved_by"] == "greedy (fast)" and r.time_ms == pytest.approx(31.0)
+    fixed = AutoPPNetPlanner(view=128)
+    fixed._large, fixed._chosen = ["large"], auto._chosen
+    fixed._planners = auto._planners
+    assert fixed.problem_models(on_map(1024)) == ["large", "fast", "slow"]  # the caller's view: no retry

@@ -53,6 +53,15 @@ VIEW_STEP = 32  # network input sides are multiples of this (the U-Nets halve th
 NET_CHUNK = 4  # problems per network call (README, batched throughput)
 CSPACE_VIEW_CELLS = 8  # a clearance-view model sees a map at its own side, or finer: at most this many cells
 #                        per view pixel (a 2048 px map at 256 px); its walls must span a view pixel to stay closed
+CSPACE_SMALL_VIEW = 3 / 8  # ... and a map smaller than 8/3 of its side at 3/8 of the map's side (a 256 px map
+#                            at 96 px: on the 256 px suite 4.9 / 5.8 ms against 6.9 / 7.3 at 128, the same success)
+CSPACE_RETRY_VIEW = 3 / 16  # AutoPPNetPlanner retries a large-map model where it failed at 3/16 of the map's
+#                             side when that is finer (a 2048 px maze: 0/4 at 256 px, 4/4 at 384)
+
+
+def _round_view(want: float) -> int:
+    """``want`` rounded up to a multiple of VIEW_STEP, at least 2 steps."""
+    return max(2 * VIEW_STEP, -(-int(np.ceil(want - 1e-9)) // VIEW_STEP) * VIEW_STEP)
 
 
 def _chunked(net, x: np.ndarray) -> np.ndarray:
@@ -159,7 +168,9 @@ class PPNetPlanner:
 
     def view_size(self, problem) -> int:
         """The networks' input side for ``problem``. ``view="model"`` (the default): the model's
-        own side. ``view="auto"``: the side at which the problem's clearance spans as many pixels
+        own side; for a clearance-view model (``render == "cspace"``) on a map, the model's side or
+        side / CSPACE_VIEW_CELLS, whichever is larger, and 3/8 of the side of a map smaller than
+        that (CSPACE_SMALL_VIEW). ``view="auto"``: the side at which the problem's clearance spans as many pixels
         as the model's training clearance did (a map of a 200-unit world at c = 1 is seen at
         384 px by a model trained at 96 px on 50-unit worlds), in steps of 32, at least the
         model's own side, at most ``view_max`` and the map's own side (rounded up). An int: that
@@ -167,8 +178,9 @@ class PPNetPlanner:
         solve fewer large maps at 192 or 384 px than at their own 96 (README, "Any map")."""
         if self.view == "model":
             if self.render == "cspace" and problem.grid is not None:  # a wall must span a view pixel
-                want = -(-problem.grid.shape[0] // (CSPACE_VIEW_CELLS * VIEW_STEP)) * VIEW_STEP
-                return int(max(self.size, min(want, self.view_max)))
+                side = max(problem.grid.shape)
+                want = max(side / CSPACE_VIEW_CELLS, min(self.size, side * CSPACE_SMALL_VIEW))
+                return int(min(_round_view(want), self.view_max))
             return self.size
         if isinstance(self.view, int):
             return self.view
@@ -350,8 +362,8 @@ class AutoPPNetPlanner:
     problem fail on different problems). ``extras["model"]`` names the model whose result is
     returned, ``extras["models_tried"]`` every model that ran; a success of a later model is
     counted as ``solved_by`` "STAGE (MODEL)". ``time_ms`` is the sum of every model's time.
-    On maps of at least LARGE_MAP_SIDE cells per side the large-map models run first
-    (:meth:`problem_models`). ``fallback="astar"`` (planner ``ppnet_astar``): grid A* after the
+    On maps of at least LARGE_MAP_SIDE cells per side the large-map models run first, and on
+    very large maps again at a finer view where they failed ("NAME@VIEW", :meth:`problem_models`). ``fallback="astar"`` (planner ``ppnet_astar``): grid A* after the
     last model (:func:`with_fallback`)."""
 
     name = "ppnet"
@@ -375,29 +387,50 @@ class AutoPPNetPlanner:
             if abs(c - rel) > 1e-9:
                 print(f"ppnet: warning: no shipped model for clearance {clearance:g} in a {world_size:g}-unit world "
                       f"(= {rel:.3g} in the {TRAIN_WORLD:g}-unit training worlds); using {', '.join(names)} "
-                      f"(trained for {c:g})", file=sys.stderr)
+                      f"(trained for {c:g}; on maps of at least {LARGE_MAP_SIDE} px per side after the large-map models)",
+                      file=sys.stderr)
             self._chosen[key] = names
         return self._chosen[key]
 
     def problem_models(self, problem) -> list[str]:
         """The models that plan ``problem``, in order: on a map of at least LARGE_MAP_SIDE cells
         per side the shipped large-map models first (:func:`ppnet.nn.zoo.large_map_models`),
-        then the clearance's cascade (:meth:`model_names`)."""
+        then, on very large maps, the same at a finer view (:meth:`_retries`), then the
+        clearance's cascade (:meth:`model_names`)."""
         names = self.model_names(problem.clearance, problem.world_size)
         if problem.grid is not None and max(problem.grid.shape) >= LARGE_MAP_SIDE:
             if self._large is None:
                 self._large = large_map_models()
-            names = self._large + names
+            names = self._large + self._retries(problem) + names
         return names
+
+    def _retries(self, problem) -> list[str]:
+        """"NAME@VIEW": each large-map model again at CSPACE_RETRY_VIEW of the map's side where
+        that is finer than its first view (a 2048 px map: 384 px after 256), unless the caller
+        fixed the view."""
+        if "view" in self.options:
+            return []
+        side = max(problem.grid.shape)
+        out = []
+        for name in self._large:
+            pl = self.planner(name)
+            v = min(_round_view(side * CSPACE_RETRY_VIEW), pl.view_max)
+            if v > pl.view_size(problem):
+                out.append(f"{name}@{v}")
+        return out
 
     def model_name(self, clearance: float, world_size: float = TRAIN_WORLD) -> str:
         """The first model of :meth:`model_names`."""
         return self.model_names(clearance, world_size)[0]
 
     def planner(self, name: str) -> PPNetPlanner:
-        """The planner of shipped model ``name`` (made once)."""
+        """The planner of shipped model ``name`` (made once); "NAME@VIEW": that model at view side VIEW."""
         if name not in self._planners:
-            self._planners[name] = PPNetPlanner(model=name, **self.options)
+            base, _, view = name.rpartition("@")
+            if base and view.isdigit():  # "NAME@VIEW" (:meth:`_retries`): the model at that view side
+                self._planners[name] = PPNetPlanner(model=base, **{**self.options, "view": int(view)})
+            else:
+                self._planners[name] = PPNetPlanner(model=name, **self.options)
         return self._planners[name]
 
     def planner_for(self, clearance: float, world_size: float = TRAIN_WORLD) -> PPNetPlanner:
