@@ -63,28 +63,29 @@ def safe_cells(problem, n: int, checker) -> np.ndarray:
 
 
 @numba.njit(cache=True)
+def _sample_blocked(D, px, ax, ay, bx, by, t, need):  # pragma: no cover - compiled
+    """Whether the point a + t (b - a) may be closer than ``need`` on the clearance field ``D``
+    (its cell's centre value less the Lipschitz correction for its distance to that centre)."""
+    n = D.shape[0]
+    x = ax + t * (bx - ax)
+    y = ay + t * (by - ay)
+    c = min(max(int(x / px), 0), n - 1)
+    r = min(max(int(y / px), 0), n - 1)
+    return D[r, c] - math.hypot(x - (c + 0.5) * px, y - (r + 0.5) * px) < need
+
+
+@numba.njit(cache=True)
 def los_field(D, px, ax, ay, bx, by, need):  # pragma: no cover - compiled
     """Conservative line of sight on a clearance field: every sample (a quarter cell apart)
     must keep ``need`` after the Lipschitz correction for its distance to its cell centre."""
-    n = D.shape[0]
     L = math.hypot(bx - ax, by - ay)
     k = max(int(math.ceil(L / (0.25 * px))), 1)
     stride = max(k // 16, 1)  # a few samples along the whole segment first: a blocked one is found sooner
     for s in range(stride, k, stride):
-        t = s / k
-        x = ax + t * (bx - ax)
-        y = ay + t * (by - ay)
-        c = min(max(int(x / px), 0), n - 1)
-        r = min(max(int(y / px), 0), n - 1)
-        if D[r, c] - math.hypot(x - (c + 0.5) * px, y - (r + 0.5) * px) < need:
+        if _sample_blocked(D, px, ax, ay, bx, by, s / k, need):
             return False
     for s in range(k + 1):
-        t = s / k
-        x = ax + t * (bx - ax)
-        y = ay + t * (by - ay)
-        c = min(max(int(x / px), 0), n - 1)
-        r = min(max(int(y / px), 0), n - 1)
-        if D[r, c] - math.hypot(x - (c + 0.5) * px, y - (r + 0.5) * px) < need:
+        if _sample_blocked(D, px, ax, ay, bx, by, s / k, need):
             return False
     return True
 

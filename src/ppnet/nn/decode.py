@@ -202,7 +202,8 @@ class ExtractConfig:
 
 def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None,
                  config: ExtractConfig | str | None = None, checker=None,
-                 space_prob: np.ndarray | None = None) -> tuple[np.ndarray | None, dict]:
+                 space_prob: np.ndarray | None = None,
+                 view_free: np.ndarray | None = None) -> tuple[np.ndarray | None, dict]:
     """Decoder + world coordinates + repair + simplification: (xy path or None, figures).
 
     ``config``: an :class:`ExtractConfig`, or a decoder name with the other defaults. Decoder
@@ -212,7 +213,8 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None,
     failing that, on maps finer than the model, the corridor search at the map's resolution
     (:func:`fine_search`, ``cfg.fine``); then each unrestricted (with repair), then the bridge (``cfg.bridge`` and
     ``space_prob`` = P(space) given); the first valid path ends it. ``space_prob`` also keeps
-    the corridor search central. ``smooth_px``: pixel-level noise on a flat-topped ridge
+    the corridor search central; ``view_free``: the map's clearance view when the caller has it
+    (:func:`fine_search`). ``smooth_px``: pixel-level noise on a flat-topped ridge
     otherwise turns the walk back on itself (150 held-out c = 3 problems: 113 walks arrive
     unblurred, 143 at 1 px; benchmarks/bench_extraction.py).
     Figures: cost_raw (the decoder's polyline), waypoints_raw, repaired, decoder_used, safe.
@@ -248,7 +250,7 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None,
             _, path, figs = min(found, key=lambda f: f[0])
             return path, figs
     if cfg.fine and space_prob is not None and problem.grid is not None:
-        path, figs = fine_search(problem, space_prob, chk, cfg)
+        path, figs = fine_search(problem, space_prob, chk, cfg, view_free)
         if path is not None:
             return path, figs
     stages = [("greedy", None), ("astar", None)] + ([("bridge", free)] if cfg.bridge and space_prob is not None else [])
@@ -288,7 +290,8 @@ def paper_path(problem, prob: np.ndarray | None, goal_radius: float = 1.5) -> tu
     return path, figs
 
 
-def fine_search(problem, space_prob: np.ndarray, chk, cfg: ExtractConfig) -> tuple[np.ndarray | None, dict]:
+def fine_search(problem, space_prob: np.ndarray, chk, cfg: ExtractConfig,
+                view_free: np.ndarray | None = None) -> tuple[np.ndarray | None, dict]:
     """The corridor search at the map's own resolution m (capped at ``cfg.fine``; maps only, and
     only when m exceeds the model's n): 8-connected, over the cells whose centres keep the
     clearance plus the move margin (every move between them is then valid, as in grid A*),
@@ -300,8 +303,9 @@ def fine_search(problem, space_prob: np.ndarray, chk, cfg: ExtractConfig) -> tup
     checker's feature-transform bounds, exact distances only where the bounds straddle the
     need. The path is shortened by ``shortcut_cells`` and pulled taut. Passages narrower than
     a model pixel survive here: the model's coarse view only has to say which way to go.
-    Returns (valid path or None, figures; ``fine_corridor``: the index of the corridor that
-    gave the path)."""
+    ``view_free``: that clearance view (free = True) when the caller has it already (a
+    clearance-view model's input). Returns (valid path or None, figures; ``fine_corridor``:
+    the index of the corridor that gave the path)."""
     from scipy.ndimage import binary_dilation
 
     n = space_prob.shape[0]
@@ -323,7 +327,8 @@ def fine_search(problem, space_prob: np.ndarray, chk, cfg: ExtractConfig) -> tup
     ends = start_goal_rc(problem, n)
     # a corridor whose view pixels do not join start and goal on the clearance view holds no
     # fine path (every cell the search may step on lies in a free pixel of that view)
-    view_free = ~clearance_view(problem.grid, S, c, n)
+    if view_free is None:  # ``view_free``: the caller's, when its networks were shown it
+        view_free = ~clearance_view(problem.grid, S, c, n)
     figs = {"decoder_used": "fine", "fine_grid": m, "safe": True, "repaired": False}
     for k, (thr, dil) in enumerate(FINE_CORRIDORS):
         cv = binary_dilation(space_prob > thr, iterations=dil)

@@ -60,8 +60,8 @@ CSPACE_RETRY_VIEW = 3 / 16  # AutoPPNetPlanner retries a large-map model where i
 
 
 def _round_view(want: float) -> int:
-    """``want`` rounded up to a multiple of VIEW_STEP, at least 2 steps."""
-    return max(2 * VIEW_STEP, -(-int(np.ceil(want - 1e-9)) // VIEW_STEP) * VIEW_STEP)
+    """``want`` rounded up to a multiple of VIEW_STEP."""
+    return -(-int(np.ceil(want - 1e-9)) // VIEW_STEP) * VIEW_STEP
 
 
 def _chunked(net, x: np.ndarray) -> np.ndarray:
@@ -79,6 +79,8 @@ class PPNetMaps:
     corridor: np.ndarray  # bool: P(space) > corridor_threshold (the corridor search runs in it)
     prob: np.ndarray | None  # float: the waypoint probability map M (None without a WaypointGenNet)
     space_prob: np.ndarray  # float: P(space) (the bridge decoder's guide)
+    view_free: np.ndarray | None = None  # bool: a clearance-view model's input on a map, free = True
+    #                                       (the fine search's joined test reuses it)
 
 
 class PPNetPlanner:
@@ -180,7 +182,7 @@ class PPNetPlanner:
             if self.render == "cspace" and problem.grid is not None:  # a wall must span a view pixel
                 side = max(problem.grid.shape)
                 want = max(side / CSPACE_VIEW_CELLS, min(self.size, side * CSPACE_SMALL_VIEW))
-                return int(min(_round_view(want), self.view_max))
+                return int(min(max(2 * VIEW_STEP, _round_view(want)), self.view_max))
             return self.size
         if isinstance(self.view, int):
             return self.view
@@ -188,8 +190,7 @@ class PPNetPlanner:
         cap = self.view_max
         if problem.grid is not None:
             cap = min(cap, -(-problem.grid.shape[0] // VIEW_STEP) * VIEW_STEP)
-        n = -(-int(np.ceil(want - 1e-9)) // VIEW_STEP) * VIEW_STEP
-        return int(max(self.size, min(n, cap)))
+        return int(max(self.size, min(_round_view(want), cap)))
 
     def view_grid(self, problem, n: int) -> np.ndarray:
         """(n, n) bool, True = blocked: the obstacles as the networks see them: pooled to the view
@@ -215,8 +216,9 @@ class PPNetPlanner:
             return out, seg_ms, gen_ms
         n = sizes[0]
         x = np.empty((len(problems), 3, n, n), np.float32)  # (B, 3, N, N): problem images / 255
+        views = [self.view_grid(p, n) for p in problems]
         for k, p in enumerate(problems):
-            problem_tensor(self.view_grid(p, n), p.start, p.goal, p.world_size, out=x[k])
+            problem_tensor(views[k], p.start, p.goal, p.world_size, out=x[k])
         t = time.perf_counter()
         logits = _chunked(self.seg, x)  # (B, 2, N, N)
         diff = logits[:, 1] - logits[:, 0]  # (B, N, N): logit of P(space)
@@ -228,8 +230,10 @@ class PPNetPlanner:
             prob = expit(m)
         t2 = time.perf_counter()
         space_prob = expit(diff)
-        out = [PPNetMaps(space[k], corridor[k], None if prob is None else prob[k], space_prob[k])
-               for k in range(len(problems))]
+        cview = self.render == "cspace"  # the view is the map's clearance view: the fine search's too
+        out = [PPNetMaps(space[k], corridor[k], None if prob is None else prob[k], space_prob[k],
+                         ~views[k] if cview and p.grid is not None else None)
+               for k, p in enumerate(problems)]
         return out, (t1 - t) * 1e3, (t2 - t1) * 1e3
 
     def _extract(self, problem, maps: PPNetMaps, t0, seg_ms, gen_ms) -> PlanResult:
@@ -237,7 +241,7 @@ class PPNetPlanner:
         hybrid = self.extract.decoder == "hybrid"  # P(space) guides its corridor search and its bridge
         chk = make_checker(problem)  # one exact checker for the extraction and the re-check
         path, figs = extract_path(problem, maps.corridor, maps.prob, self.extract, checker=chk,
-                                  space_prob=maps.space_prob if hybrid else None)
+                                  space_prob=maps.space_prob if hybrid else None, view_free=maps.view_free)
         extras = {"seg_ms": seg_ms, "gen_ms": gen_ms, "decoder": self.extract.decoder, "backend": self.backend,
                   "model_size": self.size, "view": int(maps.space.shape[0]), **figs}
         t_check = time.perf_counter()
@@ -414,7 +418,7 @@ class AutoPPNetPlanner:
         out = []
         for name in self._large:
             pl = self.planner(name)
-            v = min(_round_view(side * CSPACE_RETRY_VIEW), pl.view_max)
+            v = min(max(2 * VIEW_STEP, _round_view(side * CSPACE_RETRY_VIEW)), pl.view_max)
             if v > pl.view_size(problem):
                 out.append(f"{name}@{v}")
         return out
