@@ -1,5 +1,31 @@
-"""ppnet: PPNet end-to-end 2D path planning with clearance."""
+"""ppnet: PPNet end-to-end 2D path planning with clearance.
+
+The names below are imported when first used, so that ``import ppnet`` (and ``ppnet --help``)
+costs nothing.
+"""
+
+from __future__ import annotations
+
+import importlib
 
 __version__ = "0.1.0"
 
-from ppnet.problem import Problem, ProblemError, read_problems, write_problems  # noqa: E402,F401
+_LAZY = {  # public name: the module that defines it
+    "Problem": "ppnet.problem",
+    "ProblemError": "ppnet.problem",
+    "read_problems": "ppnet.problem",
+    "write_problems": "ppnet.problem",
+}
+__all__ = ["__version__", *_LAZY]
+
+
+def __getattr__(name: str):
+    if name in _LAZY:
+        value = getattr(importlib.import_module(_LAZY[name]), name)
+        globals()[name] = value
+        return value
+    raise AttributeError(f"module 'ppnet' has no attribute {name!r}")
+
+
+def __dir__():
+    return sorted(__all__)

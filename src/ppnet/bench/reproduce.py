@@ -34,6 +34,7 @@ import numpy as np
 
 from ppnet.bench import paper
 from ppnet.bench.report import results_figure, run_bench
+from ppnet.bench.report_names import CLI_SCALES, PART_NAMES
 from ppnet.bench.run import BenchRow, RunConfig, attach_targets, available_planners, read_rows, run_planner
 from ppnet.io import atomic_write_text
 from ppnet.problem import Problem, read_problems
@@ -117,7 +118,6 @@ SCALES = {
                          mpnet_pnet_iters=80_000, mpnet_val=1000, fig1_budgets=(15.0, 30.0, 60.0),
                          fig_time_limit=60.0, fig4_count=3, maps_per_kind=200),
 }
-CLI_SCALES = ("smoke", "cpu", "paper")
 
 
 @dataclass
@@ -833,6 +833,7 @@ PARTS = {  # name: (run, render, title); run order
     "fig56": (part_fig56, render_fig56, "Fig. 5 and 6: a random world and a u-turn world, every planner"),
     "beyond": (part_beyond, render_beyond, "Beyond the paper: grid A*, the exact optimum, fallback, map suite"),
 }
+assert tuple(PARTS) == PART_NAMES, f"ppnet.bench.report_names.PART_NAMES must list {tuple(PARTS)}"
 
 
 def parse_parts(text: str | None) -> list[str]:

@@ -7,8 +7,7 @@ from pathlib import Path
 
 
 def register(sub) -> None:
-    from ppnet.data.edage import OBSTACLES
-    from ppnet.data.registry import METHODS
+    from ppnet.data.registry import METHODS, OBSTACLES
 
     p = sub.add_parser("generate", help="generate a dataset with EDaGe-PP (or a classical planner)",
                        description="Generate a training dataset. Multiprocess, resumable (re-run the same "

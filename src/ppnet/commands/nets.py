@@ -36,8 +36,7 @@ def _dataclass_flags(p, cls, skip=()) -> None:
 
 
 def register(sub) -> None:
-    from ppnet.nn.mpnet_train import MPNetTrainConfig
-    from ppnet.nn.train import TrainConfig
+    from ppnet.nn.train_config import MPNetTrainConfig, TrainConfig
 
     p = sub.add_parser("train", help="train SpaceSegNet (seg), WaypointGenNet (gen) or the MPNet baseline (mpnet)",
                        description="Train or resume (same --out, same settings) a network.")

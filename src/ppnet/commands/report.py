@@ -6,7 +6,7 @@ from pathlib import Path
 
 
 def register(sub) -> None:
-    from ppnet.bench.reproduce import CLI_SCALES, PARTS
+    from ppnet.bench.report_names import CLI_SCALES, PART_NAMES
 
     p = sub.add_parser("report", help="reproduce the paper's tables and figures (results.md beside the paper's)",
                        description="Runs the paper's experiments at a scale and writes DIR/results.md (each table "
@@ -18,7 +18,7 @@ def register(sub) -> None:
                                    "GPU machine).")
     p.add_argument("--out", type=Path, required=True, help="report folder")
     p.add_argument("--scale", choices=CLI_SCALES, default="smoke", help="experiment sizes (default smoke)")
-    p.add_argument("--parts", default=None, help=f"comma-separated parts (default all, in order): {', '.join(PARTS)}")
+    p.add_argument("--parts", default=None, help=f"comma-separated parts (default all, in order): {', '.join(PART_NAMES)}")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.set_defaults(func=cmd_report)
 

@@ -55,7 +55,6 @@ from ppnet.data.sample import Sample, labelled_sample
 from ppnet.geometry.distance import point_segment_distance, segment_polygon_distance
 from ppnet.render import circles_grid, polygons_grid
 
-OBSTACLES = ("circles", "mixed", "maps", "cspace")  # obstacle families; ppnet.data.registry maps each to its generator
 
 
 @dataclass
@@ -107,6 +106,8 @@ class EdageConfig:
         self.random_radius = tuple(float(v) for v in self.random_radius)
         for k in ("box_size", "wall_length", "wall_thickness"):
             setattr(self, k, tuple(float(v) for v in getattr(self, k)))
+        from ppnet.data.registry import OBSTACLES  # the families, each with its generator
+
         if self.obstacles not in OBSTACLES:
             raise ValueError(f"obstacles must be one of {', '.join(OBSTACLES)}, got {self.obstacles!r}")
         self.image_size = int(self.image_size)

@@ -22,10 +22,11 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
-from ppnet.data.edage import OBSTACLES, EdageConfig, edage_sample
-from ppnet.data.mapkind import cspace_sample, map_sample
-from ppnet.data.sample import Sample
+if TYPE_CHECKING:
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.sample import Sample
 
 SAMPLED = "edage"  # the --method of the per-sample generators (no planner in the loop)
 # planners (names of ppnet.planners.PLANNERS) that can label a dataset (ppnet.data.planned)
@@ -42,6 +43,26 @@ class Generator:
     #                                                           None: a whole dataset (ppnet.data.planned)
 
 
+# The per-sample functions, imported when a sample is made: reading this dict (the CLI's choices)
+# imports no generator (nor numba, which they compile with).
+def edage_sample(seed: int, index: int, cfg: EdageConfig) -> Sample:
+    from ppnet.data.edage import edage_sample
+
+    return edage_sample(seed, index, cfg)
+
+
+def map_sample(seed: int, index: int, cfg: EdageConfig) -> Sample:
+    from ppnet.data.mapkind import map_sample
+
+    return map_sample(seed, index, cfg)
+
+
+def cspace_sample(seed: int, index: int, cfg: EdageConfig) -> Sample:
+    from ppnet.data.mapkind import cspace_sample
+
+    return cspace_sample(seed, index, cfg)
+
+
 GENERATORS: dict[str, Generator] = {
     "edage": Generator("edage-pp/1", "EDaGe-PP: path first, obstacles around it; label = the tightened path",
                        SAMPLED, ("circles", "mixed"), edage_sample),
@@ -54,6 +75,7 @@ GENERATORS: dict[str, Generator] = {
 }
 
 METHODS = tuple(dict.fromkeys(g.method for g in GENERATORS.values()))  # --method choices, SAMPLED first
+OBSTACLES = tuple(dict.fromkeys(o for g in GENERATORS.values() for o in g.obstacles))  # EdageConfig.obstacles
 
 
 def generator_for(method: str, obstacles: str) -> Generator:
@@ -72,5 +94,8 @@ def generator_for(method: str, obstacles: str) -> Generator:
 def generate_sample(seed: int, index: int, cfg: EdageConfig | None = None) -> Sample:
     """Sample ``index`` of dataset ``seed`` from the per-sample generator of ``cfg.obstacles``
     (EDaGe-PP for circles and mixed, the map-kind generator for maps): pure in (seed, index, cfg)."""
-    cfg = cfg or EdageConfig()
+    if cfg is None:
+        from ppnet.data.edage import EdageConfig
+
+        cfg = EdageConfig()
     return generator_for(SAMPLED, cfg.obstacles).sample(seed, index, cfg)

@@ -20,8 +20,7 @@ from scipy.ndimage import distance_transform_edt
 from ppnet.data.edage import EdageConfig
 from ppnet.data.registry import generate_sample
 
-ONLINE = "online"
-VAL_SEED = 900_001  # default seed of validation problems; training uses 0 by default
+from ppnet.nn.train_config import ONLINE, VAL_SEED  # noqa: F401 (re-exported)
 
 
 @dataclass

@@ -1,8 +1,8 @@
 """ONNX export of both networks (torch's dynamo exporter), checked against eager torch.
 
-``export_onnx(model.pt)`` writes ``model.onnx`` beside it: input ``x`` with a dynamic batch and
-a fixed resolution (the model's own unless ``size`` says otherwise); output the logits only
-(seg: (B, 2, N, N), gen: (B, N, N)).
+``export_onnx(model.pt)`` writes ``model.onnx`` beside it: input ``x`` with a dynamic batch and a
+dynamic side (any multiple of :data:`SIDE_STEP`: one file serves every view of a model), or, with
+``size``, a fixed side; output the logits only (seg: (B, 2, N, N), gen: (B, N, N)).
 """
 
 from __future__ import annotations
@@ -16,6 +16,7 @@ import numpy as np
 import torch
 
 from ppnet.nn.checkpoint import input_channels, load_model
+from ppnet.nn.runtime import MAX_SIDE, SIDE_STEP
 
 
 class _LogitsOnly(torch.nn.Module):
@@ -37,7 +38,7 @@ def example_input(model, batch: int = 1, size: int | None = None) -> torch.Tenso
 def export_onnx(model_path: str | Path, out: str | Path | None = None, check: bool = True,
                 opset: int | None = None, size: int | None = None) -> dict:
     """Export a model file to ONNX; returns {"path", "max_abs_diff", "torch_ms", "onnx_ms"}.
-    ``size``: the input side of the graph (default the model's own)."""
+    ``size``: a fixed input side of the graph (default: any multiple of SIDE_STEP)."""
     model_path = Path(model_path)
     out = Path(out) if out else model_path.with_suffix(".onnx")
     model, _ = load_model(model_path)
@@ -45,8 +46,12 @@ def export_onnx(model_path: str | Path, out: str | Path | None = None, check: bo
     x = example_input(model, 2, size)
     kw = {"opset_version": opset} if opset else {}
     batch = torch.export.Dim("batch", min=1, max=1024)
+    dims = {0: batch}
+    if size is None:
+        side = torch.export.Dim("side", min=1, max=MAX_SIDE // SIDE_STEP)
+        dims.update({2: SIDE_STEP * side, 3: SIDE_STEP * side})
     with contextlib.redirect_stdout(sys.stderr):  # its progress lines must not mix into a command's output
-        prog = torch.onnx.export(wrap, (x,), dynamo=True, dynamic_shapes={"x": {0: batch}}, input_names=["x"],
+        prog = torch.onnx.export(wrap, (x,), dynamo=True, dynamic_shapes={"x": dims}, input_names=["x"],
                                  output_names=["logits"], **kw)
     prog.save(str(out))
     res = {"path": str(out)}

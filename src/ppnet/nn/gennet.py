@@ -102,7 +102,9 @@ class WaypointGenNet(nn.Module):
             skips.append(h)  # (B, w1, H/2, W/2), (B, w2, H/4, W/4), (B, w3, H/8, W/8)
         t = h.permute(0, 2, 3, 1)  # (B, H/8, W/8, w3)
         pos = self.pos
-        if pos.shape[1:3] != t.shape[1:3]:
+        # exported graphs take any side: the embedding is always resized there (at its own size the
+        # bilinear resize is the identity, so the values are the eager model's)
+        if pos.shape[1:3] != t.shape[1:3] or torch.compiler.is_exporting():
             pos = F.interpolate(pos.permute(0, 3, 1, 2), size=t.shape[1:3], mode="bilinear",
                                 align_corners=False).permute(0, 2, 3, 1)
         t = self.norm(self.blocks(t + pos))

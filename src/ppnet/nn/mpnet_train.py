@@ -29,58 +29,12 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from ppnet.config import DictConfig
 from ppnet.io import atomic_write_bytes, atomic_write_text
 from ppnet.nn.checkpoint import git_commit, save_model, torch_bytes
 from ppnet.nn.mpnet import MPNet, MPNetConfig, cloud_input, obstacle_cloud, to_unit
 from ppnet.nn.train import loss_value, truncate_log
+from ppnet.nn.train_config import MPNET_VAL_SEED as VAL_SEED, WAYPOINTS, MPNetTrainConfig  # noqa: F401
 
-WAYPOINTS = ("raw", "lsc")
-VAL_SEED = 900_002  # held-out problems of MPNet's validation (EDaGe-PP; disjoint from training seeds)
-
-
-@dataclass
-class MPNetTrainConfig(DictConfig):
-    data: str = ""  # dataset folder(s), comma-separated (ppnet generate; any --method)
-    out: str = "runs/mpnet"  # run folder: ckpt.pt, mpnet.pt, mpnet.json, log.csv, config.json
-    waypoints: str = "raw"  # raw: the label's vertices; lsc: the label after lazy states contraction
-    points: int = 700  # obstacle points per cloud (Enet input: 2 x points)
-    latent: int = 28  # Enet latent size
-    enc_widths: str = "256,128"  # Enet hidden layers
-    pnet_widths: str = "512,512,384,256,128,64"  # Pnet hidden layers
-    dropout: float = 0.5  # Pnet dropout (kept on at planning time)
-    contractive: float = 1e-3  # contractive weight of Enet's loss
-    encoder: str = ""  # a finished MPNet run (or its mpnet.pt) whose Enet is reused: no Enet stage
-    cae_iters: int = 3000  # Enet iterations (0 with --encoder)
-    cae_batch: int = 64  # clouds per Enet iteration
-    pnet_iters: int = 20000  # Pnet iterations
-    pnet_batch: int = 256  # waypoint pairs per Pnet iteration
-    lr: float = 1e-3  # peak Adam LR of both stages (linear decay to lr / 10)
-    seed: int = 0  # initialisation, batches, dropout
-    ckpt_every: int = 1000  # iterations between checkpoints (Pnet stage: + validation)
-    log_every: int = 100  # iterations between log rows
-    val_count: int = 100  # held-out problems planned at each Pnet checkpoint
-    val_seed: int = VAL_SEED  # seed of those problems
-    threads: int = 0  # torch intra-op threads (0 = torch's default)
-    max_minutes: float = 0.0  # stop with a checkpoint after this wall time (0 = no limit); resumable
-    progress: bool = True  # tqdm progress bar
-
-    def __post_init__(self):
-        if self.encoder:
-            self.cae_iters = 0
-        if self.waypoints not in WAYPOINTS:
-            raise ValueError(f"unknown waypoints {self.waypoints!r}; valid: {', '.join(WAYPOINTS)}")
-        if min(self.cae_iters, self.pnet_iters) < 0 or min(self.cae_batch, self.pnet_batch, self.ckpt_every) <= 0:
-            raise ValueError(f"bad iteration / batch settings: {self.cae_iters=}, {self.pnet_iters=}, "
-                             f"{self.cae_batch=}, {self.pnet_batch=}, {self.ckpt_every=}")
-
-
-    def model_config(self) -> MPNetConfig:
-        def widths(s):
-            return tuple(int(w) for w in str(s).split(",") if w.strip())
-
-        return MPNetConfig(self.points, self.latent, widths(self.enc_widths), widths(self.pnet_widths),
-                           self.dropout, self.contractive)
 
 
 # ----------------------------------------------------------------------------- data

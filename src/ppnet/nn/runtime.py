@@ -3,9 +3,10 @@
 ``make_net(path, backend, device, threads)`` returns a callable ``net(x) -> logits`` (numpy in,
 numpy out) with ``.size`` (the model's resolution) and ``.meta``. The onnxruntime session is
 created once per model with 1 intra-op thread by default (fastest here for these small nets,
-see the README); ONNX files come from beside the ``.pt`` or are exported once into the user
-cache (``$PPNET_CACHE`` or ~/.cache/ppnet, keyed by the weights' hash), so shipped weights
-stay small.
+see the README). ONNX files come from beside the ``.pt`` (the shipped models carry theirs, so
+that planning imports no torch) or are exported once into the user cache (``$PPNET_CACHE`` or
+~/.cache/ppnet, keyed by the weights' hash). One graph takes every input side that is a
+multiple of :data:`SIDE_STEP` (a model's views of large maps included).
 """
 
 from __future__ import annotations
@@ -15,6 +16,8 @@ from pathlib import Path
 import numpy as np
 
 BACKENDS = ("auto", "torch", "onnx", "onnx-int8")
+SIDE_STEP = 16  # a dynamic-side ONNX graph takes sides that are multiples of this (WaypointGenNet's 1/16 token grid)
+MAX_SIDE = 4096  # and at most this
 
 
 def onnx_available() -> bool:
@@ -109,8 +112,9 @@ class TorchNet:
 
 
 class OnnxNet:
-    """onnxruntime sessions of one model file: the model's own input side, and any other side a
-    caller asks for (an export per side, made once and cached; int8 only at the model's side)."""
+    """onnxruntime sessions of one model file: one for every side when its graph has a dynamic side
+    (the shipped models' and every export of this version), else one per side a caller asks for
+    (a fixed-side export per side, made once and cached); int8 only at the model's side."""
 
     def __init__(self, path: Path, threads: int | None, int8: bool = False):
         import json
@@ -120,7 +124,9 @@ class OnnxNet:
         self.meta = info.get("meta", {})
         self.size = info["config"]["image_size"]
         onnx_path = int8_file(path, self.size) if int8 else onnx_file(path)
-        self.sessions = {self.size: self._session(onnx_path)}
+        first = self._session(onnx_path)
+        self.dynamic = not int8 and isinstance(first[0].get_inputs()[0].shape[-1], str)  # a named (symbolic) side
+        self.sessions = {self.size: first}
 
     def _session(self, onnx_path: Path):
         import onnxruntime as ort
@@ -136,6 +142,8 @@ class OnnxNet:
     def __call__(self, x: np.ndarray) -> np.ndarray:
         n = x.shape[-1]
         if n not in self.sessions:
+            if self.dynamic and n % SIDE_STEP == 0 and n <= MAX_SIDE:
+                return self.sessions[self.size][0].run(None, {self.sessions[self.size][1]: x})[0]
             if self.int8:
                 raise ValueError(f"the onnx-int8 backend runs at the model's side {self.size} only, got {n}")
             self.sessions[n] = self._session(onnx_file(self.path, n))

@@ -18,81 +18,18 @@ import math
 import os
 import random
 import time
-from dataclasses import dataclass, replace
+from dataclasses import replace
 from pathlib import Path
 
 import numpy as np
 import torch
 import torch.nn.functional as F
 
-from ppnet.config import DictConfig
 from ppnet.io import atomic_write_bytes, atomic_write_text
+from ppnet.nn.train_config import ONLINE, TASKS, VAL_SEED, TrainConfig  # noqa: F401 (re-exported)
 from ppnet.nn.checkpoint import git_commit, load_model, model_kind, save_model, torch_bytes
-from ppnet.nn.data import ONLINE, VAL_SEED, DataConfig, ResumableSampler, make_dataset, validation_samples
+from ppnet.nn.data import DataConfig, ResumableSampler, make_dataset, validation_samples
 
-TASKS = ("seg", "gen")
-
-
-@dataclass
-class TrainConfig(DictConfig):
-    task: str = "seg"  # seg (SpaceSegNet) | gen (WaypointGenNet)
-    preset: str = "nat-mini"  # model preset (ppnet.nn.segnet / gennet PRESETS)
-    image_size: int = 0  # model resolution: the preset's image_size replaced by this (0 = the preset's)
-    data: str = ONLINE  # "online" (generated in loader workers), a dataset folder, or folders "a,b"
-    init: str = ""  # warm start: a model.pt (or run folder) of the same preset, at any resolution (warm_state)
-    out: str = "runs/seg"  # run folder: ckpt.pt, model.pt, model.json, log.csv, config.json
-    iters: int = 80_000  # total iterations (paper: 80k for SpaceSegNet)
-    batch: int = 8  # samples per iteration and rank (paper: 8)
-    optimizer: str = ""  # sgd | adamw; "" = sgd for seg (paper), adamw for gen (reference)
-    lr: float = 0.0  # peak LR; 0 = 0.08 for sgd (paper), 1e-3 for adamw
-    momentum: float = 0.9  # SGD momentum (paper)
-    weight_decay: float = -1.0  # -1 = 0 for sgd (paper), 0.01 for adamw
-    warmup: int = -1  # linear warm-up iterations; -1 = min(1500, iters // 10)
-    power: float = 1.0  # poly decay exponent: lr * (1 - t / iters) ** power
-    min_lr: float = 1e-4  # floor of the poly decay (times lr / 0.08 for other peaks)
-    grad_clip: float = 0.0  # clip gradient norm to this (0 = off)
-    seed: int = 0  # model initialisation and dropout / drop-path RNG
-    data_seed: int = 0  # generator seed of the training problems (online data)
-    clearance: float = 1.0  # clearance of the generated problems
-    world_size: float = 50.0  # world side of the generated problems
-    sigma_px: float = 0.0  # gen target sigma in pixels (0 = max(1, clearance_px / 2))
-    ckpt_every: int = 500  # iterations between checkpoints (+ validation)
-    log_every: int = 20  # iterations between log rows
-    val_count: int = 64  # held-out problems per validation
-    val_seed: int = VAL_SEED  # seed of the held-out problems (disjoint from data_seed)
-    val_obstacles: str = "circles"  # obstacle families of the held-out problems, e.g. "mixed,maps"
-    seg_model: str = ""  # gen only: SpaceSegNet model.pt whose predictions feed part of each batch
-    pred_frac: float = 0.5  # gen only: fraction of each batch whose input is the predicted space
-    teacher: str = ""  # distillation (beyond the paper): a model.pt of the same task and resolution whose
-    #                    outputs on each batch are soft targets (seg: its class probabilities, gen: its map M)
-    distill: float = 0.5  # with --teacher: loss = (1 - distill) x label loss + distill x teacher loss
-    workers: int = 1  # DataLoader worker processes (0 = generate in the main process)
-    threads: int = 0  # torch intra-op threads (0 = torch's default)
-    device: str = "auto"  # auto | cpu | cuda | cuda:K
-    amp: bool = True  # bf16 autocast on CUDA
-    max_minutes: float = 0.0  # stop with a checkpoint after this wall time (0 = no limit); resumable
-    progress: bool = True  # tqdm progress bar
-
-    def __post_init__(self):
-        if self.task not in TASKS:
-            raise ValueError(f"unknown task {self.task!r}; valid: {', '.join(TASKS)}")
-        if not self.optimizer:
-            self.optimizer = "sgd" if self.task == "seg" else "adamw"
-        if self.optimizer not in ("sgd", "adamw"):
-            raise ValueError(f"unknown optimizer {self.optimizer!r}; valid: sgd, adamw")
-        if self.lr <= 0:
-            self.lr = 0.08 if self.optimizer == "sgd" else 1e-3
-        if self.weight_decay < 0:
-            self.weight_decay = 0.0 if self.optimizer == "sgd" else 0.01
-        if self.warmup < 0:
-            self.warmup = min(1500, self.iters // 10)
-        if self.image_size < 0:
-            raise ValueError(f"image_size must be 0 (the preset's) or positive, got {self.image_size=}")
-        if not 0.0 <= self.distill <= 1.0:
-            raise ValueError(f"distill must be in [0, 1], got {self.distill=}")
-        if self.iters <= 0 or self.batch <= 0 or self.ckpt_every <= 0:
-            raise ValueError(f"iters, batch and ckpt_every must be positive, got {self.iters=}, {self.batch=}, "
-                             f"{self.ckpt_every=}")
 
 
 
