@@ -78,3 +78,32 @@ def test_config_rejects_bad_connectivity():
     with pytest.raises(ValueError, match="connectivity"):
         AStarConfig(connectivity=6)
     assert grid_search(np.zeros((4, 4), bool), (1, 1), (3, 3), 4.0) is None
+
+
+def test_astar_cpp_plans_what_astar_plans():
+    """The outside C++ search (pyastar2d) behind astar's inflation, shortcut and re-check: the
+    arena's queries solved and valid, costs near astar's (pyastar2d's diagonal moves cost as much as
+    straight ones, so some of its cell paths shortcut to longer ones: 1.022 x astar's mean cost on
+    all 129 queries both solve at c = 0.5, at most 1.41 x), the no-path proof kept."""
+    pytest.importorskip("pyastar2d", reason="pip install 'ppnet[cpp]'")
+    from pathlib import Path
+
+    from ppnet.planners import make_planner_local
+    from ppnet.scenario import read_scenario
+
+    problems = read_scenario(Path(__file__).parent / "data" / "movingai" / "arena.map.scen", clearance=0.5)[::10]
+    ours, cpp = make_planner_local("astar"), make_planner_local("astar_cpp")
+    assert cpp.name == "astar_cpp"
+    ratios = []
+    for p in problems:
+        a, b = ours.plan(p), cpp.plan(p)
+        assert a.success and b.success, (p.id, a.reason, b.reason)
+        assert check_path(p, b.path).valid
+        ratios.append(b.cost / a.cost)
+    assert len(ratios) == 13 and np.mean(ratios) <= 1.06 and max(ratios) <= 1.5, ratios
+    grid = np.zeros((40, 40), bool)
+    grid[18:22, :] = True
+    res = make_planner_local("astar_cpp").plan(_map_problem(grid, (25.0, 5.0), (25.0, 45.0)))
+    assert not res.success and res.reason == "no path exists" and res.extras["no_path"]
+    with pytest.raises(ValueError, match="engine"):
+        make_planner_local("astar_cpp", engine="numba")

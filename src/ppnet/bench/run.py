@@ -516,6 +516,9 @@ def available_planners() -> dict[str, str]:
         if name in PPNET_PLANNERS:
             if importlib.util.find_spec("ppnet.nn.planner") is None:
                 continue
+        elif name == "astar_cpp":
+            if importlib.util.find_spec("pyastar2d") is None:
+                continue
         elif spec.ompl_class:
             if bound[spec.env] is None:
                 py = sys.executable if spec.env == "main" else ompl17_python()

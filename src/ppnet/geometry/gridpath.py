@@ -48,8 +48,13 @@ class AStarConfig:
     retry_unpadded: bool = True  # no path? search again with margin 0 and twice the seed radius
     #                              (moves then unproven; the exact re-check decides)
     prove_no_path: bool = True  # no path? first try to prove none exists (geometry.reach; no retry then)
+    engine: str = "numba"  # the cell search: numba (ppnet's, geometry.search) or pyastar2d (C++, geometry.cpp_search)
 
     def __post_init__(self):
+        if self.engine not in ("numba", "pyastar2d"):
+            raise ValueError(f"engine must be numba or pyastar2d, got {self.engine!r}")
+        if self.engine == "pyastar2d" and self.connectivity != 8:
+            raise ValueError(f"the pyastar2d engine is 8-connected, got {self.connectivity=}")
         if self.connectivity not in (8, 16):
             raise ValueError(f"connectivity must be 8 or 16, got {self.connectivity!r}")
         if not isinstance(self.resolution, int) or not (self.resolution == 0 or self.resolution >= 4):
@@ -60,6 +65,15 @@ class AStarConfig:
         if self.resolution:
             return self.resolution
         return CIRCLE_RESOLUTION if problem.grid is None else int(problem.grid.shape[0])
+
+
+def _search(cfg: AStarConfig, free, problem, checker, seed_radius: float, stats: dict):
+    if cfg.engine == "pyastar2d":
+        from ppnet.geometry.cpp_search import cpp_seeded_search
+
+        return cpp_seeded_search(free, problem.start, problem.goal, problem.world_size, checker, seed_radius, stats)
+    return seeded_search(free, problem.start, problem.goal, problem.world_size, cfg.connectivity,
+                         checker, seed_radius, stats)
 
 
 def grid_astar(problem, cfg: AStarConfig | None = None, checker=None) -> tuple:
@@ -81,13 +95,11 @@ def grid_astar(problem, cfg: AStarConfig | None = None, checker=None) -> tuple:
         free = D >= problem.clearance + margin
     t1 = time.perf_counter()
     stats: dict = {}
-    path = seeded_search(free, problem.start, problem.goal, problem.world_size, cfg.connectivity,
-                         checker, cfg.seed_radius, stats)
+    path = _search(cfg, free, problem, checker, cfg.seed_radius, stats)
     no_path = path is None and cfg.prove_no_path and no_path_exists(problem, checker, stats)
     if path is None and cfg.retry_unpadded and not no_path:
         free = free_mask(problem, n, 0.0) if D is None else D >= problem.clearance
-        path = seeded_search(free, problem.start, problem.goal, problem.world_size, cfg.connectivity,
-                             checker, 2 * cfg.seed_radius, stats)
+        path = _search(cfg, free, problem, checker, 2 * cfg.seed_radius, stats)
         stats["unpadded"] = True
     t2 = time.perf_counter()
     out = {"grid": n, "unpadded": stats.get("unpadded", False), "expanded": stats.get("expanded", 0),

@@ -38,6 +38,16 @@ def _astar(**kw):
     return AStarPlanner(**kw)
 
 
+def _astar_cpp(**kw):
+    from ppnet.planners.astar import AStarPlanner
+
+    if "engine" in kw:
+        raise ValueError("planner 'astar_cpp' is astar with engine=pyastar2d; it takes no engine option")
+    planner = AStarPlanner(engine="pyastar2d", **kw)
+    planner.name = "astar_cpp"
+    return planner
+
+
 def _optimum(**kw):
     from ppnet.planners.optimum import OptimumPlanner
 
@@ -78,9 +88,12 @@ def _mpnet(**kw):
 
 PLANNERS: dict[str, PlannerSpec] = {
     "astar": PlannerSpec(_astar, "main", ("resolution", "connectivity", "shortcut", "seed_radius", "retry_unpadded",
-                                          "prove_no_path"),
+                                          "prove_no_path", "engine"),
                          "8-connected grid A* on the map's own grid (circle worlds: 224^2) + line-of-sight shortcut "
                          "(numba); proves 'no path exists'"),
+    "astar_cpp": PlannerSpec(_astar_cpp, "main", ("resolution", "seed_radius", "retry_unpadded", "prove_no_path"),
+                             "astar with the outside C++ search pyastar2d (optional: pip install 'ppnet[cpp]'): the "
+                             "same inflation, shortcut, re-check and no-path proof, timed the same way"),
     "optimum": PlannerSpec(_optimum, "main", (), "reference optimum: exact tangent graph (circles), fine grid (maps)"),
     "rrtstar": PlannerSpec(_ompl("rrtstar"), "main", OMPL_OPTIONS, "OMPL 2.0 RRT*", "rrtstar"),
     "informed_rrtstar": PlannerSpec(_ompl("informed_rrtstar"), "main", OMPL_OPTIONS, "OMPL 2.0 Informed RRT*", "informed_rrtstar"),
