@@ -314,19 +314,28 @@ def map_problem(map_file: str | os.PathLike, start, goal, clearance: float,
         raise ProblemError(pid, "world_size", f"a ROS map ({map_file}) sets its own size "
                            f"(cells x resolution); world_size is for images and .map files")
     grid, frame = load_ros_map(map_file)
+    return framed_problem(pid, grid, frame, start, goal, clearance, str(map_file.resolve()))
+
+
+def framed_problem(pid, grid: np.ndarray, frame, start, goal, clearance: float,
+                   map_path: str | None = None) -> Problem:
+    """A problem on a blocked ``grid`` (padded square, True = blocked, image rows: row 0 at the
+    top) placed in a map frame by ``frame`` (a :class:`ppnet.maps.MapFrame`): start, goal and
+    clearance in metres in that frame, as a ROS map gives them; a start or goal off the map is a
+    ProblemError naming the map's extent."""
     c = _clearance(pid, clearance)
+    where = map_path or "the grid"
     pts = []
     for name, value in (("start", start), ("goal", goal)):
         xy = _point(pid, name, value.tolist() if isinstance(value, np.ndarray) else value)
         w = frame.to_world([xy])
         if not frame.in_image(w)[0]:
             (x0, y0), (x1, y1) = frame.origin, frame.to_map([[frame.width * frame.resolution, 0.0]])[0]
-            raise ProblemError(pid, name, f"{list(xy)} (map frame, m) is outside the map {map_file}: "
+            raise ProblemError(pid, name, f"{list(xy)} (map frame, m) is outside the map {where}: "
                                f"{frame.width} x {frame.height} cells of {frame.resolution:g} m, lower-left "
                                f"corner ({x0:g}, {y0:g}), upper-right ({x1:g}, {y1:g}), yaw {frame.yaw:g}")
         pts.append((float(w[0, 0]), float(w[0, 1])))
-    p = Problem(pid, frame.world_size, pts[0], pts[1], c, None, str(map_file.resolve()), grid,
-                {FRAME_KEY: frame.to_dict()})
+    p = Problem(pid, frame.world_size, pts[0], pts[1], c, None, map_path, grid, {FRAME_KEY: frame.to_dict()})
     validate_problem(p)
     return p
 
