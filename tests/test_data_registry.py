@@ -5,7 +5,8 @@ import pytest
 
 from ppnet.data.dataset import GenerateJob
 from ppnet.data.edage import EdageConfig, edage_sample
-from ppnet.data.registry import GENERATORS, LABEL_PLANNERS, METHODS, OBSTACLES, SAMPLED, generate_sample, generator_for
+from ppnet.data.families import OBSTACLES
+from ppnet.data.registry import GENERATORS, LABEL_PLANNERS, METHODS, SAMPLED, generate_sample, generator_for
 
 
 def test_every_obstacle_family_has_one_per_sample_generator():

@@ -7,7 +7,8 @@ from pathlib import Path
 
 
 def register(sub) -> None:
-    from ppnet.data.registry import METHODS, OBSTACLES
+    from ppnet.data.families import OBSTACLES
+    from ppnet.data.registry import METHODS
 
     p = sub.add_parser("generate", help="generate a dataset with EDaGe-PP (or a classical planner)",
                        description="Generate a training dataset. Multiprocess, resumable (re-run the same "

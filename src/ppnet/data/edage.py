@@ -51,6 +51,7 @@ from dataclasses import asdict, dataclass, replace
 
 import numpy as np
 
+from ppnet.data.families import OBSTACLES
 from ppnet.data.sample import Sample, labelled_sample
 from ppnet.geometry.distance import point_segment_distance, segment_polygon_distance
 from ppnet.render import circles_grid, polygons_grid
@@ -106,8 +107,6 @@ class EdageConfig:
         self.random_radius = tuple(float(v) for v in self.random_radius)
         for k in ("box_size", "wall_length", "wall_thickness"):
             setattr(self, k, tuple(float(v) for v in getattr(self, k)))
-        from ppnet.data.registry import OBSTACLES  # the families, each with its generator
-
         if self.obstacles not in OBSTACLES:
             raise ValueError(f"obstacles must be one of {', '.join(OBSTACLES)}, got {self.obstacles!r}")
         self.image_size = int(self.image_size)

@@ -24,6 +24,8 @@ from collections.abc import Callable
 from dataclasses import dataclass
 from typing import TYPE_CHECKING
 
+from ppnet.data.families import OBSTACLES
+
 if TYPE_CHECKING:
     from ppnet.data.edage import EdageConfig
     from ppnet.data.sample import Sample
@@ -75,7 +77,7 @@ GENERATORS: dict[str, Generator] = {
 }
 
 METHODS = tuple(dict.fromkeys(g.method for g in GENERATORS.values()))  # --method choices, SAMPLED first
-OBSTACLES = tuple(dict.fromkeys(o for g in GENERATORS.values() for o in g.obstacles))  # EdageConfig.obstacles
+assert set(o for g in GENERATORS.values() for o in g.obstacles) == set(OBSTACLES), "a family without a generator"
 
 
 def generator_for(method: str, obstacles: str) -> Generator:

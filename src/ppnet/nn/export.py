@@ -16,7 +16,7 @@ import numpy as np
 import torch
 
 from ppnet.nn.checkpoint import input_channels, load_model
-from ppnet.nn.runtime import MAX_SIDE, SIDE_STEP
+from ppnet.nn.onnx_spec import MAX_SIDE, SIDE_STEP
 
 
 class _LogitsOnly(torch.nn.Module):

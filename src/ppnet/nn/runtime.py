@@ -15,9 +15,9 @@ from pathlib import Path
 
 import numpy as np
 
+from ppnet.nn.onnx_spec import MAX_SIDE, SIDE_STEP
+
 BACKENDS = ("auto", "torch", "onnx", "onnx-int8")
-SIDE_STEP = 16  # a dynamic-side ONNX graph takes sides that are multiples of this (WaypointGenNet's 1/16 token grid)
-MAX_SIDE = 4096  # and at most this
 
 
 def onnx_available() -> bool:
