@@ -19,8 +19,8 @@ import numpy as np
 from scipy.ndimage import gaussian_filter
 
 from ppnet.geometry.fields import safe_cells
-from ppnet.nn.decode import ExtractConfig, extract_path, greedy_walk, start_goal_rc
-from ppnet.nn.planner import PPNetPlanner
+from ppnet.planners.ppnet.extract import ExtractConfig, extract_path, greedy_walk, start_goal_rc
+from ppnet.planners.ppnet.planner import PPNetPlanner
 from ppnet.problem import read_problems
 from ppnet.geometry.validity import check_path, make_checker
 

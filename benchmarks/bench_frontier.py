@@ -24,7 +24,7 @@ import numpy as np
 
 from ppnet.bench.stats import optimal_costs
 from ppnet.io import atomic_write_text
-from ppnet.nn.planner import PPNetPlanner
+from ppnet.planners.ppnet.planner import PPNetPlanner
 from ppnet.planners.astar import AStarPlanner
 from ppnet.problem import read_problems
 

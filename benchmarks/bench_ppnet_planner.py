@@ -2,7 +2,7 @@
 
     python benchmarks/bench_ppnet_planner.py MODEL_DIR [--count 200] [--threads 1] [--onnx]
 
-A thin wrapper over ``ppnet.nn.evaluate.evaluate`` (the same as ``ppnet model-eval``).
+A thin wrapper over ``ppnet.bench.evaluate.evaluate`` (the same as ``ppnet model-eval``).
 """
 
 from __future__ import annotations
@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from ppnet.nn.evaluate import EVAL_SEED, evaluate
+from ppnet.bench.evaluate import EVAL_SEED, evaluate
 
 
 def main() -> None:

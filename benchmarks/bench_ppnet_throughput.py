@@ -5,7 +5,7 @@ process or spread over W worker processes (one inference thread each).
         [--count 400] [--batch 1 16 64] [--workers 1 2] [--backend auto]
 
 Without ``--model``: the shipped cascade of the problems' clearance, as planner ``ppnet`` runs
-it (``ppnet.nn.planner.AutoPPNetPlanner``: the first model in the worker processes, the next
+it (``ppnet.planners.ppnet.planner.AutoPPNetPlanner``: the first model in the worker processes, the next
 one here on what it did not solve; both loaded before the timed calls). Every result is
 re-checked exactly (the planner contract); prints verified successes and problems/s per
 (workers, batch). Worker processes are started and warmed up once per worker
@@ -17,7 +17,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from ppnet.nn.planner import AutoPPNetPlanner, PPNetPlanner
+from ppnet.planners.ppnet.planner import AutoPPNetPlanner, PPNetPlanner
 from ppnet.problem import read_problems
 
 

@@ -13,7 +13,7 @@ from ppnet.data.edage import EdageConfig
 from ppnet.geometry.validity import check_path
 from ppnet.nn.checkpoint import load_model
 from ppnet.nn.mpnet import MPNet, MPNetConfig, MPNetNumpy, cloud_input, obstacle_cloud, pnet_input, to_unit
-from ppnet.nn.mpnet_planner import MPNetPlanner
+from ppnet.planners.mpnet import MPNetPlanner
 from ppnet.nn.mpnet_train import MPNetTrainConfig, load_mpnet_data, train_mpnet, waypoint_pairs
 from ppnet.problem import Problem, write_problems
 
@@ -32,7 +32,7 @@ def dataset(tmp_path_factory):
 def trained(tmp_path_factory, dataset):
     out = tmp_path_factory.mktemp("mprun") / "run"
     cfg = MPNetTrainConfig(data=str(dataset), out=str(out), cae_iters=20, pnet_iters=40, **SMALL)
-    train_mpnet(cfg)
+    train_mpnet(cfg, planner_from_model=MPNetPlanner.from_model)  # the validation plans with it
     return out
 
 

@@ -4,7 +4,7 @@ import numpy as np
 import pytest
 
 from ppnet.geometry.paths import shortcut
-from ppnet.nn.decode import corridor_astar, greedy_walk, rc_path_to_xy
+from ppnet.planners.ppnet.extract import corridor_astar, greedy_walk, rc_path_to_xy
 from ppnet.problem import Problem
 from ppnet.geometry.validity import make_checker
 
@@ -124,7 +124,7 @@ def test_extract_path_both_decoders_on_ground_truth():
     from ppnet.data.edage import EdageConfig
     from ppnet.data.registry import generate_sample
     from ppnet.nn.data import graded_target
-    from ppnet.nn.decode import extract_path
+    from ppnet.planners.ppnet.extract import extract_path
     from ppnet.geometry.validity import check_path
 
     s = generate_sample(5, 0, EdageConfig(image_size=128))
@@ -143,7 +143,7 @@ def test_safe_cells_make_raw_paths_valid_and_pull_taut_shortens():
     from ppnet.nn.data import graded_target
     from ppnet.geometry.fields import safe_cells
     from ppnet.geometry.paths import pull_taut
-    from ppnet.nn.decode import extract_path
+    from ppnet.planners.ppnet.extract import extract_path
     from ppnet.geometry.validity import check_path
 
     repaired = 0
@@ -181,7 +181,7 @@ def _doorway_problem(gap: float, n: int = 256, S: float = 50.0, c: float = 1.0):
 def test_fine_search_finds_a_doorway_the_model_grid_loses():
     from ppnet.geometry.fields import safe_cells
     from ppnet.geometry.validity import check_path
-    from ppnet.nn.decode import ExtractConfig, extract_path, fine_search
+    from ppnet.planners.ppnet.extract import ExtractConfig, extract_path, fine_search
 
     p = _doorway_problem(2.45)  # 2c + 0.45: open on the 256 px map, no safe cell on a 64 px grid
     chk = make_checker(p)
@@ -211,7 +211,7 @@ def test_paper_rule_is_the_walk_alone_and_the_default_stages_differ():
     exclusion), pixel centres with the exact ends, no shortcut / repair / pull-taut, so a ridge
     of M through an obstacle gives an invalid path; the default's stages go round it."""
     from ppnet.geometry.validity import check_path
-    from ppnet.nn.decode import ExtractConfig, extract_path, start_goal_rc
+    from ppnet.planners.ppnet.extract import ExtractConfig, extract_path, start_goal_rc
 
     n = 64
     p = _line_problem([[25.0, 25.0, 3.0]])
@@ -240,7 +240,7 @@ def test_paper_rule_is_the_walk_alone_and_the_default_stages_differ():
 def test_blur_is_scipys_gaussian_filter():
     from scipy.ndimage import gaussian_filter
 
-    from ppnet.nn.decode import blur
+    from ppnet.planners.ppnet.extract import blur
 
     rng = np.random.default_rng(3)
     for shape, sigma in (((96, 96), 1.0), ((40, 57), 0.6), ((12, 9), 2.5)):

@@ -7,7 +7,7 @@ import torch
 from ppnet.nn.checkpoint import save_model
 from ppnet.nn.gennet import PRESETS as GEN
 from ppnet.nn.gennet import WaypointGenNet
-from ppnet.nn.planner import PPNetPlanner
+from ppnet.planners.ppnet.planner import PPNetPlanner
 from ppnet.nn.zoo import resolve_model, shipped_models
 from ppnet.nn.segnet import PRESETS as SEG
 from ppnet.nn.segnet import SpaceSegNet
@@ -63,7 +63,7 @@ def test_batch_plans_match_single(model_dir):
     batch = pl.plan_batch(probs, batch=2)
     assert [r.path for r in single] == [r.path for r in batch]
     assert all(r.extras["batch"] == 2 for r in batch)
-    from ppnet.nn import planner as planner_mod
+    from ppnet.planners.ppnet import planner as planner_mod
 
     old, planner_mod.NET_CHUNK = planner_mod.NET_CHUNK, 1  # a batch larger than a network call
     try:
@@ -114,7 +114,7 @@ def test_onnx_backend_agrees_with_torch(model_dir):
 
 
 def test_evaluate_reports_every_decoder(model_dir):
-    from ppnet.nn.evaluate import evaluate
+    from ppnet.bench.evaluate import evaluate
 
     figs = evaluate(model_dir, count=2, seed=3, threads=1)
     assert 0.0 <= figs["iou"] <= 1.0 and figs["model_size"] == 64
@@ -145,7 +145,7 @@ def test_astar_fallback_only_when_ppnet_fails(model_dir):
 def test_bridge_closes_a_gap_in_the_predicted_space(model_dir):
     """hybrid + bridge: a predicted corridor with a gap is crossed through free space; the
     same corridor without the bridge gives no path."""
-    from ppnet.nn.decode import ExtractConfig, extract_path
+    from ppnet.planners.ppnet.extract import ExtractConfig, extract_path
 
     p = Problem(id="gap", world_size=50.0, start=(5.0, 25.0), goal=(45.0, 25.0), clearance=1.0,
                 circles=np.array([[25.0, 5.0, 2.0]]))
@@ -196,7 +196,7 @@ def test_clearance_view_model_sees_the_maps_clearance_view(tmp_path):
     small, big = (Problem("m", 50.0, (1.0, 1.0), (49.0, 1.0), 1.0, grid=np.zeros((s, s), bool)) for s in (256, 1024))
     assert pl.view_size(small) == 96 and pl.view_size(big) == 128
     pl.size = 64
-    from ppnet.nn.planner import AutoPPNetPlanner
+    from ppnet.planners.ppnet.planner import AutoPPNetPlanner
 
     again = AutoPPNetPlanner(threads=1, backend="torch").planner(f"{tmp_path}@128")  # a retry at a finer view
     assert again.view == 128 and again.view_size(p) == 128 and again.render == "cspace"
@@ -225,7 +225,7 @@ def test_paper_decoder_is_rechecked_and_never_reports_an_invalid_path(model_dir)
     """decoder="paper": the paper's walk alone, re-checked exactly. A ridge of M through an
     obstacle gives a failure ("path invalid"), where the default decoder's stages find a valid
     path; without the obstacle the paper's path succeeds, solved_by "paper", as walked."""
-    from ppnet.nn.decode import start_goal_rc
+    from ppnet.planners.ppnet.extract import start_goal_rc
 
     paper = PPNetPlanner(model=model_dir, decoder="paper", threads=1, backend="torch")
     default = PPNetPlanner(model=model_dir, threads=1, backend="torch")

@@ -7,8 +7,8 @@ import json
 
 import pytest
 
-from ppnet.bench import reproduce
-from ppnet.bench.reproduce import PARTS, SCALES, parse_parts, run_report, u_turn_problem
+from ppnet.bench.experiments import reproduce
+from ppnet.bench.experiments.reproduce import PARTS, SCALES, parse_parts, run_report, u_turn_problem
 from ppnet.cli import main
 
 

@@ -7,8 +7,8 @@ import numpy as np
 import pytest
 import torch
 
-from ppnet.nn import study
-from ppnet.nn.study import TIMING_FIELDS, ppnet_study, seg_study, train_step_seconds
+from ppnet.bench.experiments import study
+from ppnet.bench.experiments.study import TIMING_FIELDS, ppnet_study, seg_study, train_step_seconds
 
 SEG_FIELDS = {"preset", "encoder", "decoder", "params", "gmacs", "iters", "batch", "image_size", "train_s", "iou",
               "corridor_success", "eval_count", "final_loss", "status", "space_frac", "gt_space_frac"}
@@ -159,7 +159,7 @@ def test_seg_study_records_a_diverged_run(tmp_path, monkeypatch):
 def test_torchrun_command_parses_back_to_the_same_settings():
     from ppnet.cli import build_parser
     from ppnet.commands.nets import _train_config
-    from ppnet.nn.study import torchrun_command
+    from ppnet.bench.experiments.study import torchrun_command
     from ppnet.nn.train import TrainConfig
 
     cfg = TrainConfig(task="gen", preset="gen-rt", data="a,b", out="runs/x", iters=7, lr=2e-3, image_size=96,

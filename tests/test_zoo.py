@@ -2,8 +2,9 @@
 
 import pytest
 
-from ppnet.nn.planner import AutoPPNetPlanner
-from ppnet.nn.zoo import cascade_for_clearance, model_for_clearance, shipped_cards
+from ppnet.planners.ppnet.planner import AutoPPNetPlanner
+from ppnet.nn.zoo import shipped_cards
+from ppnet.planners.ppnet.cascade import cascade_for_clearance, model_for_clearance
 from ppnet.problem import problem_from_dict
 
 pytestmark = pytest.mark.skipif(not shipped_cards(), reason="no shipped weights in this checkout")
@@ -118,7 +119,7 @@ def test_cascade_runs_the_next_model_only_where_the_first_failed():
 def test_large_maps_go_to_the_large_map_models_first():
     import numpy as np
 
-    from ppnet.nn.zoo import is_large_map_model
+    from ppnet.planners.ppnet.cascade import is_large_map_model
 
     assert is_large_map_model({"render": "cspace"}) and not is_large_map_model({"clearance": 1.0})
     assert all(not is_large_map_model(shipped_cards()[n]) for n in cascade_for_clearance(1.0)[0])

@@ -57,7 +57,7 @@ def _save(fig, path) -> None:
 
 def ppnet_figure(path, problem, result, maps, title: str = "") -> None:
     """PPNet's stages side by side: problem, predicted path space, waypoint probability map,
-    path (``maps``: the ``ppnet.nn.planner.PPNetMaps`` the result came from)."""
+    path (``maps``: the ``ppnet.planners.ppnet.planner.PPNetMaps`` the result came from)."""
     from ppnet.render import problem_image
 
     plt = _plt()

@@ -56,3 +56,15 @@ def load_png(path: str | os.PathLike) -> np.ndarray:
         if im.mode in ("L", "RGB"):
             return np.array(im)
         return np.array(im.convert("RGB"))
+
+
+def git_commit() -> str:
+    """The commit of the checkout ppnet runs from ("" outside a git checkout): recorded in results and checkpoints."""
+    import subprocess
+
+    try:
+        root = Path(__file__).resolve().parents[2]
+        out = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5)
+        return out.stdout.strip() if out.returncode == 0 else ""
+    except Exception:
+        return ""

@@ -514,7 +514,7 @@ def available_planners() -> dict[str, str]:
     bound = {"main": None, "ompl17": None}
     for name, spec in PLANNERS.items():
         if name in PPNET_PLANNERS:
-            if importlib.util.find_spec("ppnet.nn.planner") is None:
+            if importlib.util.find_spec("ppnet.planners.ppnet.planner") is None:
                 continue
         elif name == "astar_cpp":
             if importlib.util.find_spec("pyastar2d") is None:

@@ -211,7 +211,7 @@ def run_scaling(problems: list[Problem], planners: list[str], cfg: RunConfig, ou
     ``meta`` must name sides, kinds, per_kind, clearance, seed; the scale, load (start and
     end), date, time limit, variants, CPUs and commit are added."""
     from ppnet.data.mapkind import SCALING_PX
-    from ppnet.nn.checkpoint import git_commit
+    from ppnet.io import git_commit
 
     if not problems:
         raise ValueError("no problems to run")

@@ -44,7 +44,7 @@ def cmd_demo(args) -> int:
     from ppnet.data.edage import EdageConfig
     from ppnet.data.registry import generate_sample
     from ppnet.figures import ppnet_figure
-    from ppnet.nn.planner import PPNetPlanner
+    from ppnet.planners.ppnet.planner import PPNetPlanner
 
     defaults = {n: c for n, c in cards.items() if c.get("default", True) is not False}  # not the superseded ones
     for name, card in sorted(defaults.items(), key=lambda kv: kv[1]["clearance"]):

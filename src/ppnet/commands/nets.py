@@ -91,13 +91,17 @@ def cmd_train(args) -> int:
 
         d = {f.name: getattr(args, f.name) for f in fields(MPNetTrainConfig) if getattr(args, f.name, None) is not None}
         cfg = MPNetTrainConfig.from_dict(d)
-        figs = train_mpnet(cfg)
+        from ppnet.planners.mpnet import MPNetPlanner
+
+        figs = train_mpnet(cfg, planner_from_model=MPNetPlanner.from_model)
         print(json.dumps({"out": cfg.out, **figs}))
         return 0
     from ppnet.nn.train import train
 
     cfg = _train_config(args)
-    figs = train(cfg)
+    from ppnet.planners.ppnet.extract import extract_path
+
+    figs = train(cfg, extract=extract_path)
     print(json.dumps({"out": cfg.out, **figs}))
     return 0
 
@@ -152,7 +156,7 @@ def cmd_info(args) -> int:
 
 
 def cmd_eval(args) -> int:
-    from ppnet.nn.evaluate import EVAL_SEED, evaluate
+    from ppnet.bench.evaluate import EVAL_SEED, evaluate
 
     seed = EVAL_SEED if args.seed is None else args.seed
     figs = evaluate(args.model, args.count, seed, args.clearance, backend=args.backend, threads=args.threads,

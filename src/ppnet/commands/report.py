@@ -6,7 +6,7 @@ from pathlib import Path
 
 
 def register(sub) -> None:
-    from ppnet.bench.report_names import CLI_SCALES, PART_NAMES
+    from ppnet.bench.experiments.names import CLI_SCALES, PART_NAMES
 
     p = sub.add_parser("report", help="reproduce the paper's tables and figures (results.md beside the paper's)",
                        description="Runs the paper's experiments at a scale and writes DIR/results.md (each table "
@@ -24,7 +24,7 @@ def register(sub) -> None:
 
 
 def cmd_report(args) -> int:
-    from ppnet.bench.reproduce import SCALES, parse_parts, run_report
+    from ppnet.bench.experiments.reproduce import SCALES, parse_parts, run_report
 
     parts = parse_parts(args.parts)
     path = run_report(args.out, SCALES[args.scale], parts, progress=not args.quiet)

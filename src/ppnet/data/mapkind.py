@@ -449,7 +449,7 @@ def cspace_sample(seed: int, index: int, cfg) -> Sample:
     ``cfg.world_size``, a start and goal at least 35 % of the side apart, labelled by grid A*
     on the map's own cells + its shortcut (the label passes the exact check on the map). The
     problem is the map itself; the image is its clearance view at the image size
-    (:func:`cspace_arrays`), what ``ppnet.nn.planner.PPNetPlanner`` shows a model trained on
+    (:func:`cspace_arrays`), what ``ppnet.planners.ppnet.planner.PPNetPlanner`` shows a model trained on
     this family. Pure function of (seed, index, cfg)."""
     from ppnet.geometry.gridpath import AStarConfig
     from ppnet.geometry.validity import GridChecker

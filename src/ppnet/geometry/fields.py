@@ -1,7 +1,7 @@
 """Obstacle-distance fields on pixel grids, move margins, safe cells and line of sight.
 
 Every planner and decoder that works on a grid of cell centres uses these: grid A*
-(:mod:`ppnet.planners.astar`), PPNet's decoders (:mod:`ppnet.nn.decode`), the map-kind data
+(:mod:`ppnet.planners.astar`), PPNet's decoders (:mod:`ppnet.planners.ppnet.extract`), the map-kind data
 generator. A field is an (n, n) array over the world square, cell (r, c) judged at its centre
 ((c + 0.5) px, (r + 0.5) px), px = S / n.
 """

@@ -11,7 +11,6 @@ from __future__ import annotations
 import io
 import json
 import os
-import subprocess
 from pathlib import Path
 
 import torch
@@ -20,15 +19,6 @@ from ppnet.io import atomic_write_bytes, atomic_write_text
 
 FORMAT = "ppnet-model-1"
 KINDS = ("seg", "gen", "mpnet")
-
-
-def git_commit() -> str:
-    try:
-        root = Path(__file__).resolve().parents[3]
-        out = subprocess.run(["git", "-C", str(root), "rev-parse", "HEAD"], capture_output=True, text=True, timeout=5)
-        return out.stdout.strip() if out.returncode == 0 else ""
-    except Exception:
-        return ""
 
 
 def model_kind(model) -> str:

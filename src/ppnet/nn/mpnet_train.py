@@ -29,8 +29,8 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from ppnet.io import atomic_write_bytes, atomic_write_text
-from ppnet.nn.checkpoint import git_commit, save_model, torch_bytes
+from ppnet.io import atomic_write_bytes, atomic_write_text, git_commit
+from ppnet.nn.checkpoint import save_model, torch_bytes
 from ppnet.nn.mpnet import MPNet, MPNetConfig, cloud_input, obstacle_cloud, to_unit
 from ppnet.nn.train import loss_value, truncate_log
 from ppnet.nn.train_config import MPNET_VAL_SEED as VAL_SEED, WAYPOINTS, MPNetTrainConfig  # noqa: F401
@@ -108,10 +108,10 @@ def validation_problems(count: int, seed: int, clearance: float, world_size: flo
     return [generate_sample(seed, i, cfg).problem for i in range(count)]
 
 
-def plan_success(model: MPNet, problems: list, seed: int = 0) -> float:
-    from ppnet.nn.mpnet_planner import MPNetPlanner
-
-    planner = MPNetPlanner.from_model(model, seed=seed)
+def plan_success(model: MPNet, problems: list, planner_from_model, seed: int = 0) -> float:
+    """Verified success of ``planner_from_model(model, seed=seed)`` (the MPNet planner, passed in
+    from above: ``ppnet.planners.mpnet.MPNetPlanner.from_model``) on ``problems``."""
+    planner = planner_from_model(model, seed=seed)
     return float(np.mean([planner.plan(p).success for p in problems])) if problems else float("nan")
 
 
@@ -126,9 +126,11 @@ def _batch_rng(seed: int, stage: int, it: int) -> np.random.Generator:
     return np.random.default_rng([seed, stage, it])
 
 
-def train_mpnet(cfg: MPNetTrainConfig, stop_after: int | None = None) -> dict:
+def train_mpnet(cfg: MPNetTrainConfig, stop_after: int | None = None, planner_from_model=None) -> dict:
     """Train (or resume) the run in ``cfg.out``; returns the last validation figures.
-    ``stop_after``: leave after this many iterations of this call (tests simulate a kill)."""
+    ``stop_after``: leave after this many iterations of this call (tests simulate a kill).
+    ``planner_from_model``: builds the planner of the validation's success figure (``ppnet train
+    mpnet`` passes ``MPNetPlanner.from_model``); None: no success figure."""
     if cfg.threads:
         torch.set_num_threads(cfg.threads)
     out = Path(cfg.out)
@@ -186,8 +188,8 @@ def train_mpnet(cfg: MPNetTrainConfig, stop_after: int | None = None) -> dict:
 
     def checkpoint(it: int) -> dict:
         nonlocal figs
-        if it > cfg.cae_iters:
-            figs = {"val_success": plan_success(model, val)}
+        if it > cfg.cae_iters and planner_from_model is not None:
+            figs = {"val_success": plan_success(model, val, planner_from_model)}
         meta = {"train_config": cfg.to_dict(), "data": meta_data, "iter": it, "val": figs, "val_seed": cfg.val_seed,
                 "val_count": cfg.val_count, "clearance": data.clearance, "world_size": data.world_size,
                 "commit": git_commit(), "elapsed_s": time.time() - t0}

@@ -25,9 +25,9 @@ import numpy as np
 import torch
 import torch.nn.functional as F
 
-from ppnet.io import atomic_write_bytes, atomic_write_text
+from ppnet.io import atomic_write_bytes, atomic_write_text, git_commit
 from ppnet.nn.train_config import ONLINE, TASKS, VAL_SEED, TrainConfig  # noqa: F401 (re-exported)
-from ppnet.nn.checkpoint import git_commit, load_model, model_kind, save_model, torch_bytes
+from ppnet.nn.checkpoint import load_model, model_kind, save_model, torch_bytes
 from ppnet.nn.data import DataConfig, ResumableSampler, make_dataset, validation_samples
 
 
@@ -77,11 +77,12 @@ def pick_device(name: str) -> torch.device:
 
 
 @torch.no_grad()
-def validate(task: str, model, seg_model, samples, device, batch: int = 16) -> dict:
+def validate(task: str, model, seg_model, samples, device, batch: int = 16, extract=None) -> dict:
     """Held-out figures. seg: IoU (pooled and mean) + corridor-A* success on the predicted space;
-    gen: greedy-walk success on ground-truth spaces (and on predicted ones when a seg model is given)."""
+    gen: greedy-walk success on ground-truth spaces (and on predicted ones when a seg model is given).
+    ``extract``: the planner's path extraction, ``(problem, space, prob, decoder) -> (path, stats)``
+    (``ppnet.planners.ppnet.extract.extract_path``, passed in from above); None: no success figures."""
     from ppnet.nn.data import to_item
-    from ppnet.nn.decode import extract_path
     from ppnet.geometry.validity import check_path
 
     was_training = model.training
@@ -90,7 +91,9 @@ def validate(task: str, model, seg_model, samples, device, batch: int = 16) -> d
     ious, ok_astar, ok_gt, ok_pred = [], 0, 0, 0
 
     def solve(problem, space, prob, decoder):
-        path, _ = extract_path(problem, space, prob, decoder)
+        if extract is None:
+            return 0
+        path, _ = extract(problem, space, prob, decoder)
         return path is not None and check_path(problem, path).valid
 
     for a in range(0, len(samples), batch):
@@ -127,7 +130,9 @@ def validate(task: str, model, seg_model, samples, device, batch: int = 16) -> d
     if ious:
         out["val_iou"] = float(inter / max(union, 1))
         out["val_miou"] = float(np.mean(ious))
-    if task == "seg":
+    if extract is None:
+        pass
+    elif task == "seg":
         out["val_astar_success"] = ok_astar / n
     else:
         out["val_walk_success_gt"] = ok_gt / n
@@ -184,10 +189,12 @@ def warm_state(init_model, model, name: str = "--init", preset: str = "") -> dic
     return out
 
 
-def train(cfg: TrainConfig, stop_after: int | None = None) -> dict:
+def train(cfg: TrainConfig, stop_after: int | None = None, extract=None) -> dict:
     """Train (or resume) the run in ``cfg.out``; returns the last validation figures.
 
     ``stop_after``: leave after this many iterations of *this* call (tests simulate a kill).
+    ``extract``: the planner's path extraction for the validation's success figures (see
+    :func:`validate`; ``ppnet train`` passes PPNet's).
     """
     world = int(os.environ.get("WORLD_SIZE", "1"))
     rank = int(os.environ.get("RANK", "0"))
@@ -289,7 +296,7 @@ def train(cfg: TrainConfig, stop_after: int | None = None) -> dict:
 
     def checkpoint(it: int) -> dict:
         nonlocal best
-        figs = validate(cfg.task, raw, seg_model, val, device) if val else {}
+        figs = validate(cfg.task, raw, seg_model, val, device, extract=extract) if val else {}
         best = figs
         meta = {"train_config": cfg.to_dict(), "data": dcfg.to_dict(), "iter": it, "val": figs,
                 "val_seed": cfg.val_seed, "val_count": cfg.val_count, "commit": git_commit(),

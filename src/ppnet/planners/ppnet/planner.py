@@ -8,13 +8,13 @@ Pipeline, in the order it runs (each stage timed in ``extras``):
 2. SpaceSegNet -> logits -> the arg-max path space Y, the looser corridor P(space) > 0.3 and
    P(space) itself (``seg_ms``);
 3. WaypointGenNet(Y) -> the probability map M (``gen_ms``);
-4. decoding and simplification (``ppnet.nn.decode.extract_path``, one ``ExtractConfig``;
+4. decoding and simplification (``ppnet.planners.ppnet.extract.extract_path``, one ``ExtractConfig``;
    ``extract_ms``; ``decoder_used`` and ``safe`` say which stage produced the path). Decoder
    "hybrid" (the default, beyond the paper): the greedy walk on M (blurred by 1 px) and the
    corridor search in the corridor mask, both on the safe cells, the shorter valid path wins;
    then the fine corridor search on maps finer than the view; then both unrestricted, with
    repair; then the bridge over the safe cells; shortcut and pull-taut after each. Decoder
-   "paper": the paper's rule exactly (``ppnet.nn.decode.paper_path``: the arg-max walk on M,
+   "paper": the paper's rule exactly (``ppnet.planners.ppnet.extract.paper_path``: the arg-max walk on M,
    nothing else; no shortcut, no repair);
 5. the exact re-check (``ppnet.planners.base.finish``; ``check_ms``);
 6. only with ``fallback="astar"`` (planner ``ppnet_astar``; beyond the paper): grid A* from
@@ -40,9 +40,10 @@ from scipy.special import expit
 from ppnet.geometry.fields import clearance_view
 from ppnet.geometry.paths import pull_taut
 from ppnet.geometry.validity import make_checker
-from ppnet.nn.decode import DECODERS, ExtractConfig, extract_path
+from ppnet.planners.ppnet.extract import DECODERS, ExtractConfig, extract_path
 from ppnet.nn.runtime import make_net, resolve_backend
-from ppnet.nn.zoo import LARGE_MAP_SIDE, TRAIN_WORLD, cascade_for_clearance, large_map_models, resolve_model
+from ppnet.nn.zoo import TRAIN_WORLD, resolve_model
+from ppnet.planners.ppnet.cascade import LARGE_MAP_SIDE, cascade_for_clearance, large_map_models
 from ppnet.planners.base import PlanResult, finish
 from ppnet.render import problem_tensor
 
@@ -360,7 +361,7 @@ def _worker_plan(problems, batch) -> list[PlanResult]:  # pragma: no cover - run
 
 class AutoPPNetPlanner:
     """PPNet with the shipped models chosen per problem by its clearance relative to the world's
-    side (the clearance in the network's pixels; :func:`ppnet.nn.zoo.cascade_for_clearance`).
+    side (the clearance in the network's pixels; :func:`ppnet.planners.ppnet.cascade.cascade_for_clearance`).
     Where several are shipped for that clearance they form a cascade: the first (the fastest)
     plans every problem, the next only those its predecessor did not solve (two views of one
     problem fail on different problems). ``extras["model"]`` names the model whose result is
@@ -381,7 +382,7 @@ class AutoPPNetPlanner:
 
     def model_names(self, clearance: float, world_size: float = TRAIN_WORLD) -> list[str]:
         """The cascade of shipped models for ``clearance`` in a world of side ``world_size``
-        (:func:`ppnet.nn.zoo.cascade_for_clearance`: by the clearance relative to the world, i.e.
+        (:func:`ppnet.planners.ppnet.cascade.cascade_for_clearance`: by the clearance relative to the world, i.e.
         in the network's pixels), chosen once per pair (the cards are read then); says so on
         stderr when the models were trained for another relative clearance."""
         key = (float(clearance), float(world_size))
@@ -398,7 +399,7 @@ class AutoPPNetPlanner:
 
     def problem_models(self, problem) -> list[str]:
         """The models that plan ``problem``, in order: on a map of at least LARGE_MAP_SIDE cells
-        per side the shipped large-map models first (:func:`ppnet.nn.zoo.large_map_models`),
+        per side the shipped large-map models first (:func:`ppnet.planners.ppnet.cascade.large_map_models`),
         then, on very large maps, the same at a finer view (:meth:`_retries`), then the
         clearance's cascade (:meth:`model_names`)."""
         names = self.model_names(problem.clearance, problem.world_size)

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ppnet.nn.planner import PPNetPlanner
+from ppnet.planners.ppnet.planner import PPNetPlanner
 
 EVAL_SEED = 777_000_001  # held-out test problems (training 0, validation 900001)
 STAGES = ("seg_ms", "gen_ms", "extract_ms", "check_ms")

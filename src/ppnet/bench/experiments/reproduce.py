@@ -34,7 +34,7 @@ import numpy as np
 
 from ppnet.bench import paper
 from ppnet.bench.report import results_figure, run_bench
-from ppnet.bench.report_names import CLI_SCALES, PART_NAMES
+from ppnet.bench.experiments.names import CLI_SCALES, PART_NAMES
 from ppnet.bench.run import BenchRow, RunConfig, attach_targets, available_planners, read_rows, run_planner
 from ppnet.io import atomic_write_text
 from ppnet.problem import Problem, read_problems
@@ -263,7 +263,7 @@ def _pm(st: dict | None, nd=3, scale=1.0) -> str:
 
 
 def _seg_study(ctx: Context, pairs, iters: int) -> list[dict]:
-    from ppnet.nn.study import seg_study
+    from ppnet.bench.experiments.study import seg_study
 
     s = ctx.scale
     ctx.seeds.update({"held-out problems": TEST_SEED, "training data": "online, seed 0", "model init": 0})
@@ -404,7 +404,7 @@ def part_table3(ctx: Context) -> dict:
                              "failures": out["failures"], "ppnet_references": len(ppnet_ok),
                              "ppnet_unsolved": len(ppnet_ok) - sum(ppnet_ok)}
         atomic_write_text(tfile, json.dumps(timing, indent=2) + "\n")
-    from ppnet.nn.study import ppnet_study
+    from ppnet.bench.experiments.study import ppnet_study
 
     sets = train_sets(ctx)
     learn = ppnet_study({m: str(f) for m, f in sets.items()}, ctx.runs / "table3", seg_preset=s.seg_preset,
@@ -489,6 +489,7 @@ def mpnet_runs(ctx: Context, sets: dict[str, Path]) -> dict[str, Path]:
     """One MPNet per training set; the obstacle encoder (Enet) trained once on the EDaGe-PP
     set's worlds (the five sets hold the same worlds) and reused (``ppnet train mpnet``)."""
     from ppnet.nn.mpnet_train import MPNetTrainConfig, train_mpnet
+    from ppnet.planners.mpnet import MPNetPlanner
 
     s = ctx.scale
     every = min(1000, s.mpnet_pnet_iters)
@@ -501,7 +502,8 @@ def mpnet_runs(ctx: Context, sets: dict[str, Path]) -> dict[str, Path]:
             cae = {"cae_iters": s.mpnet_cae_iters} if m == "edage" else {}
             train_mpnet(MPNetTrainConfig(data=str(sets[m]), out=str(out), pnet_iters=s.mpnet_pnet_iters,
                                          ckpt_every=every, val_count=s.mpnet_val, threads=1,
-                                         progress=ctx.progress, **enc, **cae))
+                                         progress=ctx.progress, **enc, **cae),
+                        planner_from_model=MPNetPlanner.from_model)
         runs[m] = out
     return runs
 
@@ -833,7 +835,7 @@ PARTS = {  # name: (run, render, title); run order
     "fig56": (part_fig56, render_fig56, "Fig. 5 and 6: a random world and a u-turn world, every planner"),
     "beyond": (part_beyond, render_beyond, "Beyond the paper: grid A*, the exact optimum, fallback, map suite"),
 }
-assert tuple(PARTS) == PART_NAMES, f"ppnet.bench.report_names.PART_NAMES must list {tuple(PARTS)}"
+assert tuple(PARTS) == PART_NAMES, f"ppnet.bench.experiments.names.PART_NAMES must list {tuple(PARTS)}"
 
 
 def parse_parts(text: str | None) -> list[str]:
@@ -848,7 +850,7 @@ def parse_parts(text: str | None) -> list[str]:
 
 def run_report(out, scale: ReportScale, parts: list[str] | None = None, progress: bool = True, log=print) -> Path:
     """Run the parts not yet finished in ``out`` and (re)write ``out/results.md``."""
-    from ppnet.nn.checkpoint import git_commit
+    from ppnet.io import git_commit
 
     out = Path(out)
     out.mkdir(parents=True, exist_ok=True)

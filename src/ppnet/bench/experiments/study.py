@@ -8,10 +8,10 @@ at any point and run again with the same arguments resumes the unfinished run an
 finished rows without work. Evaluation is on ``eval_count`` held-out EDaGe-PP problems of
 ``eval_seed`` rendered at the model's side, the same problems for every row:
 
-- :func:`seg_study`: path-space IoU (pooled over the problems, as :func:`ppnet.nn.evaluate.evaluate`
+- :func:`seg_study`: path-space IoU (pooled over the problems, as :func:`ppnet.bench.evaluate.evaluate`
   computes it) and *corridor success*: the fraction of problems where the corridor search in
   the predicted path space (``PPNetPlanner`` with ``decoder="astar"`` and no WaypointGenNet:
-  :func:`ppnet.nn.decode.extract_path` in the mask P(space) > 0.3, with its repair and
+  :func:`ppnet.planners.ppnet.extract.extract_path` in the mask P(space) > 0.3, with its repair and
   shortcut) returns a path that the exact checker accepts.
 - :func:`ppnet_study`: SpaceSegNet, then WaypointGenNet the way the shipped models were trained
   (``ppnet/weights/ppnet-c1/model_card.json``: AdamW, seg lr 2e-3, gen lr 1e-3, gen fed the
@@ -85,6 +85,7 @@ def _train(cfg) -> tuple[float, int, str]:
     With ``PPNET_TRAIN_NPROC`` > 1 in the environment (a multi-GPU machine) the run is launched
     by ``torchrun`` on that many processes (DDP, :mod:`ppnet.nn.train`) and this waits for it."""
     from ppnet.nn.train import train
+    from ppnet.planners.ppnet.extract import extract_path
 
     start = _done_iter(Path(cfg.out))
     t = time.perf_counter()
@@ -95,7 +96,7 @@ def _train(cfg) -> tuple[float, int, str]:
             if done.returncode != 0:
                 raise RuntimeError(f"torchrun training of {cfg.out} exited with {done.returncode}")
         else:
-            train(cfg)
+            train(cfg, extract=extract_path)
         status = "ok"
     except FloatingPointError as e:  # the loss turned NaN: the run cannot go on
         status = f"diverged: {e}"
@@ -199,7 +200,7 @@ def seg_study(presets: list[str], out: Path, *, iters: int, batch: int, image_si
     final_loss, iou, miou, space_frac, gt_space_frac (:func:`plan_heldout`), corridor_success,
     corridor_ratio_mean, failures, eval_count, eval_seed, clearance, eval_s, status.
     """
-    from ppnet.nn.planner import PPNetPlanner
+    from ppnet.planners.ppnet.planner import PPNetPlanner
     from ppnet.nn.segnet import get_preset
     from ppnet.nn.train import TrainConfig
 
@@ -291,7 +292,7 @@ def ppnet_study(datasets: dict[str, str | Path], out: Path, *, seg_preset: str, 
     greedy_ratio_mean (the paper's walk on M alone), eval_count, eval_seed, clearance, eval_s,
     status.
     """
-    from ppnet.nn.planner import PPNetPlanner
+    from ppnet.planners.ppnet.planner import PPNetPlanner
     from ppnet.nn.train import TrainConfig
     from ppnet.nn.zoo import pack_model
 

@@ -1,6 +1,6 @@
 """The names of ``ppnet report``'s scales and parts, importable at once (the CLI's choices).
 
-:mod:`ppnet.bench.reproduce` holds what each name runs; it checks at import that its parts are
+:mod:`ppnet.bench.experiments.reproduce` holds what each name runs; it checks at import that its parts are
 these, in this order.
 """
 

@@ -1,0 +1,159 @@
+"""Every planner by name: a plain dict, ``PLANNERS[name] -> PlannerSpec``.
+
+All planners follow one contract (:mod:`ppnet.planners.base`): ``plan(problem) ->
+PlanResult``. A spec says how to build the planner, which options it takes, and which
+Python environment runs it:
+
+* ``"main"``: this interpreter (in-process, or in worker processes for isolation);
+* ``"ompl17"``: the separate venv holding ``ompl==1.7.0`` (ABIT*, AIT*, EIT* are bound
+  only there; its interpreter aborts at exit, so it always runs in worker processes).
+  Finding that interpreter and running planners in worker processes is
+  :mod:`ppnet.bench.run`'s job; this module only names the planners.
+
+The lists of planners that other modules need (learned ones, OMPL algorithms) are read
+from this dict, not written again elsewhere.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Callable
+
+OMPL_OPTIONS = ("time_limit", "until", "reference", "seed", "range")
+
+
+@dataclass(frozen=True)
+class PlannerSpec:
+    factory: Callable  # (**options) -> planner with .plan(problem)
+    env: str  # "main" or "ompl17": the Python environment that can run it
+    options: tuple | None  # option names the factory accepts (None: the factory checks them)
+    doc: str  # one line for --list-planners
+    ompl_class: str | None = None  # our OMPL name (ompl_planners.OMPL_CLASSES) for OMPL planners
+    learned: bool = False  # a learned planner: takes a model (--model), draws its predicted maps (--png)
+
+
+def _astar(**kw):
+    from ppnet.planners.astar import AStarPlanner
+
+    return AStarPlanner(**kw)
+
+
+def _astar_cpp(**kw):
+    from ppnet.planners.astar import AStarPlanner
+
+    if "engine" in kw:
+        raise ValueError("planner 'astar_cpp' is astar with engine=pyastar2d; it takes no engine option")
+    planner = AStarPlanner(engine="pyastar2d", **kw)
+    planner.name = "astar_cpp"
+    return planner
+
+
+def _optimum(**kw):
+    from ppnet.planners.optimum import OptimumPlanner
+
+    if kw:
+        raise ValueError(f"planner 'optimum' takes no options, got {sorted(kw)}")
+    return OptimumPlanner()
+
+
+def _ompl(name: str, cls_name: str | None = None):
+    def make(**kw):
+        from ppnet.planners.ompl_planners import OmplPlanner
+
+        planner = OmplPlanner(cls_name or name, **kw)
+        planner.name = name
+        return planner
+
+    return make
+
+
+def _ppnet(**kw):
+    """PPNet with ``model=FOLDER_OR_NAME`` (or seg=/gen= files); without one, the shipped
+    model of the nearest clearance, chosen per problem (``ppnet.nn.zoo``)."""
+    if kw.get("model") is None and kw.get("seg") is None:
+        from ppnet.planners.ppnet.planner import AutoPPNetPlanner
+
+        kw.pop("model", None)
+        return AutoPPNetPlanner(**kw)
+    from ppnet.planners.ppnet.planner import PPNetPlanner
+
+    return PPNetPlanner(**kw)
+
+
+def _mpnet(**kw):
+    from ppnet.planners.mpnet import MPNetPlanner
+
+    return MPNetPlanner(**kw)
+
+
+PLANNERS: dict[str, PlannerSpec] = {
+    "astar": PlannerSpec(_astar, "main", ("resolution", "connectivity", "shortcut", "seed_radius", "retry_unpadded",
+                                          "prove_no_path", "engine"),
+                         "8-connected grid A* on the map's own grid (circle worlds: 224^2) + line-of-sight shortcut "
+                         "(numba); proves 'no path exists'"),
+    "astar_cpp": PlannerSpec(_astar_cpp, "main", ("resolution", "seed_radius", "retry_unpadded", "prove_no_path"),
+                             "astar with the outside C++ search pyastar2d (optional: pip install 'ppnet[cpp]'): the "
+                             "same inflation, shortcut, re-check and no-path proof, timed the same way"),
+    "optimum": PlannerSpec(_optimum, "main", (), "reference optimum: exact tangent graph (circles), fine grid (maps)"),
+    "rrtstar": PlannerSpec(_ompl("rrtstar"), "main", OMPL_OPTIONS, "OMPL 2.0 RRT*", "rrtstar"),
+    "informed_rrtstar": PlannerSpec(_ompl("informed_rrtstar"), "main", OMPL_OPTIONS, "OMPL 2.0 Informed RRT*", "informed_rrtstar"),
+    "bitstar": PlannerSpec(_ompl("bitstar"), "main", OMPL_OPTIONS, "OMPL 2.0 BIT*", "bitstar"),
+    "aorrtc": PlannerSpec(_ompl("aorrtc"), "main", OMPL_OPTIONS, "OMPL 2.0 AORRTC (ignores cost thresholds)", "aorrtc"),
+    "abitstar": PlannerSpec(_ompl("abitstar"), "ompl17", OMPL_OPTIONS, "OMPL 1.7 ABIT* (isolated worker venv)", "abitstar"),
+    "aitstar": PlannerSpec(_ompl("aitstar"), "ompl17", OMPL_OPTIONS, "OMPL 1.7 AIT* (isolated worker venv)", "aitstar"),
+    "eitstar": PlannerSpec(_ompl("eitstar"), "ompl17", OMPL_OPTIONS, "OMPL 1.7 EIT* (isolated worker venv)", "eitstar"),
+    "bitstar_ompl17": PlannerSpec(_ompl("bitstar_ompl17", "bitstar"), "ompl17", OMPL_OPTIONS,
+                                  "OMPL 1.7 BIT*: calibrates the 1.7 binding overhead against bitstar", "bitstar"),
+    "ppnet": PlannerSpec(_ppnet, "main", None,
+                         "PPNet (learned): shipped model of the nearest clearance, or --option model=DIR; "
+                         "--option decoder=paper: the paper's extraction rule alone",
+                         learned=True),
+    "ppnet_astar": PlannerSpec(lambda **kw: _ppnet(**{"fallback": "astar", **kw}), "main", None,
+                               "PPNet, then grid A* with its no-path proof when PPNet's path fails (extras: "
+                               "fallback_used, no_path); the default of ppnet plan", learned=True),
+    "mpnet": PlannerSpec(_mpnet, "main", ("model", "seed", "plan_steps", "replan_steps"),
+                         "MPNetPath:NP(B), neural planning + neural replanning (learned baseline; "
+                         "--option model=DIR, default the shipped MPNet)"),
+}
+
+DEFAULT_PLANNER = "ppnet_astar"  # what `ppnet plan` runs without --planner: an answer for every problem
+PPNET_PLANNERS = tuple(n for n, s in PLANNERS.items() if s.learned)  # model options, figures with maps
+# every OMPL algorithm once, under its own name (bitstar_ompl17 is BIT* again, for calibration):
+# the planners that label planner datasets (ppnet generate --method)
+OMPL_METHODS = tuple(n for n, s in PLANNERS.items() if s.ompl_class == n)
+
+
+def get_spec(name: str) -> PlannerSpec:
+    if name not in PLANNERS:
+        raise ValueError(f"unknown planner {name!r}; known: {', '.join(PLANNERS)}")
+    return PLANNERS[name]
+
+
+def check_options(name: str, options: dict) -> dict:
+    spec = get_spec(name)
+    if spec.options is None:
+        return dict(options)
+    bad = sorted(set(options) - set(spec.options))
+    if bad:
+        raise ValueError(f"planner {name!r} does not take option(s) {bad}; it takes {list(spec.options)}")
+    return dict(options)
+
+
+def make_planner_local(name: str, **options):
+    """Build a planner in this interpreter (raises ValueError if it cannot run here).
+
+    ``name`` is a key of :data:`PLANNERS`, or ``"package.module:Factory"`` for a planner
+    of your own (it must be importable where it runs, worker processes included).
+    """
+    if ":" in name:
+        import importlib
+
+        mod, _, attr = name.partition(":")
+        try:
+            factory = getattr(importlib.import_module(mod), attr)
+        except (ImportError, AttributeError) as e:
+            raise ValueError(f"cannot import planner {name!r}: {e}") from None
+        return factory(**options)
+    spec = get_spec(name)
+    check_options(name, options)
+    return spec.factory(**options)
