@@ -1,6 +1,7 @@
 """The paper's published figures, quoted (never measured here), for the report's "paper"
 columns. Source: the LaTeX of "A Two-Stage Neural Network for End-to-end Path Planning"
-(Tables I–V, Fig. 1 and 6 captions and text). Times in seconds unless named otherwise.
+(Tables I–V, the captions of Fig. 1, 5 and 6, and the text). Times in seconds unless named
+otherwise. ``tests/test_paper_figures.py`` checks every number here against that LaTeX.
 """
 
 from __future__ import annotations
@@ -49,14 +50,19 @@ TABLE5 = {
     "BIT*": ((0.118, 1.088), (0.046, 0.113), (0.031, 0.035)),
     "ABIT*": ((0.116, 1.042), (0.045, 0.063), (0.031, 0.060)),
 }
-PPNET_TIME_S = 0.0153  # "PPNet can find a solution within ... 15.3 ms"
+PPNET_TIME_S = 0.015  # Table V's PPNet cell (the text says "within a specific planning time, which is 15.3ms")
+PPNET_TEXT_TIME_S = 0.0153  # that sentence of Section V
 
 # Fig. 1: PPNet t = 0.015 s, cost 31.49; RRT* at 15 / 30 / 60 s: costs 30.69 / 30.41 / 30.48
 FIG1 = {"PPNet": (0.015, 31.49), "RRT* 15 s": (15.002, 30.69), "RRT* 30 s": (30.001, 30.41),
         "RRT* 60 s": (60.004, 30.48)}
 
-# Fig. 6 (the u-turn case): time for each planner to an equivalent solution to PPNet's (s)
-FIG6 = {"RRT*": 2.452, "IRRT*": 0.580, "BIT*": 60.001, "ABIT*": 9.564, "PPNet": 0.0153}
+# Fig. 5 (a random world, PPNet's cost c = 31.49) and Fig. 6 (a u-turn world, c = 50.03): time for
+# each planner to an equivalent solution to PPNet's (s), from the captions
+FIG5 = {"PPNet": 0.015, "RRT*": 2.452, "IRRT*": 0.580, "BIT*": 60.001, "ABIT*": 9.564}
+FIG5_COST = 31.49
+FIG6 = {"PPNet": 0.015, "RRT*": 0.539, "IRRT*": 0.503, "BIT*": 0.220, "ABIT*": 0.104}
+FIG6_COST = 50.03
 
 # names used here for the paper's planners
 PLANNER_NAMES = {"rrtstar": "RRT*", "informed_rrtstar": "IRRT*", "bitstar": "BIT*", "abitstar": "ABIT*",

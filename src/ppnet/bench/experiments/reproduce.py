@@ -716,17 +716,18 @@ def part_fig56(ctx: Context) -> dict:
 def render_fig56(res: dict, ctx: Context) -> list[str]:
     s = ctx.scale
     lines = []
-    for key in ("random", "u-turn"):
+    for key, fig, quoted, cost in (("random", 5, paper.FIG5, paper.FIG5_COST), ("u-turn", 6, paper.FIG6, paper.FIG6_COST)):
         w = res[key]
         lines += [f"**{key} world** (problem {w['problem']}):", "", f"![{key}](results_figures/{w['figure']})", "",
-                  "| planner | time, s | to PPNet's cost, s | cost | paper (u-turn, Fig. 6): time to PPNet's cost, s |",
+                  f"| planner | time, s | to PPNet's cost, s | cost | paper ({key} world, Fig. {fig}, PPNet's cost "
+                  f"{cost:g}): time to PPNet's cost, s |",
                   "|---|---|---|---|---|"]
         for r in w["rows"]:
-            q = paper.FIG6.get(paper.PLANNER_NAMES.get(r["planner"], "PPNet" if r["planner"] == "ppnet" else ""))
+            q = quoted.get(paper.PLANNER_NAMES.get(r["planner"], "PPNet" if r["planner"] == "ppnet" else ""))
             reach = ("–" if r.get("threshold_reached") is None else
                      (f"{r['threshold_ms'] / 1e3:.3f}" if r["threshold_reached"] else "not reached"))
             lines.append(f"| {r['planner']} | {r['time_ms'] / 1e3:.3f} | {reach} | "
-                         f"{_f(r['cost'], 2) if r['success'] else 'failed'} | {q if key == 'u-turn' and q else '–'} |")
+                         f"{_f(r['cost'], 2) if r['success'] else 'failed'} | {q if q else '–'} |")
         lines.append("")
     lines.append(f"OMPL planners run until PPNet's cost (+0 %) or {s.fig_time_limit:g} s; the others run once. "
                  "The u-turn world is ours (the paper's is not published): the start inside a U whose closed side "
