@@ -255,3 +255,35 @@ def test_tighten_path_dp_equals_brute_force():
         blocked += not _chord_ok(P[0].tolist(), P[-1].tolist(), circles.tolist(), quads.tolist(), c)
     assert blocked >= 30  # the straight start-goal chord is blocked in many cases: real shortcut choices
     assert fallback >= 1  # and the stride-1 rerun is reached
+
+
+def test_n_states_draws_several_state_spaces_per_path():
+    """Alg. 1's n_I: samples of one group share the generated path (its smooth cost) and differ in
+    placement and random obstacles; n_I = 1 is the one-path-per-sample generator, byte for byte."""
+    cfg = EdageConfig(image_size=64, n_states=3)
+    samples = [generate_sample(5, i, cfg) for i in range(6)]
+    groups = [s.stats["path_group"] for s in samples]
+    assert groups == [0, 0, 0, 1, 1, 1]
+    smooth = [round(s.stats["smooth_cost"], 9) for s in samples]
+    assert smooth[0] == smooth[1] == smooth[2] != smooth[3] == smooth[4] == smooth[5]
+    assert len({s.image.tobytes() for s in samples}) == 6  # six different state spaces
+    assert all(check_path(s.problem, s.path).valid for s in samples)
+    one = EdageConfig(image_size=64)
+    assert generate_sample(5, 4, one).image.tobytes() == generate_sample(5, 4, EdageConfig(image_size=64, n_states=1)).image.tobytes()
+    with pytest.raises(ValueError, match="n_states"):
+        EdageConfig(n_states=0)
+
+
+def test_paper_labels_are_the_continuous_curvature_path_and_the_manifest_says_so(tmp_path):
+    from ppnet.cli import main
+
+    assert main(["generate", "--out", str(tmp_path / "p"), "--count", "4", "--image-size", "64", "--labels", "paper",
+                 "--n-states", "2", "--quiet"]) == 0
+    man = json.loads((tmp_path / "p" / "manifest.json").read_text())
+    assert man["config"]["tighten"] is False and man["config"]["n_states"] == 2
+    assert man["differs_from_paper"] == {} and man["not_stated_by_paper"] == {"n_states": 2}
+    paper = generate_sample(0, 1, EdageConfig(image_size=64, tighten=False, n_states=2))
+    assert paper.problem.extra["cost"] == pytest.approx(paper.stats["smooth_cost"])  # the label is the curve
+    assert main(["generate", "--out", str(tmp_path / "t"), "--count", "2", "--image-size", "64", "--quiet"]) == 0
+    man = json.loads((tmp_path / "t" / "manifest.json").read_text())
+    assert man["differs_from_paper"] == {"tighten": {"here": True, "paper": False}}

@@ -24,7 +24,12 @@ def register(sub) -> None:
     p.add_argument("--method", default="edage", choices=METHODS,
                    help="edage (default: no planner; EDaGe-PP, or the map-kind generator for --obstacles "
                         "maps) or a classical planner labelling EDaGe-PP circle problems (the paper's Table III)")
-    p.add_argument("--no-tighten", action="store_true", help="keep the paper's untightened label paths")
+    p.add_argument("--labels", choices=("tightened", "paper"), default="tightened",
+                   help="tightened (default: the path pulled taut against the final obstacles) or paper (the "
+                        "paper's continuous-curvature path itself)")
+    p.add_argument("--no-tighten", action="store_true", help="the same as --labels paper")
+    p.add_argument("--n-states", type=int, default=1, metavar="N_I",
+                   help="Alg. 1's n_I: state spaces (placements, random obstacles) per generated path (default 1)")
     p.add_argument("--obstacles", default="circles", choices=OBSTACLES,
                    help="circles (the paper); mixed: circles + rectangles + walls (map problems); maps: "
                         "mazes, bug traps, rooms, rectangles, walls labelled by grid A* (not EDaGe-PP); cspace: "
@@ -86,7 +91,8 @@ def cmd_generate(args) -> int:
         print(summary)
         return 0
     cfg = EdageConfig(clearance=args.clearance, world_size=args.world_size,
-                      image_size=args.image_size, tighten=not args.no_tighten, obstacles=args.obstacles)
+                      image_size=args.image_size, tighten=not (args.no_tighten or args.labels == "paper"),
+                      n_states=args.n_states, obstacles=args.obstacles)
     job = GenerateJob(out=args.out, cfg=cfg, seed=args.seed, count=args.count, shard=parse_shard(args.shard))
     import time
 

@@ -62,11 +62,19 @@ class GenerateJob:
         lo, hi = self.index_range
         return {"generator": generator_for(SAMPLED, self.cfg.obstacles).version, "seed": int(self.seed),
                 "count": int(self.count), "shard": list(self.shard) if self.shard else None, "index_range": [lo, hi],
-                "config": self.cfg.to_dict()}
+                "config": self.cfg.to_dict(), **_paper_comparison(self.cfg)}
 
     def chunks(self) -> list[tuple[int, int]]:
         lo, hi = self.index_range
         return [(a, min(a + CHUNK, hi)) for a in range(lo, hi, CHUNK)]
+
+
+def _paper_comparison(cfg: EdageConfig) -> dict:
+    if cfg.obstacles not in ("circles", "mixed"):  # not EDaGe-PP
+        return {}
+    from ppnet.data.edage import paper_comparison
+
+    return paper_comparison(cfg)
 
 
 def _chunk_path(out: Path, a: int) -> Path:

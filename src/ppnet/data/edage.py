@@ -24,7 +24,7 @@ Steps (paper Section III):
    pocket (the path leaves the hull there). Along the pocket normal, starting at its deepest
    path point, circles are chained until their diameters add up to twice the pocket's
    width; a circle that would touch the tube is shrunk to fit or dropped.
-4. RandomStateSpace: random rotation; the translation is drawn inside the range for which
+4. RandomStateSpace (``n_states`` = Alg. 1's n_I times per path): random rotation; the translation is drawn inside the range for which
    the tube's bounding box fits the world (retry other rotations, then redraw the path);
    up to ``max_random_circles`` random circles, kept only when they leave the tube free.
    I_Prob is the obstacle map with the tube forced free (the paper's I_Prob ⊙ I_S).
@@ -89,7 +89,10 @@ class EdageConfig:
     wall_thickness: tuple[float, float] = (0.4, 1.5)  # mixed: wall thickness range
     axis_aligned: float = 0.7  # mixed: probability that a rectangle/wall is axis-aligned
     marker: int = 7  # side of the red start/goal squares, pixels
-    tighten: bool = True  # pull the label taut against the final obstacles
+    tighten: bool = True  # pull the label taut against the final obstacles (False: the paper's
+    #                       continuous-curvature path itself is the label, ``--labels paper``)
+    n_states: int = 1  # n_I of Alg. 1: state spaces (placement + random obstacles) drawn per generated
+    #                    path; samples n_I k .. n_I k + n_I - 1 share path k (the paper does not state n_I)
     max_restarts: int = 100  # path redraws before giving up (a bug if ever reached)
 
     def __post_init__(self):
@@ -103,6 +106,8 @@ class EdageConfig:
             raise ValueError(f"order must be >= 3, got {self.order}")
         if self.n_segments < 1:
             raise ValueError(f"n_segments must be >= 1, got {self.n_segments}")
+        if not isinstance(self.n_states, int) or isinstance(self.n_states, bool) or self.n_states < 1:
+            raise ValueError(f"n_states (n_I) must be an int >= 1, got {self.n_states!r}")
         self.segment_length = tuple(float(v) for v in self.segment_length)
         self.random_radius = tuple(float(v) for v in self.random_radius)
         for k in ("box_size", "wall_length", "wall_thickness"):
@@ -121,6 +126,20 @@ class EdageConfig:
         if unknown:
             raise ValueError(f"unknown generator settings {sorted(unknown)}; valid: {sorted(known)}")
         return cls(**d)
+
+
+# The paper's own settings where ppnet's defaults differ (a dataset's manifest states them, with
+# what the paper leaves unstated): its label is the generated continuous-curvature path itself.
+PAPER_SETTINGS = {"tighten": False}
+PAPER_UNSTATED = ("n_states",)  # n_I of Alg. 1: the paper names it but gives no value
+
+
+def paper_comparison(cfg: EdageConfig) -> dict:
+    """For a manifest: the settings of ``cfg`` that differ from the paper's (with the paper's value),
+    and the ones the paper does not state."""
+    return {"differs_from_paper": {k: {"here": getattr(cfg, k), "paper": v} for k, v in PAPER_SETTINGS.items()
+                                   if getattr(cfg, k) != v},
+            "not_stated_by_paper": {k: getattr(cfg, k) for k in PAPER_UNSTATED}}
 
 
 # ---------------------------------------------------------------- 1. GeneratePath
@@ -417,7 +436,13 @@ def edage_sample(seed: int, index: int, cfg: EdageConfig | None = None) -> Sampl
     if cfg.obstacles not in ("circles", "mixed"):
         raise ValueError(f"EDaGe-PP makes circles or mixed obstacles, got {cfg.obstacles!r} "
                          "(ppnet.data.registry.generate_sample picks the generator of a config)")
-    rng = np.random.default_rng([int(seed), int(index)])
+    if cfg.n_states == 1:
+        rng = place_rng = np.random.default_rng([int(seed), int(index)])
+        group = int(index)
+    else:  # Alg. 1's n_I: the path (and its pocket obstacles) of group k, the state space of this index
+        group, member = divmod(int(index), cfg.n_states)
+        rng = np.random.default_rng([int(seed), group])
+        place_rng = np.random.default_rng([int(seed), group, member])
     S, c, N = cfg.world_size, cfg.clearance, cfg.image_size
     mixed = cfg.obstacles == "mixed"
     # mixed worlds are checked on the raster (GridChecker): keep obstacles one pixel further
@@ -429,13 +454,13 @@ def edage_sample(seed: int, index: int, cfg: EdageConfig | None = None) -> Sampl
         if heading_range(P) > cfg.max_heading_range:
             continue
         O = set_obstacles(rng, P, gen_cfg)
-        placed = place(rng, P, O, gen_cfg)
+        placed = place(place_rng, P, O, gen_cfg)
         if placed is None:
             continue
         P, O = placed
-        R = random_circles(rng, P, gen_cfg)
+        R = random_circles(place_rng, P, gen_cfg)
         if mixed:
-            polys = random_polygons(rng, P, cfg, ce)
+            polys = random_polygons(place_rng, P, cfg, ce)
         circles = np.vstack([O, R])
         n_pocket = len(O)
         path = tighten_path(P, circles, ce, polys=polys) if cfg.tighten else P
@@ -445,7 +470,7 @@ def edage_sample(seed: int, index: int, cfg: EdageConfig | None = None) -> Sampl
     grid = circles_grid(circles, S, N)
     if mixed:
         grid |= polygons_grid(polys, S, N)
-    stats = {"restarts": restart, "pocket_circles": n_pocket, "random_circles": len(R),
+    stats = {"restarts": restart, "path_group": group, "pocket_circles": n_pocket, "random_circles": len(R),
              "polygons": len(polys), "smooth_cost": float(np.sum(np.hypot(*np.diff(P, axis=0).T)))}
     return labelled_sample(index, path, grid, c, S, cfg.marker, circles=None if mixed else circles, stats=stats)
 
