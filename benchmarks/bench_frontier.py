@@ -52,11 +52,9 @@ def run(planner, problems, optima) -> dict:
 
 
 def figure(rows: list[dict], astar: dict, path: Path) -> None:
-    import matplotlib
+    from ppnet.figures import pyplot, save_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(8, 4.8), dpi=120)
     for k, r in enumerate(rows):
         cost = f", cost {r['cost_ratio_mean']:.4f}" if r["cost_ratio_mean"] else ""
@@ -73,7 +71,7 @@ def figure(rows: list[dict], astar: dict, path: Path) -> None:
     ax.set_title("PPNet variants: speed vs accuracy (same problems, same run)")
     ax.legend(fontsize=7, loc="lower left", bbox_to_anchor=(0.0, -0.62), ncol=1, frameon=False)
     fig.tight_layout()
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
 
 

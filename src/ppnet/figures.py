@@ -1,4 +1,5 @@
-"""Figures (matplotlib, Agg backend): dataset samples, planned paths."""
+"""Figures (matplotlib, Agg backend): dataset samples, planned paths; :func:`pyplot` and
+:func:`save_figure` are the one set-up and the one (atomic) PNG writer of every figure of ppnet."""
 
 from __future__ import annotations
 
@@ -7,7 +8,8 @@ import os
 import numpy as np
 
 
-def _plt():
+def pyplot():
+    """``matplotlib.pyplot`` on the Agg backend (imported here, when a figure is drawn)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -29,7 +31,7 @@ def overlay(image: np.ndarray, space: np.ndarray | None = None, waypoints: np.nd
 
 def samples_figure(samples, path: str | os.PathLike, title: str = "EDaGe-PP samples") -> None:
     """Grid of samples: problem image with the path space (green) and reference path (blue)."""
-    plt = _plt()
+    plt = pyplot()
     n = len(samples)
     cols = min(n, 4)
     rows = (n + cols - 1) // cols
@@ -41,17 +43,18 @@ def samples_figure(samples, path: str | os.PathLike, title: str = "EDaGe-PP samp
         ax.set_title(f"#{s.index}  c={s.problem.clearance:g}  cost {s.problem.extra['cost']:.1f}", fontsize=9)
     fig.suptitle(title)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
     plt.close(fig)
 
 
-def _save(fig, path) -> None:
+def save_figure(fig, path, dpi="figure") -> None:
+    """``fig`` as a PNG at ``path``, written atomically (a reader never sees half a file)."""
     import io
 
     from ppnet.io import atomic_write_bytes
 
     buf = io.BytesIO()
-    fig.savefig(buf, format="png", dpi=100)
+    fig.savefig(buf, format="png", dpi=dpi)
     atomic_write_bytes(path, buf.getvalue())
 
 
@@ -60,7 +63,7 @@ def ppnet_figure(path, problem, result, maps, title: str = "") -> None:
     path (``maps``: the ``ppnet.planners.ppnet.planner.PPNetMaps`` the result came from)."""
     from ppnet.render import problem_image
 
-    plt = _plt()
+    plt = pyplot()
     space, prob = maps.space, maps.prob
 
     n = space.shape[0]
@@ -92,5 +95,5 @@ def ppnet_figure(path, problem, result, maps, title: str = "") -> None:
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
     plt.close(fig)

@@ -110,11 +110,9 @@ def summary_markdown(summary: dict, meta: dict) -> str:
 
 def figure(rows_by_planner: dict[str, list[BenchRow]], path: Path) -> None:
     """Time vs cost ratio, one colour per planner, medians marked."""
-    import matplotlib
+    from ppnet.figures import pyplot, save_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
+    plt = pyplot()
     fig, ax = plt.subplots(figsize=(7, 4.5), dpi=120)
     for name, rows in rows_by_planner.items():
         pts = np.array([(r.time_ms, r.cost_ratio) for r in rows if r.success and r.cost_ratio is not None])
@@ -131,7 +129,7 @@ def figure(rows_by_planner: dict[str, list[BenchRow]], path: Path) -> None:
     ax.legend(fontsize=8)
     fig.tight_layout()
     path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path)
+    save_figure(fig, path)
     plt.close(fig)
 
 
@@ -175,12 +173,9 @@ def results_figure(panels: list[tuple[Problem, BenchRow, str | None]], path, col
     """One PNG (atomic write) of several results side by side, each panel drawn as
     :func:`draw_result` draws one; a panel's title defaults to planner, cost (or the failure)
     and time."""
-    import matplotlib
+    from ppnet.figures import pyplot, save_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from ppnet.figures import _save
+    plt = pyplot()
 
     cols = max(1, min(cols, len(panels)))
     rows = (len(panels) + cols - 1) // cols
@@ -193,7 +188,7 @@ def results_figure(panels: list[tuple[Problem, BenchRow, str | None]], path, col
     if title:
         fig.suptitle(title)
     fig.tight_layout()
-    _save(fig, path)
+    save_figure(fig, path)
     plt.close(fig)
 
 

@@ -145,12 +145,9 @@ def _footnote(meta: dict) -> str:
 def scaling_figure(doc: dict, path) -> None:
     """Two panels: median time vs side (log-log; thick: kinds pooled, labelled with the success
     rate; thin dashed: each kind) and success rate vs side; load and date in the footnote."""
-    import matplotlib
+    from ppnet.figures import pyplot, save_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from ppnet.io import atomic_write_bytes
+    plt = pyplot()
 
     meta, table = doc["meta"], doc["planners"]
     markers = {"rooms": "s", "maze": "^", "forest": "o"}
@@ -196,12 +193,8 @@ def scaling_figure(doc: dict, path) -> None:
                 for k in meta["kinds"]], meta["kinds"], fontsize=8, loc="lower left")
     fig.text(0.01, 0.01, _footnote(meta), fontsize=7, ha="left", va="bottom")
     fig.tight_layout(rect=(0, 0.04, 1, 1))
-    import io
-
-    buf = io.BytesIO()
-    fig.savefig(buf, format="png")
+    save_figure(fig, Path(path))
     plt.close(fig)
-    atomic_write_bytes(Path(path), buf.getvalue())
 
 
 def run_scaling(problems: list[Problem], planners: list[str], cfg: RunConfig, out_dir, meta: dict,
