@@ -7,7 +7,7 @@
 
 Maps of each side at 50/256 world units per pixel (the 256 px map suite's scale: a side-N map
 covers N * 50/256 units): rooms with doorways 2c + 0.1..0.6 wide, mazes, forests, the same
-structure per pixel at every side (``ppnet.data.mapkind.scaled_map``); start and goal >= 0.4 of
+structure per pixel at every side (``ppnet.data.mapsuites.scaled_map``); start and goal >= 0.4 of
 the side apart, reachable by grid A* on the map's own grid. Each planner runs through
 ``ppnet.bench.run.run_planner`` (every success re-checked exactly), one after the other, one
 problem at a time; BIT* with a fixed budget (--time-limit). Writes OUT/scaling.json,
@@ -23,7 +23,7 @@ import time
 
 from ppnet.bench.run import RunConfig, parse_variants, resolve_planner
 from ppnet.bench.scaling import run_scaling, scaling_markdown
-from ppnet.data.mapkind import SCALING_KINDS, scaling_suite
+from ppnet.data.mapsuites import SCALING_KINDS, scaling_suite
 
 
 def main() -> int:

@@ -214,7 +214,7 @@ def test_scaling_table_crossings_and_files(tmp_path):
     """The scaling benchmark's figures per (planner, side, kind) and pooled, the side where two
     planners' median times cross, and run_scaling's files (grid A* on three 64 px maps)."""
     from ppnet.bench.scaling import POOLED, crossings, run_scaling, scaling_markdown, scaling_table
-    from ppnet.data.mapkind import scaling_suite
+    from ppnet.data.mapsuites import scaling_suite
 
     probs = [Problem(f"{k}_{s}", 10.0, (1, 1), (9, 9), 1.0, grid=np.zeros((s, s), bool),
                      extra={"map_kind": k, "side": s}) for s in (128, 256, 512) for k in ("rooms", "maze")]

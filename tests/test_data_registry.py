@@ -82,7 +82,7 @@ def test_cspace_samples_are_pure_and_their_label_is_valid_on_the_map():
     import numpy as np
 
     from ppnet.data.edage import EdageConfig
-    from ppnet.data.mapkind import CSPACE_CELLS, cspace_arrays
+    from ppnet.data.maptraining import CSPACE_CELLS, cspace_arrays
     from ppnet.data.registry import GENERATORS, generate_sample
     from ppnet.geometry.validity import check_path
 

@@ -1,6 +1,6 @@
 """The scaling benchmark (issue 12): time and success of planners against the map's side.
 
-Problems come from :func:`ppnet.data.mapkind.scaling_suite` (rooms, mazes, forests at 128 ..
+Problems come from :func:`ppnet.data.mapsuites.scaling_suite` (rooms, mazes, forests at 128 ..
 2048 px, 50/256 world units per pixel); every planner runs through :func:`ppnet.bench.run.run_planner`
 (every success re-checked by the exact checker). :func:`run_scaling` writes
 
@@ -203,7 +203,7 @@ def run_scaling(problems: list[Problem], planners: list[str], cfg: RunConfig, ou
     write the rows, ``scaling.json`` and ``scaling.png``; returns scaling.json's content.
     ``meta`` must name sides, kinds, per_kind, clearance, seed; the scale, load (start and
     end), date, time limit, variants, CPUs and commit are added."""
-    from ppnet.data.mapkind import SCALING_PX
+    from ppnet.data.mapsuites import SCALING_PX
     from ppnet.io import git_commit
 
     if not problems:

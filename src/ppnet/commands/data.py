@@ -104,7 +104,8 @@ def cmd_generate(args) -> int:
 
 
 def cmd_map_suite(args) -> int:
-    from ppnet.data.mapkind import KINDS, SUITE_KINDS, map_suite
+    from ppnet.data.mapmakers import KINDS
+    from ppnet.data.mapsuites import SUITE_KINDS, map_suite
 
     if args.per_kind < 1 or not args.clearance > 0:
         raise ValueError(f"--per-kind must be >= 1 and --clearance > 0, got {args.per_kind}, {args.clearance}")

@@ -41,7 +41,7 @@ avoids LAPACK (closed-form 2 x 2 solves), so sample i of seed s is the same byte
 machine and for any worker count.
 
 ``EdageConfig`` is the settings of every generator of :mod:`ppnet.data.registry`;
-``obstacles="maps"`` selects the map-kind generator (:mod:`ppnet.data.mapkind`), which is
+``obstacles="maps"`` selects the map-kind generator (:mod:`ppnet.data.maptraining`), which is
 not EDaGe-PP: ``ppnet.data.registry.generate_sample`` picks the generator of a config.
 """
 

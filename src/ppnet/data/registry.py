@@ -8,7 +8,7 @@ by the manifest (its ``"generator"`` field names the generator that made the dat
   the label is the (tightened) path. Circle worlds, or circles + rectangles + walls.
 * ``map-kind-astar/1``: the map-kind generator (:mod:`ppnet.data.mapkind`): a maze, bug trap,
   rooms, rectangles or walls first; the label is grid A* + shortcut.
-* ``map-kind-cspace/1``: large maps (:func:`ppnet.data.mapkind.cspace_sample`) at 4 cells per
+* ``map-kind-cspace/1``: large maps (:func:`ppnet.data.maptraining.cspace_sample`) at 4 cells per
   image pixel, the image their clearance view (``ppnet.geometry.fields.clearance_view``); the
   label is grid A* on the map's own cells + shortcut. For the large-map model.
 * ``planner-labelled/1``: EDaGe-PP circle problems labelled by a classical planner
@@ -54,13 +54,13 @@ def edage_sample(seed: int, index: int, cfg: EdageConfig) -> Sample:
 
 
 def map_sample(seed: int, index: int, cfg: EdageConfig) -> Sample:
-    from ppnet.data.mapkind import map_sample
+    from ppnet.data.maptraining import map_sample
 
     return map_sample(seed, index, cfg)
 
 
 def cspace_sample(seed: int, index: int, cfg: EdageConfig) -> Sample:
-    from ppnet.data.mapkind import cspace_sample
+    from ppnet.data.maptraining import cspace_sample
 
     return cspace_sample(seed, index, cfg)
 

@@ -128,7 +128,7 @@ def render_sample(rec: dict, root, n: int, obstacles: str = "maps",
     p = problem_from_dict(rec, base_dir=root, check=False)
     path = np.asarray(rec["path"], dtype=np.float64)
     if obstacles == "cspace":  # the map's clearance view at n
-        from ppnet.data.mapkind import cspace_arrays
+        from ppnet.data.maptraining import cspace_arrays
 
         return cspace_arrays(p.grid, path, p.start, p.goal, p.world_size, p.clearance, n, marker)
     img = problem_image(p.occupancy(n), p.start, p.goal, p.world_size)

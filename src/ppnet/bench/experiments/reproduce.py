@@ -767,7 +767,7 @@ def render_fig4(res: dict, ctx: Context) -> list[str]:
 
 
 def part_beyond(ctx: Context) -> dict:
-    from ppnet.data.mapkind import map_suite
+    from ppnet.data.mapsuites import map_suite
 
     s = ctx.scale
     d = ctx.part_dir("beyond")

@@ -2,7 +2,9 @@
 
 import numpy as np
 
-from ppnet.data.mapkind import KINDS, hand_made_walls, map_suite
+from ppnet.data.mapmakers import KINDS, hand_made_walls
+
+from ppnet.data.mapsuites import map_suite
 from ppnet.planners.astar import AStarPlanner
 from ppnet.problem import read_problems
 
@@ -32,7 +34,7 @@ def test_training_maps_are_valid_deterministic_and_verify(tmp_path):
     from ppnet.data.dataset import GenerateJob, generate_dataset, read_manifest, verify_dataset
     from ppnet.data.edage import EdageConfig
     from ppnet.data.registry import generate_sample
-    from ppnet.data.mapkind import TRAIN_KINDS, training_map
+    from ppnet.data.maptraining import TRAIN_KINDS, training_map
     from ppnet.geometry.validity import check_path
 
     cfg = EdageConfig(clearance=1.0, image_size=64, obstacles="maps")
@@ -60,7 +62,8 @@ def test_training_maps_are_valid_deterministic_and_verify(tmp_path):
 
 
 def test_suite_extra_kinds_narrow_doorways_and_large_maps(tmp_path):
-    from ppnet.data.mapkind import LARGE_SIZE, LARGE_WORLD, SUITE_KINDS, narrow
+    from ppnet.data.mapmakers import narrow
+    from ppnet.data.mapsuites import LARGE_SIZE, LARGE_WORLD, SUITE_KINDS
 
     assert SUITE_KINDS[:len(KINDS)] == KINDS  # the original kinds keep their seeds
     n, S, c = 256, 50.0, 1.0
@@ -95,7 +98,7 @@ def _doorways(g: np.ndarray, px: float) -> list[list[float]]:
 
 
 def test_scaled_maps_are_seeded_at_the_suite_scale_with_wide_enough_doorways():
-    from ppnet.data.mapkind import SCALING_DOOR, SCALING_KINDS, SCALING_PX, scaled_map
+    from ppnet.data.mapsuites import SCALING_DOOR, SCALING_KINDS, SCALING_PX, scaled_map
 
     for kind in SCALING_KINDS:
         for side in (128, 320, 512):
@@ -116,7 +119,7 @@ def test_scaled_maps_are_seeded_at_the_suite_scale_with_wide_enough_doorways():
 
 
 def test_scaling_suite_is_reachable_far_apart_and_reloads(tmp_path):
-    from ppnet.data.mapkind import SCALING_KINDS, scaling_suite
+    from ppnet.data.mapsuites import SCALING_KINDS, scaling_suite
 
     probs = scaling_suite(tmp_path, sides=(128,), per_kind=1, clearance=1.0, seed=2, progress=False)
     again = read_problems(tmp_path / "problems.jsonl")
