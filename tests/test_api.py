@@ -23,7 +23,7 @@ def _wall_grid():
 def test_plan_on_a_grid_in_its_map_frame():
     origin, yaw = (3.0, -2.0), math.pi / 2
     res = ppnet.plan(_wall_grid(), start=(1.0, 7.0), goal=(1.0, 1.0), clearance=0.2, resolution=0.1,
-                     origin=origin, yaw=yaw, planner="astar")
+                     origin=(*origin, yaw), planner="astar")
     problem = ppnet.grid_problem(_wall_grid(), (1.0, 7.0), (1.0, 1.0), 0.2, 0.1, origin, yaw)
     assert res.success and res.extras["frame"] == "map"
     assert np.allclose(res.path[0], (1.0, 7.0)) and np.allclose(res.path[-1], (1.0, 1.0))
@@ -40,6 +40,16 @@ def test_plan_on_a_map_file_matches_the_cli_problem():
     ref = ppnet.load_planner("astar").plan(map_problem(ARENA, (5, 5), (40, 40), 1.0))
     assert res.success and "frame" not in res.extras
     assert res.cost == pytest.approx(ref.cost) and res.path == ref.path
+
+
+def test_an_image_with_a_resolution_is_a_grid_in_metres(tmp_path):
+    from ppnet.maps import save_map_png
+
+    save_map_png(tmp_path / "wall.png", _wall_grid())
+    res = ppnet.plan(tmp_path / "wall.png", (1.0, 7.0), (8.0, 7.0), 0.2, planner="astar", resolution=0.1,
+                     origin=(-1.0, 0.0))
+    ref = ppnet.plan(_wall_grid(), (1.0, 7.0), (8.0, 7.0), 0.2, planner="astar", resolution=0.1, origin=(-1.0, 0.0))
+    assert res.success and res.extras["frame"] == "map" and res.path == ref.path
 
 
 def test_plan_a_problem_with_a_reused_planner():

@@ -7,14 +7,16 @@
     grid[40:160, 95:105] = True
     res = ppnet.plan(grid, start=(2, 10), goal=(18, 10), clearance=0.3, resolution=0.1)
     res.success, res.cost, res.path           # path in metres, in the grid's map frame
+    res = ppnet.plan(grid, (2, 10), (18, 10), 0.3, resolution=0.1, origin=(-5.0, -5.0, 0.0))  # a ROS origin
 
     res = ppnet.plan("room.png", (5, 5), (45, 45), clearance=1.0)      # world units, [0, 50]^2
+    res = ppnet.plan("room.png", (1, 1), (9, 9), 0.3, resolution=0.05)  # the image as a grid, metres
     res = ppnet.plan("map.yaml", (1.0, 2.0), (8.5, 3.0), clearance=0.3)  # ROS map frame, metres
     planner = ppnet.load_planner("astar")      # reuse one planner for many problems
     res = ppnet.plan(problem, planner=planner)
 
 Every success is re-checked by the exact checker (the planner contract). Where the problem
-lies in a map frame (a ROS YAML, or a grid given with a ``resolution``), ``path`` is in that
+lies in a map frame (a ROS YAML, a grid, an image given a ``resolution``), ``path`` is in that
 frame and ``extras["path_world"]`` holds the world-unit path the planner returned.
 """
 
@@ -58,13 +60,14 @@ def grid_problem(grid: np.ndarray, start, goal, clearance: float, resolution: fl
 
 
 def plan(map: MapLike, start=None, goal=None, clearance: float | None = None, planner=DEFAULT_PLANNER,
-         resolution: float | None = None, origin=(0.0, 0.0), yaw: float = 0.0,
-         world_size: float | None = None, **options) -> PlanResult:
-    """Plan one problem. ``map``: a Problem (then no start / goal / clearance), a map file (PNG or
-    other image, MovingAI ``.map``: world [0, world_size]^2, default 50; ROS ``.yaml``: metres in
-    its frame) or a NumPy grid (see :func:`grid_problem`; without ``resolution`` one cell = one
-    unit). ``planner``: a name (with ``options``) or a planner from :func:`load_planner`."""
-    problem = as_problem(map, start, goal, clearance, resolution, origin, yaw, world_size)
+         resolution: float | None = None, origin=(0.0, 0.0, 0.0), **options) -> PlanResult:
+    """Plan one problem. ``map``: a Problem (then no start / goal / clearance); a map file (PNG or
+    other image, MovingAI ``.map``: the world [0, 50]^2 in world units; ROS ``.yaml``: metres in
+    its own frame); or a NumPy grid (see :func:`grid_problem`). A grid or an image file given a
+    ``resolution`` (metres per cell) and an ``origin`` ``(x, y, yaw)`` of its lower-left corner, as
+    a ROS map's YAML states them, is planned in metres in that map frame. ``planner``: a name
+    (with ``options``) or a planner from :func:`load_planner`."""
+    problem = as_problem(map, start, goal, clearance, resolution, origin)
     if isinstance(planner, str):
         planner = load_planner(planner, **options)
     elif options:
@@ -79,7 +82,7 @@ def plan(map: MapLike, start=None, goal=None, clearance: float | None = None, pl
 
 
 def as_problem(map: MapLike, start=None, goal=None, clearance: float | None = None, resolution: float | None = None,
-               origin=(0.0, 0.0), yaw: float = 0.0, world_size: float | None = None) -> Problem:
+               origin=(0.0, 0.0, 0.0)) -> Problem:
     """The :class:`Problem` that :func:`plan` solves (the same arguments)."""
     if isinstance(map, Problem):
         if start is not None or goal is not None or clearance is not None:
@@ -87,12 +90,17 @@ def as_problem(map: MapLike, start=None, goal=None, clearance: float | None = No
         return map
     if start is None or goal is None or clearance is None:
         raise ValueError("start, goal and clearance are required with a map or a grid")
-    if isinstance(map, np.ndarray):
-        if world_size is not None:
-            raise ValueError("a grid's size is its cells x resolution; world_size is for image files")
-        return grid_problem(map, start, goal, clearance, 1.0 if resolution is None else resolution, origin, yaw)
-    if isinstance(map, (str, os.PathLike)):
+    if len(origin) not in (2, 3):
+        raise ValueError(f"origin must be (x, y) or (x, y, yaw), got {origin!r}")
+    x0, y0, yaw = (*origin, 0.0)[:3]
+    if isinstance(map, (str, os.PathLike)) and (resolution is None or Path(map).suffix.lower() in (".yaml", ".yml")):
         if resolution is not None:
-            raise ValueError("resolution is for NumPy grids; a ROS YAML states its own, an image covers world_size")
-        return map_problem(Path(map), start, goal, clearance, world_size)
+            raise ValueError("a ROS YAML states its own resolution and origin")
+        return map_problem(Path(map), start, goal, clearance)
+    if isinstance(map, (str, os.PathLike)):
+        from ppnet.maps import read_grid
+
+        map = read_grid(map)
+    if isinstance(map, np.ndarray):
+        return grid_problem(map, start, goal, clearance, 1.0 if resolution is None else resolution, (x0, y0), yaw)
     raise ValueError(f"map must be a Problem, a map file or a NumPy grid, got {type(map).__name__}")
