@@ -8,7 +8,7 @@ import pytest
 import torch
 
 from ppnet.bench.experiments import study
-from ppnet.bench.experiments.study import TIMING_FIELDS, ppnet_study, seg_study, train_step_seconds
+from ppnet.bench.experiments.study import TIMING_FIELDS, PPNetStudy, SegStudy, ppnet_study, seg_study, train_step_seconds
 
 SEG_FIELDS = {"preset", "encoder", "decoder", "params", "gmacs", "iters", "batch", "image_size", "train_s", "iou",
               "corridor_success", "eval_count", "final_loss", "status", "space_frac", "gt_space_frac"}
@@ -30,7 +30,7 @@ def _no_training(monkeypatch):
 def test_seg_study_rows_cache_and_determinism(tmp_path, monkeypatch):
     torch.set_num_threads(1)
     kw = dict(iters=2, batch=2, image_size=64, eval_count=3, eval_seed=11, workers=0)
-    rows = seg_study(["nat-micro", "conv-micro"], tmp_path / "a", **kw)
+    rows = seg_study(["nat-micro", "conv-micro"], tmp_path / "a", SegStudy(**kw))
     assert [r["preset"] for r in rows] == ["nat-micro", "conv-micro"]
     for r in rows:
         assert SEG_FIELDS <= set(r), SEG_FIELDS - set(r)
@@ -44,11 +44,11 @@ def test_seg_study_rows_cache_and_determinism(tmp_path, monkeypatch):
 
     with monkeypatch.context() as m:  # a second call: the cached rows, no training
         _no_training(m)
-        assert seg_study(["nat-micro", "conv-micro"], tmp_path / "a", **kw) == rows
+        assert seg_study(["nat-micro", "conv-micro"], tmp_path / "a", SegStudy(**kw)) == rows
         with pytest.raises(ValueError, match="iters"):
-            seg_study(["nat-micro"], tmp_path / "a", **{**kw, "iters": 3})
+            seg_study(["nat-micro"], tmp_path / "a", SegStudy(**{**kw, "iters": 3}))
 
-    again = seg_study(["nat-micro"], tmp_path / "b", **kw)
+    again = seg_study(["nat-micro"], tmp_path / "b", SegStudy(**kw))
     assert _no_timing(again) == _no_timing(rows[:1])
 
 
@@ -59,9 +59,9 @@ def test_seg_study_resumes_a_killed_run(tmp_path):
     kw = dict(iters=2, batch=2, image_size=64, eval_count=2, eval_seed=11, workers=0)
     train(TrainConfig(task="seg", preset="nat-micro", image_size=64, out=str(tmp_path / "k" / "nat-micro"), iters=2,
                       batch=2, ckpt_every=1, log_every=1, val_count=0, workers=0, progress=False), stop_after=1)
-    row = seg_study(["nat-micro"], tmp_path / "k", **kw)[0]
+    row = seg_study(["nat-micro"], tmp_path / "k", SegStudy(**kw))[0]
     assert row["resumed_from"] == 1
-    ref = seg_study(["nat-micro"], tmp_path / "r", **kw)[0]
+    ref = seg_study(["nat-micro"], tmp_path / "r", SegStudy(**kw))[0]
     assert ref["resumed_from"] == 0
     skip = set(TIMING_FIELDS) | {"resumed_from"}
     assert {k: v for k, v in row.items() if k not in skip} == {k: v for k, v in ref.items() if k not in skip}
@@ -98,7 +98,7 @@ def test_ppnet_study_rows_cache_and_determinism(tmp_path, monkeypatch):
     ds = {"edage": _tiny_dataset(tmp_path / "d_edage", 3), "rrtstar": _planner_dataset(tmp_path / "d_rrt")}
     kw = dict(seg_preset="conv-micro", gen_preset="gen-micro", seg_iters=2, gen_iters=2, batch=2, eval_count=3,
               eval_seed=13, workers=0)
-    rows = ppnet_study(ds, tmp_path / "a", **kw)
+    rows = ppnet_study(ds, tmp_path / "a", PPNetStudy(**kw))
     assert [r["label"] for r in rows] == ["edage", "rrtstar"]
     assert [r["method"] for r in rows] == ["edage", "rrtstar"] and [r["samples"] for r in rows] == [4, 3]
     for r in rows:
@@ -116,9 +116,9 @@ def test_ppnet_study_rows_cache_and_determinism(tmp_path, monkeypatch):
 
     with monkeypatch.context() as m:
         _no_training(m)
-        assert ppnet_study(ds, tmp_path / "a", **kw) == rows
+        assert ppnet_study(ds, tmp_path / "a", PPNetStudy(**kw)) == rows
 
-    again = ppnet_study({"edage": ds["edage"]}, tmp_path / "b", **kw)
+    again = ppnet_study({"edage": ds["edage"]}, tmp_path / "b", PPNetStudy(**kw))
     assert _no_timing(again) == _no_timing(rows[:1])
 
 
@@ -130,8 +130,9 @@ def test_ppnet_study_refuses_mixed_sizes(tmp_path):
     b = tmp_path / "b"
     generate_dataset(GenerateJob(b, EdageConfig(image_size=96), seed=1, count=1), progress=False)
     with pytest.raises(ValueError, match="image size"):
-        ppnet_study({"a": a, "b": b}, tmp_path / "out", seg_preset="conv-micro", gen_preset="gen-micro", seg_iters=1,
-                    gen_iters=1, batch=1, eval_count=1, eval_seed=1)
+        ppnet_study({"a": a, "b": b}, tmp_path / "out", PPNetStudy(seg_preset="conv-micro", gen_preset="gen-micro",
+                                                                    seg_iters=1, gen_iters=1, batch=1, eval_count=1,
+                                                                    eval_seed=1))
 
 
 def test_train_step_seconds(tmp_path):
@@ -149,11 +150,11 @@ def test_seg_study_records_a_diverged_run(tmp_path, monkeypatch):
     """A NaN loss (the paper's DiNAT 'can not converge') is a row with a status and no figures,
     cached like any other."""
     kw = dict(iters=3, batch=2, image_size=64, eval_count=1, eval_seed=11, workers=0, lr=1e12)
-    row = seg_study(["nat-micro"], tmp_path, **kw)[0]
+    row = seg_study(["nat-micro"], tmp_path, SegStudy(**kw))[0]
     assert row["status"].startswith("diverged") and row["iou"] is None and row["corridor_success"] is None
     with monkeypatch.context() as m:
         _no_training(m)
-        assert seg_study(["nat-micro"], tmp_path, **kw) == [row]
+        assert seg_study(["nat-micro"], tmp_path, SegStudy(**kw)) == [row]
 
 
 def test_torchrun_command_parses_back_to_the_same_settings():

@@ -263,13 +263,14 @@ def _pm(st: dict | None, nd=3, scale=1.0) -> str:
 
 
 def _seg_study(ctx: Context, pairs, iters: int) -> list[dict]:
-    from ppnet.bench.experiments.study import seg_study
+    from ppnet.bench.experiments.study import SegStudy, seg_study
 
     s = ctx.scale
     ctx.seeds.update({"held-out problems": TEST_SEED, "training data": "online, seed 0", "model init": 0})
-    rows = seg_study([p for p, _ in pairs], ctx.runs / "seg_study", iters=iters, batch=s.study_batch,
-                     image_size=s.study_image, eval_count=s.study_eval, eval_seed=TEST_SEED, clearance=1.0,
-                     threads=1, progress=ctx.progress, optimizer=s.study_optimizer, lr=s.study_lr)
+    rows = seg_study([p for p, _ in pairs], ctx.runs / "seg_study",
+                     SegStudy(iters=iters, batch=s.study_batch, image_size=s.study_image, eval_count=s.study_eval,
+                              eval_seed=TEST_SEED, clearance=1.0, threads=1, progress=ctx.progress,
+                              optimizer=s.study_optimizer, lr=s.study_lr))
     for r, (_p, name) in zip(rows, pairs):
         r["paper_row"] = name
     return rows
@@ -404,13 +405,13 @@ def part_table3(ctx: Context) -> dict:
                              "failures": out["failures"], "ppnet_references": len(ppnet_ok),
                              "ppnet_unsolved": len(ppnet_ok) - sum(ppnet_ok)}
         atomic_write_text(tfile, json.dumps(timing, indent=2) + "\n")
-    from ppnet.bench.experiments.study import ppnet_study
+    from ppnet.bench.experiments.study import PPNetStudy, ppnet_study
 
     sets = train_sets(ctx)
-    learn = ppnet_study({m: str(f) for m, f in sets.items()}, ctx.runs / "table3", seg_preset=s.seg_preset,
-                        gen_preset=s.gen_preset, seg_iters=s.seg_iters, gen_iters=s.gen_iters, batch=s.ppnet_batch,
-                        eval_count=s.ppnet_eval, eval_seed=TEST_SEED, clearance=1.0, threads=1,
-                        progress=ctx.progress)
+    learn = ppnet_study({m: str(f) for m, f in sets.items()}, ctx.runs / "table3",
+                        PPNetStudy(seg_preset=s.seg_preset, gen_preset=s.gen_preset, seg_iters=s.seg_iters,
+                                   gen_iters=s.gen_iters, batch=s.ppnet_batch, eval_count=s.ppnet_eval,
+                                   eval_seed=TEST_SEED, clearance=1.0, threads=1, progress=ctx.progress))
     return {"time": timing, "rows": learn}
 
 

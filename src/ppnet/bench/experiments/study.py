@@ -32,7 +32,7 @@ import os
 import subprocess
 import sys
 import time
-from dataclasses import replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -185,10 +185,27 @@ def _set_threads(threads: int) -> None:
 # ----------------------------------------------------------------------------- Tables I and II
 
 
-def seg_study(presets: list[str], out: Path, *, iters: int, batch: int, image_size: int, eval_count: int,
-              eval_seed: int, clearance: float = 1.0, data: str = "online", data_seed: int = 0, seed: int = 0,
-              lr: float = 0.0, threads: int = 1, progress: bool = False, optimizer: str = "",
-              workers: int = 1) -> list[dict]:
+@dataclass(frozen=True)
+class SegStudy:
+    """The budget and held-out set that every row of a SpaceSegNet study (Tables I and II) shares."""
+
+    iters: int  # training iterations of each preset
+    batch: int  # samples per iteration
+    image_size: int  # the models' resolution
+    eval_count: int  # held-out problems of the evaluation
+    eval_seed: int  # their seed
+    clearance: float = 1.0  # of the training and held-out problems
+    data: str = "online"  # "online" or dataset folders "a,b"
+    data_seed: int = 0  # seed of the online training problems
+    seed: int = 0  # model initialisation
+    lr: float = 0.0  # 0: the optimiser's default (TrainConfig)
+    threads: int = 1  # torch threads
+    progress: bool = False  # progress bars
+    optimizer: str = ""  # "": the paper's SGD (TrainConfig)
+    workers: int = 1  # loader processes (0 = in this process; rows do not depend on it)
+
+
+def seg_study(presets: list[str], out: Path, cfg: SegStudy) -> list[dict]:
     """Train each SpaceSegNet preset for the same budget into ``out/<preset>/`` and evaluate it
     on the same held-out problems; one row per preset (cached in ``out/<preset>/study.json``).
 
@@ -204,6 +221,9 @@ def seg_study(presets: list[str], out: Path, *, iters: int, batch: int, image_si
     from ppnet.nn.segnet import get_preset
     from ppnet.nn.train import TrainConfig
 
+    iters, batch, image_size, eval_count, eval_seed = cfg.iters, cfg.batch, cfg.image_size, cfg.eval_count, cfg.eval_seed
+    clearance, data, data_seed, seed, lr = cfg.clearance, cfg.data, cfg.data_seed, cfg.seed, cfg.lr
+    threads, progress, optimizer, workers = cfg.threads, cfg.progress, cfg.optimizer, cfg.workers
     for p in presets:
         get_preset(p)  # unknown names fail before any training
     out = Path(out)
@@ -219,14 +239,14 @@ def seg_study(presets: list[str], out: Path, *, iters: int, batch: int, image_si
         if row is not None:
             rows.append(row)
             continue
-        cfg = TrainConfig(task="seg", preset=preset, image_size=image_size, data=str(data), out=str(run),
+        tcfg = TrainConfig(task="seg", preset=preset, image_size=image_size, data=str(data), out=str(run),
                           iters=iters, batch=batch, optimizer=optimizer, lr=lr, seed=seed, data_seed=data_seed,
                           clearance=clearance, ckpt_every=min(500, iters), log_every=max(1, iters // 50),
                           val_count=0, workers=workers, threads=threads, progress=progress)
-        train_s, start, status = _train(cfg)
+        train_s, start, status = _train(tcfg)
         mcfg = get_preset(preset)
         row = {"preset": preset, "encoder": mcfg.encoder.kind, "decoder": f"{mcfg.decoder}-{mcfg.decoder_channels}",
-               "iters": iters, "batch": batch, "image_size": image_size, "optimizer": cfg.optimizer, "lr": cfg.lr,
+               "iters": iters, "batch": batch, "image_size": image_size, "optimizer": tcfg.optimizer, "lr": tcfg.lr,
                "train_s": train_s, "resumed_from": start, "s_per_iter": train_s / max(iters - start, 1),
                "final_loss": final_loss(run), "eval_count": eval_count, "eval_seed": eval_seed,
                "clearance": clearance, "status": status}
@@ -275,10 +295,26 @@ SHIPPED_WARMUP = 200  # both stages' warm-up there (of 8000 / 4000 iterations); 
 SHIPPED_PRED_FRAC = 0.5  # gen inputs: the trained SpaceSegNet's prediction for half of each batch
 
 
-def ppnet_study(datasets: dict[str, str | Path], out: Path, *, seg_preset: str, gen_preset: str, seg_iters: int,
-                gen_iters: int, batch: int, eval_count: int, eval_seed: int, clearance: float = 1.0, seed: int = 0,
-                threads: int = 1, progress: bool = False, workers: int = 1,
-                eval_obstacles: str = "circles") -> list[dict]:
+@dataclass(frozen=True)
+class PPNetStudy:
+    """The budget and held-out set that every row of a PPNet study (Table III's learning half) shares."""
+
+    seg_preset: str  # SpaceSegNet preset of every row
+    gen_preset: str  # WaypointGenNet preset of every row
+    seg_iters: int  # SpaceSegNet iterations
+    gen_iters: int  # WaypointGenNet iterations
+    batch: int  # samples per iteration
+    eval_count: int  # held-out problems
+    eval_seed: int  # their seed
+    clearance: float = 1.0  # of the datasets and held-out problems
+    seed: int = 0  # model initialisation
+    threads: int = 1  # torch threads
+    progress: bool = False  # progress bars
+    workers: int = 1  # loader processes
+    eval_obstacles: str = "circles"  # obstacle family of the held-out problems
+
+
+def ppnet_study(datasets: dict[str, str | Path], out: Path, cfg: PPNetStudy) -> list[dict]:
     """For each label -> dataset folder: SpaceSegNet (``out/<label>/seg``), then WaypointGenNet
     on the trained SpaceSegNet's predictions (``out/<label>/gen``), the same budget for every
     label, packed into ``out/<label>/model``; then the PPNet planner (default decoder, torch)
@@ -296,6 +332,10 @@ def ppnet_study(datasets: dict[str, str | Path], out: Path, *, seg_preset: str, 
     from ppnet.nn.train import TrainConfig
     from ppnet.nn.zoo import pack_model
 
+    seg_preset, gen_preset, seg_iters, gen_iters, batch = (cfg.seg_preset, cfg.gen_preset, cfg.seg_iters,
+                                                           cfg.gen_iters, cfg.batch)
+    eval_count, eval_seed, clearance, seed = cfg.eval_count, cfg.eval_seed, cfg.clearance, cfg.seed
+    threads, progress, workers, eval_obstacles = cfg.threads, cfg.progress, cfg.workers, cfg.eval_obstacles
     if not datasets:
         raise ValueError("ppnet_study needs at least one label -> dataset folder")
     infos = {label: dataset_info(d) for label, d in datasets.items()}
