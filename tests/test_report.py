@@ -91,3 +91,17 @@ def test_smoke_scale_from_the_command_line(tmp_path):
     text = (out / "results.md").read_text()
     assert "Not run" not in text
     assert all((out / "parts" / n / "result.json").exists() for n in PARTS)
+
+
+def test_report_plan_lists_every_part_and_runs_nothing(tmp_path, capsys):
+    from ppnet.bench.experiments.plan import report_plan
+    from ppnet.bench.experiments.reproduce import PARTS, SCALES
+    from ppnet.cli import main
+
+    runs = report_plan(SCALES["smoke"], list(PARTS))
+    assert {r.part for r in runs} == set(PARTS)
+    assert all(r.hours >= 0 for r in runs) and any(r.bound for r in runs)
+    assert main(["report", "--scale", "smoke", "--plan", "--parts", "table4,table5"]) == 0
+    out = capsys.readouterr().out
+    assert "ppnet report --scale smoke" in out and "table5" in out and "table1" not in out and "total: about" in out
+    assert main(["report", "--scale", "smoke"]) == 2  # a run needs --out

@@ -16,10 +16,12 @@ def register(sub) -> None:
                                    "datasets, training checkpoints and benchmark folders. Scales: smoke (about 10 "
                                    "minutes on 2 cores), cpu (a few hours there), paper (the paper's sizes, for a "
                                    "GPU machine).")
-    p.add_argument("--out", type=Path, required=True, help="report folder")
+    p.add_argument("--out", type=Path, default=None, help="report folder (required unless --plan)")
     p.add_argument("--scale", choices=CLI_SCALES, default="smoke", help="experiment sizes (default smoke)")
     p.add_argument("--parts", default=None, help=f"comma-separated parts (default all, in order): {', '.join(PART_NAMES)}")
     p.add_argument("--quiet", action="store_true", help="no progress bars")
+    p.add_argument("--plan", action="store_true",
+                   help="print every run of the scale with its size and an estimated time on a GPU node; run nothing")
     p.set_defaults(func=cmd_report)
 
 
@@ -27,6 +29,13 @@ def cmd_report(args) -> int:
     from ppnet.bench.experiments.reproduce import SCALES, parse_parts, run_report
 
     parts = parse_parts(args.parts)
+    if args.plan:
+        from ppnet.bench.experiments.plan import format_plan, report_plan
+
+        print(format_plan(SCALES[args.scale], report_plan(SCALES[args.scale], parts)))
+        return 0
+    if args.out is None:
+        raise ValueError("--out DIR is required (or --plan)")
     path = run_report(args.out, SCALES[args.scale], parts, progress=not args.quiet)
     print(path)
     return 0
