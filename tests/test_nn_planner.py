@@ -122,6 +122,8 @@ def test_evaluate_reports_every_decoder(model_dir):
         assert 0.0 <= figs[d]["success"] <= 1.0
         assert set(figs[d]["stage_ms_median"]) == {"seg_ms", "gen_ms", "extract_ms", "check_ms"}
         assert sum(figs[d]["failures"].values()) == round(2 * (1 - figs[d]["success"]))
+        assert figs[d]["success"] <= figs[d]["image_success"] <= 1.0  # the looser judge accepts every exact success
+    assert figs["image_tolerance"] == pytest.approx(50.0 / 64 / 2)
 
 
 def test_astar_fallback_only_when_ppnet_fails(model_dir):

@@ -2,13 +2,25 @@
 
 Problems come from the EDaGe-PP generator at a seed disjoint from training (``EVAL_SEED``
 by default, neither the training seed 0 nor the validation seed of ``ppnet.nn.data``).
+
+Two success criteria. ``success``: the exact checker at the required clearance c (the planner
+contract). ``image_success``: the same path judged at the resolution of the image the networks
+saw, as an image-based check judges the paper's rule. The paper's rule walks pixel centres; a
+walk confined to pixel centres cannot follow a curve more closely than half a pixel, and a judge
+that marks a pixel free when its centre keeps c accepts a walk whose true clearance falls short
+of c by up to half a pixel. So a path counts there when its exact clearance is at least
+c - px / 2 (px = world side / image side; ``image_tolerance`` in the figures). The paper does not
+state its own criterion; both are reported, never one for the other.
 """
 
 from __future__ import annotations
 
 
+from dataclasses import replace
+
 import numpy as np
 
+from ppnet.geometry.validity import check_path
 from ppnet.planners.ppnet.planner import PPNetPlanner
 
 EVAL_SEED = 777_000_001  # held-out test problems (training 0, validation 900001)
@@ -27,6 +39,7 @@ def evaluate(model, count: int = 200, seed: int = EVAL_SEED, clearance: float = 
     first = decoders[0]
     n = planners[first].size
     cfg = EdageConfig(clearance=clearance, image_size=n, world_size=world_size)
+    tol = world_size / n / 2  # half a pixel of the networks' image
     inter = union = 0
     rows = {d: [] for d in planners}
     it = range(count)
@@ -37,17 +50,19 @@ def evaluate(model, count: int = 200, seed: int = EVAL_SEED, clearance: float = 
     for i in it:
         s = generate_sample(seed, i, cfg)
         ref = float(s.problem.extra.get("cost", np.nan))
+        coarse = replace(s.problem, clearance=clearance - tol)
         for d, pl in planners.items():
             r, maps = pl.plan_with_maps(s.problem)
+            image_ok = r.success or (len(r.path) > 1 and check_path(coarse, r.path).valid)
             rows[d].append((r.success, r.cost / ref if r.success else np.nan, r.time_ms,
                             r.extras.get("cost_raw", np.nan) / ref, r.reason,
-                            [r.extras.get(k, np.nan) for k in STAGES]))
+                            [r.extras.get(k, np.nan) for k in STAGES], image_ok))
             if d == first:
                 sp = maps.space
                 inter += np.logical_and(sp, s.space).sum()
                 union += np.logical_or(sp, s.space).sum()
     out = {"count": count, "seed": seed, "clearance": clearance, "model_size": n, "backend": backend,
-           "iou": float(inter / max(union, 1))}
+           "iou": float(inter / max(union, 1)), "image_tolerance": tol}
     for d, rs in rows.items():
         ok = np.array([r[0] for r in rs])
         ratio = np.array([r[1] for r in rs])
@@ -59,7 +74,8 @@ def evaluate(model, count: int = 200, seed: int = EVAL_SEED, clearance: float = 
                 key = r[4].split(" is ")[0] if r[4].startswith("path invalid") else r[4]
                 key = "path invalid" if key.startswith("path invalid") else key
                 reasons[key] = reasons.get(key, 0) + 1
-        out[d] = {"success": float(ok.mean()), "cost_ratio_mean": float(np.nanmean(ratio)) if ok.any() else None,
+        out[d] = {"success": float(ok.mean()), "image_success": float(np.mean([r[6] for r in rs])),
+                  "cost_ratio_mean": float(np.nanmean(ratio)) if ok.any() else None,
                   "cost_ratio_raw_mean": float(np.nanmean(raw[ok])) if ok.any() else None,
                   "time_ms_median": float(np.median(t)), "time_ms_p99": float(np.percentile(t, 99)),
                   "stage_ms_median": {k: float(np.nanmedian([r[5][j] for r in rs])) for j, k in enumerate(STAGES)},
