@@ -18,6 +18,7 @@ COMMAND_MODULES = (
     "ppnet.commands.nets",  # train, export, model-info
     "ppnet.commands.demo",  # demo
     "ppnet.commands.report",  # report
+    "ppnet.commands.serve",  # serve (extra ppnet[serve])
 )
 
 
