@@ -86,7 +86,7 @@ def create_app(cfg: ServeConfig | None = None, pool=None) -> FastAPI:
     if own_pool:
         from ppnet.serve.pool import PlannerPool
 
-        pool = PlannerPool(cfg.workers, cfg.preload, wait_s=2 * cfg.run_timeout_s)
+        pool = PlannerPool(cfg.workers, cfg.preload, wait_s=2 * cfg.run_timeout_s, options_for=cfg.planner_options)
 
     from contextlib import asynccontextmanager
 

@@ -42,7 +42,7 @@ class ServeConfig:
     max_circles: int = 5000  # circles of a circle world
     preload: tuple = ("ppnet", "astar")  # planners every worker builds and warms at start
     planners: tuple = PAGE_PLANNERS  # the planners the page may run (names of ppnet.planners.PLANNERS)
-    extra_planners: dict = field(default_factory=dict)  # tests: {label: "module:Factory"} also allowed
+    planner_options: dict = field(default_factory=dict)  # {planner: options} for every run (e.g. backend)
 
     def limits(self) -> dict:
         return {"max_request_bytes": self.max_request_bytes, "max_map_side": self.max_map_side,
@@ -113,7 +113,7 @@ def info(cfg: ServeConfig) -> dict:
     """What the page needs to build its controls: planners, families, limits."""
     from ppnet.data.mapkind import SUITE_KINDS
 
-    return {"planners": list(cfg.planners) + list(cfg.extra_planners), "learned": list(LEARNED),
+    return {"planners": list(cfg.planners), "learned": list(LEARNED),
             "ompl": list(OMPL_PAGE), "families": list(SUITE_KINDS), "limits": cfg.limits()}
 
 
@@ -176,7 +176,9 @@ def _image_side(data: bytes, name: str) -> tuple[int, int]:
     try:
         with Image.open(io.BytesIO(data)) as im:
             w, h = im.size
-    except (UnidentifiedImageError, OSError) as e:
+    except UnidentifiedImageError:
+        raise ValueError(f"cannot read map image {name!r}: not an image format Pillow knows") from None
+    except OSError as e:
         raise ValueError(f"cannot read map image {name!r}: {e}") from None
     return h, w
 
@@ -278,9 +280,8 @@ def plan(body: dict, cfg: ServeConfig, pool) -> dict:
 
     body = _object(body, "the request")
     name = body.get("planner")
-    allowed = list(cfg.planners) + list(cfg.extra_planners)
-    if name not in allowed:
-        raise ValueError(f"unknown planner {name!r}; the page runs: {', '.join(allowed)}")
+    if name not in cfg.planners:
+        raise ValueError(f"unknown planner {name!r}; the page runs: {', '.join(cfg.planners)}")
     problem = check_record(body.get("problem"), cfg)
     options = {}
     if name in OMPL_PAGE:
@@ -289,7 +290,7 @@ def plan(body: dict, cfg: ServeConfig, pool) -> dict:
     for k in HIDDEN_KEYS + ("results",):
         record.pop(k, None)
     want = bool(body.get("overlays", True)) and name in LEARNED
-    answer = pool.run(cfg.extra_planners.get(name, name), options, record, want, cfg.run_timeout_s)
+    answer = pool.run(name, options, record, want, cfg.run_timeout_s)
     res = answer.result if answer.result is not None else failure(problem, answer.error or "no answer")
     row = BenchRow.from_dict({"planner": name, **res})
     out = result_record(problem, row)

@@ -29,6 +29,8 @@ from dataclasses import dataclass
 import numpy as np
 
 BUILD_TIMEOUT_S = 240.0  # start-up (imports), building a planner and its warm-up: not the run's time limit
+WARM_UP = ("ppnet", "ppnet_astar", "astar", "mpnet")  # planners warmed on a copy of each new kind of problem
+#   (models, numba kernels); OMPL planners would spend their whole budget on it, the optimum its search
 THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1"}  # BLAS pools idle
 
 # colour map of the waypoint probability overlay (black-purple-orange-yellow, as figures' "magma")
@@ -65,16 +67,18 @@ def overlay_pngs(maps) -> dict:
 # ----------------------------------------------------------------------------- the worker process
 
 
-def _build(name: str, options: dict, problem):
+def _warm(name: str, planner, problem) -> None:
+    """A planner of WARM_UP solves a copy of ``problem`` (numba kernels, first models: out of
+    the timed run); its models for that kind of problem are loaded first."""
     from ppnet.bench.run import warmup_problem
-    from ppnet.planners import make_planner_local
 
-    planner = make_planner_local(name, **options)
+    if name not in WARM_UP:
+        return
+    _load_models(planner, problem)
     try:
-        planner.plan(warmup_problem(problem))  # numba kernels, first models: out of the timed run
+        planner.plan(warmup_problem(problem))
     except Exception:  # noqa: BLE001 - a planner that cannot do the warm-up still gets the real problem
         pass
-    return planner
 
 
 def _load_models(planner, problem) -> None:
@@ -85,16 +89,18 @@ def _load_models(planner, problem) -> None:
             planner.planner(m)
 
 
-def worker_main(conn, preload: tuple) -> None:  # pragma: no cover - runs in the worker process
+def worker_main(conn, preload: tuple, options_for: dict) -> None:  # pragma: no cover - runs in the worker
     from ppnet.bench.run import warmup_problem
+    from ppnet.planners import make_planner_local
     from ppnet.problem import problem_from_dict
 
     planners: dict = {}
     warm: set = set()  # (planner key, problem kind) pairs warmed up
     for name in preload:
         try:
-            planners[(name, "{}")] = pl = _build(name, {}, None)
-            _load_models(pl, warmup_problem(None))
+            opts = dict(options_for.get(name, {}))
+            planners[(name, repr(sorted(opts.items())))] = pl = make_planner_local(name, **opts)
+            _warm(name, pl, warmup_problem(None))
         except Exception:  # noqa: BLE001 - a planner that cannot run here fails on its first job instead
             pass
     conn.send(("ready",))
@@ -108,18 +114,15 @@ def worker_main(conn, preload: tuple) -> None:  # pragma: no cover - runs in the
         name, options, record, want_maps = job
         try:
             problem = problem_from_dict(record, check=False)  # checked by the parent
+            options = {**options_for.get(name, {}), **options}
             key = (name, repr(sorted(options.items())))
             if key not in planners:
-                planners[key] = _build(name, options, problem)
+                planners[key] = make_planner_local(name, **options)
             planner = planners[key]
             kind = (key, problem.kind, float(problem.clearance), float(problem.world_size),
                     None if problem.grid is None else problem.grid.shape)
-            if kind not in warm:  # models and kernels of a new problem kind (view side, map side): untimed
-                _load_models(planner, problem)
-                try:
-                    planner.plan(warmup_problem(problem))
-                except Exception:  # noqa: BLE001 - the real run reports it
-                    pass
+            if kind not in warm:  # models and kernels of a new kind of problem (view side, map side): untimed
+                _warm(name, planner, problem)
                 warm.add(kind)
             conn.send(("built",))
             overlays = None
@@ -148,12 +151,13 @@ class RunAnswer:
 
 
 class _Slot:
-    def __init__(self, ctx, preload: tuple):
+    def __init__(self, ctx, preload: tuple, options_for: dict):
         self.conn, child = ctx.Pipe()
         env_before = {k: os.environ.get(k) for k in THREAD_ENV}
         os.environ.update(THREAD_ENV)  # the child's environment at spawn
         try:
-            self.proc = ctx.Process(target=worker_main, args=(child, tuple(preload)), daemon=True)
+            self.proc = ctx.Process(target=worker_main, args=(child, tuple(preload), dict(options_for)),
+                                    daemon=True)
             self.proc.start()
         finally:
             for k, v in env_before.items():
@@ -186,19 +190,22 @@ class _Slot:
 
 
 class PlannerPool:
-    """``workers`` warm planner processes (see the module doc)."""
+    """``workers`` warm planner processes (see the module doc); ``options_for``: {planner: options}
+    every run of that planner gets (a run's own options win)."""
 
-    def __init__(self, workers: int = 2, preload: tuple = ("ppnet", "astar"), wait_s: float = 60.0):
+    def __init__(self, workers: int = 2, preload: tuple = ("ppnet", "astar"), wait_s: float = 60.0,
+                 options_for: dict | None = None):
         if not (isinstance(workers, int) and workers >= 1):
             raise ValueError(f"workers must be an integer >= 1, got {workers!r}")
         self._ctx = mp.get_context("spawn")
         self.preload, self.wait_s = tuple(preload), float(wait_s)
+        self.options_for = {k: dict(v) for k, v in (options_for or {}).items()}
         self._idle: queue.Queue = queue.Queue()
         self._lock = threading.Lock()
         self._closed = False
         self.replaced = 0  # workers killed (time limit) or died, and replaced
         for _ in range(workers):
-            self._idle.put(_Slot(self._ctx, self.preload))
+            self._idle.put(_Slot(self._ctx, self.preload, self.options_for))
 
     def run(self, name: str, options: dict, record: dict, want_maps: bool, timeout_s: float) -> RunAnswer:
         """Run planner ``name`` (with ``options``) on the problem ``record`` (a checked
@@ -251,7 +258,7 @@ class PlannerPool:
                 return
             slot.kill()
             self.replaced += 1
-            self._idle.put(_Slot(self._ctx, self.preload))
+            self._idle.put(_Slot(self._ctx, self.preload, self.options_for))
 
     def close(self) -> None:
         """Stop every worker (idle ones now; busy ones when their run returns)."""
