@@ -374,6 +374,12 @@ def test_page_random_world_click_start_goal_runs_ppnet_and_astar(page, tmp_path)
     page.uncheck("#ov-prob")
     page.check("#ov-space")
     assert page.locator("#message").inner_text() == "solved by ppnet, astar"
+    # again with the optimum: cost / optimum in the table (the picture for the README: warm runs)
+    page.check("#planners input[value=optimum]")
+    page.click("#canvas", position=_canvas_xy(page, goal))
+    page.wait_for_function("window.ppnetState.order.length === 3", timeout=120_000)
+    ratios = [float(rows.nth(i).locator("td.ratio").inner_text()) for i in range(3)]
+    assert ratios[2] == 1.0 and all(0.999 <= v < 1.2 for v in ratios), ratios
     shot = tmp_path / "serve.png"
     page.screenshot(path=str(shot), full_page=True)
     assert shot.stat().st_size > 10_000

@@ -161,16 +161,16 @@ function draw() {
     if ($("ov-prob").checked && ov.prob) CTX.drawImage(ov.prob, 0, 0, CANVAS.width, CANVAS.height);
     if ($("ov-space").checked && ov.space) CTX.drawImage(ov.space, 0, 0, CANVAS.width, CANVAS.height);
   }
-  for (const name of state.order) {
+  state.order.forEach((name, k) => {  // earlier paths wider: a path under a later one stays visible
     const r = state.results[name];
-    if (!r || !r.path || r.path.length < 2) continue;
+    if (!r || !r.path || r.path.length < 2) return;
     CTX.strokeStyle = colour(name);
-    CTX.lineWidth = 3;
+    CTX.lineWidth = 3 + 2.5 * (state.order.length - 1 - k);
     CTX.setLineDash(r.success ? [] : [6, 4]);
     CTX.beginPath();
     r.path.forEach(([x, y], i) => (i ? CTX.lineTo(x * s, y * s) : CTX.moveTo(x * s, y * s)));
     CTX.stroke();
-  }
+  });
   CTX.setLineDash([]);
   const c = parseFloat($("clearance").value) || 0;
   marker(state.start, "#0a9b3a", c, s);
