@@ -5,7 +5,7 @@ backend, 2 planner workers).
 Starts the server in this process (uvicorn in a thread, a free 127.0.0.1 port), opens the page in
 Debian's headless chromium (Playwright's Python package pointed at /usr/bin/chromium), loads a map
 of the family, clicks its start, then for each planner alone clicks ``--clicks`` goals (random
-points clear of the obstacles by the clearance; a few untimed warm-up clicks first) and reads the
+points clear of the obstacles by the clearance and reachable, by grid A*; a few untimed warm-up clicks first) and reads the
 page's own timings (``window.ppnetTimings``: mousedown -> the frame with the path drawn).
 
     .venv/bin/python benchmarks/bench_serve.py --clicks 50 --planners ppnet,astar --out out/bench_serve.json
@@ -39,7 +39,8 @@ def _free_port() -> int:
 
 def _goals(rec: dict, k: int, seed: int) -> list[tuple[float, float]]:
     from ppnet.geometry.validity import make_checker
-    from ppnet.problem import problem_from_dict
+    from ppnet.planners import make_planner_local
+    from ppnet.problem import Problem, problem_from_dict
 
     p = problem_from_dict(rec)
     chk = make_checker(p)
@@ -47,7 +48,14 @@ def _goals(rec: dict, k: int, seed: int) -> list[tuple[float, float]]:
     pts = rng.uniform(0, p.world_size, (20 * k, 2))
     pts = pts[chk.points_valid(pts)]
     far = np.hypot(*(pts - np.asarray(p.start)).T) >= 0.25 * p.world_size
-    return [tuple(map(float, v)) for v in pts[far][:k]]
+    astar = make_planner_local("astar")
+    out = []
+    for v in pts[far]:  # reachable goals only: grid A* finds a path from the start
+        if astar.plan(Problem("goal", p.world_size, p.start, tuple(map(float, v)), p.clearance, grid=p.grid)).success:
+            out.append(tuple(map(float, v)))
+            if len(out) == k:
+                break
+    return out
 
 
 def _stats(v) -> dict:
@@ -99,8 +107,8 @@ def main() -> None:
             box = page.locator("#canvas").bounding_box()
             S = rec["world_size"]
 
-            def at(xy):
-                return {"x": xy[0] / S * box["width"], "y": xy[1] / S * box["height"]}
+            def at(xy):  # world -> the canvas' pixels, inside its 1 px border
+                return {"x": 1 + xy[0] / S * (box["width"] - 2), "y": 1 + xy[1] / S * (box["height"] - 2)}
 
             for name in args.planners.split(","):
                 for el in page.locator("#planners input").all():
@@ -111,15 +119,25 @@ def main() -> None:
                 for i, g in enumerate(goals):
                     before = page.evaluate("window.ppnetTimings.length")
                     page.check("input[name=tool][value=goal]")
-                    page.click("#canvas", position=at(g))
-                    page.wait_for_function(f"window.ppnetTimings.length > {before}", timeout=120_000)
+                    try:
+                        page.click("#canvas", position=at(g), timeout=10_000)
+                    except Exception:
+                        page.screenshot(path="/tmp/pw/bench_fail.png")
+                        raise SystemExit(f"{name}: cannot click goal {g} at {at(g)}; canvas {page.locator('#canvas').bounding_box()}")
+                    try:
+                        page.wait_for_function(f"window.ppnetTimings.length > {before}", timeout=120_000)
+                    except Exception:
+                        raise SystemExit(f"{name}: no result drawn for goal {g}: the page says "
+                                         f"{page.locator('#message').inner_text()!r}") from None
                     t = page.evaluate("window.ppnetTimings[window.ppnetTimings.length - 1]")
                     if i >= args.warmup:
                         rows.append(t)
                 page_ms = [r["click_to_drawn_ms"] for r in rows]
                 plan_ms = [r["time_ms"] for r in rows]
                 over = [a - b for a, b in zip(page_ms, plan_ms)]
+                server = [r["server_ms"] - r["time_ms"] for r in rows]  # the handler, less the run
                 out["planners"][name] = {"click_to_drawn_ms": _stats(page_ms), "time_ms": _stats(plan_ms),
+                                         "server_overhead_ms": _stats(server),
                                          "overhead_ms": _stats(over), "solved": sum(r["success"] for r in rows),
                                          "runs": rows}
             browser.close()
@@ -129,12 +147,14 @@ def main() -> None:
     out["uptime_end"] = _uptime()
     print(f"{args.family} map, {out['side']} px, seed {args.seed}; {args.clicks} goal clicks per planner "
           f"(+{args.warmup} warm-up); load at start: {load_start}")
-    print("| planner | solved | click -> drawn, median (p90) ms | planner time_ms, median | page overhead, median (p90) ms |")
-    print("|---|---|---|---|---|")
+    print("| planner | solved | click -> drawn, median (p90) ms | planner time_ms, median | page overhead, median (p90) ms "
+          "| of which in the server's handler (less time_ms), median |")
+    print("|---|---|---|---|---|---|")
     for name, d in out["planners"].items():
         print(f"| {name} | {d['solved']}/{args.clicks} | {d['click_to_drawn_ms']['median']:.1f} "
               f"({d['click_to_drawn_ms']['p90']:.1f}) | {d['time_ms']['median']:.1f} | "
-              f"{d['overhead_ms']['median']:.1f} ({d['overhead_ms']['p90']:.1f}) |")
+              f"{d['overhead_ms']['median']:.1f} ({d['overhead_ms']['p90']:.1f}) | "
+              f"{d['server_overhead_ms']['median']:.1f} |")
     print(f"load at end: {out['uptime_end']}")
     if args.out is not None:
         args.out.parent.mkdir(parents=True, exist_ok=True)

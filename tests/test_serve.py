@@ -316,7 +316,7 @@ def page(browser, server):
 def _canvas_xy(page, xy):
     S = page.evaluate("window.ppnetState.world.S")
     box = page.locator("#canvas").bounding_box()
-    return {"x": xy[0] / S * box["width"], "y": xy[1] / S * box["height"]}
+    return {"x": 1 + xy[0] / S * (box["width"] - 2), "y": 1 + xy[1] / S * (box["height"] - 2)}  # 1 px border
 
 
 def _colour_pixels(page, hex_colour: str) -> int:

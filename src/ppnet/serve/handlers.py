@@ -17,6 +17,7 @@ from __future__ import annotations
 import io
 import math
 import tempfile
+import time
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -271,13 +272,15 @@ def plan(body: dict, cfg: ServeConfig, pool) -> dict:
     """``{"problem", "planner", ["time_limit"], ["overlays"]}`` -> ``{"result", "overlays"}``.
 
     ``result``: the record ``ppnet plan`` prints (:func:`ppnet.bench.export.result_record`) plus
-    ``verified`` (the path passed the exact checker again, here) and ``error`` (a run that timed
+    ``verified`` (the path passed the exact checker again, here), ``server_ms`` (this handler's wall
+    time, the run included) and ``error`` (a run that timed
     out, crashed or raised: a failure with that reason). ``overlays``: a learned planner's predicted
     path space and waypoint probability map as PNG data URLs (:func:`ppnet.serve.pool.overlay_pngs`)."""
     from ppnet.bench.export import result_record
     from ppnet.bench.run import HIDDEN_KEYS, BenchRow, failure
     from ppnet.geometry.validity import check_path
 
+    t0 = time.perf_counter()
     body = _object(body, "the request")
     name = body.get("planner")
     if name not in cfg.planners:
@@ -298,6 +301,7 @@ def plan(body: dict, cfg: ServeConfig, pool) -> dict:
     if answer.error:
         out["error"] = answer.error
         out["timed_out"] = answer.timed_out
+    out["server_ms"] = (time.perf_counter() - t0) * 1e3  # this handler, the planner's run included
     return {"result": out, "overlays": answer.overlays}
 
 

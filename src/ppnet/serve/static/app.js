@@ -291,7 +291,7 @@ async function run(t0) {
     await nextFrame();
     r.page_ms = performance.now() - t0;
     window.ppnetTimings.push({planner: name, click_to_drawn_ms: r.page_ms, request_to_drawn_ms: performance.now() - tReq,
-                              time_ms: r.time_ms, success: r.success});
+                              time_ms: r.time_ms, server_ms: r.server_ms, success: r.success});
     renderTable();
     if (!r.success) failures.push(name + ": " + (r.error || r.reason));
   }
@@ -306,9 +306,10 @@ const brush = () => Math.max(0.05, parseFloat($("brush").value) || 1);
 const tool = () => document.querySelector("input[name=tool]:checked").value;
 
 function worldXY(ev) {
-  const rect = CANVAS.getBoundingClientRect();
-  const s = state.world.S / rect.width;
-  return [(ev.clientX - rect.left) * s, (ev.clientY - rect.top) * s];
+  const rect = CANVAS.getBoundingClientRect();  // the canvas' pixels start inside its border
+  const s = state.world.S / CANVAS.clientWidth;
+  const x = (ev.clientX - rect.left - CANVAS.clientLeft) * s, y = (ev.clientY - rect.top - CANVAS.clientTop) * s;
+  return [Math.min(Math.max(x, 0), state.world.S), Math.min(Math.max(y, 0), state.world.S)];
 }
 
 function paintDisc(x, y, r, v) {  // grid cells whose centre is within r of (x, y) set to v
@@ -400,19 +401,28 @@ function erase(xa, ya, xb, yb) {
 
 // ---------------------------------------------------------------- world buttons
 
-async function withMessage(fn) {
-  try { await fn(); } catch (e) { showError(e.message); }
+let worldReq = 0;  // the latest world request wins (an older answer arriving later is dropped)
+async function worldApi(path, body, isForm) {
+  const id = ++worldReq;
+  const data = await api(path, body, isForm);
+  if (id !== worldReq) throw new Error("superseded");
+  return data;
 }
 
-$("btn-random").addEventListener("click", () => withMessage(async () => {
-  const data = await api("/api/random", {seed: parseInt($("seed").value || "0", 10),
-                                        clearance: parseFloat($("clearance").value)});
+async function withMessage(fn) {
+  try { await fn(); } catch (e) { if (e.message !== "superseded") showError(e.message); }
+}
+
+const loadRandom = () => withMessage(async () => {
+  const data = await worldApi("/api/random", {seed: parseInt($("seed").value || "0", 10),
+                                             clearance: parseFloat($("clearance").value)});
   setWorldFromRecord(data.problem);
   showMessage("EDaGe-PP world, seed " + $("seed").value + ": click a start and a goal, or press run");
-}));
+});
+$("btn-random").addEventListener("click", loadRandom);
 
 $("btn-family").addEventListener("click", () => withMessage(async () => {
-  const data = await api("/api/family", {family: $("family").value, seed: parseInt($("seed").value || "0", 10),
+  const data = await worldApi("/api/family", {family: $("family").value, seed: parseInt($("seed").value || "0", 10),
                                         clearance: parseFloat($("clearance").value)});
   setWorldFromRecord(data.problem);
   showMessage("map-suite " + $("family").value + " map, seed " + $("seed").value);
@@ -424,7 +434,7 @@ $("btn-upload").addEventListener("click", () => withMessage(async () => {
   const form = new FormData();
   for (const f of files) form.append("files", f, f.name);
   form.append("world_size", $("world-size").value);
-  const data = await api("/api/upload", form, true);
+  const data = await worldApi("/api/upload", form, true);
   const rec = Object.assign({}, data.map, {start: null, goal: null});
   setWorldFromRecord(rec);
   state.meta.map = data.map.map;
@@ -450,6 +460,7 @@ $("btn-save").addEventListener("click", () => {
   rec.results = state.order.map((n) => {
     const r = Object.assign({}, state.results[n]);
     delete r.page_ms;
+    delete r.server_ms;
     return r;
   });
   const blob = new Blob([JSON.stringify(rec) + "\n"], {type: "application/json"});
@@ -471,7 +482,7 @@ $("load-file").addEventListener("change", () => withMessage(async () => {
   try { rec = JSON.parse(lines.length === 1 ? lines[0] : text); } catch (e) {
     throw new Error(f.name + ": not a JSON case (" + e.message + ")");
   }
-  const data = await api("/api/load", rec);
+  const data = await worldApi("/api/load", rec);
   setWorldFromRecord(data.problem);
   for (const r of data.results) {
     state.results[r.planner] = r;
@@ -514,9 +525,9 @@ async function init() {
   const L = state.info.limits;
   $("limits").textContent = `Limits: request ${(L.max_request_bytes / 2 ** 20).toFixed(0)} MiB, map side ` +
     `${L.max_map_side} cells, ${L.max_circles} circles, ${L.run_timeout_s} s per planner run.`;
+  await loadRandom();
   $("status").textContent = "ready";
   document.body.dataset.ready = "1";
-  $("btn-random").click();
 }
 
 init();
