@@ -202,6 +202,22 @@ def test_upload_png_movingai_and_ros_maps(tmp_path):
                             CFG)
 
 
+def test_plan_on_an_uploaded_ros_map_answers_in_its_frame(pool, tmp_path):
+    grid = np.zeros((60, 100), bool)
+    grid[10:50, 45:55] = True
+    save_map_png(tmp_path / "floor.png", grid)
+    yaml_text = b"image: floor.png\nresolution: 0.1\norigin: [-1.0, -2.0, 0.0]\n"
+    m = handlers.upload_map([("floor.yaml", yaml_text), ("floor.png", (tmp_path / "floor.png").read_bytes())],
+                            CFG)["map"]
+    rec = {**m, "start": [1.0, 3.0], "goal": [9.0, 3.0], "clearance": 0.3}  # world units, as the page clicks
+    r = handlers.plan({"problem": rec, "planner": "astar"}, CFG, pool)["result"]
+    assert r["success"] and r["verified"] and r["frame"] == "map" and r["units"] == "m"
+    assert np.allclose(r["path_world"][0], [1.0, 3.0])
+    assert np.allclose(r["path"][0], [1.0 - 1.0, (6.0 - 3.0) - 2.0])  # the lower-left corner at (-1, -2), y up
+    back = handlers.load_case({**rec, "results": [r]}, CFG)
+    assert back["results"][0]["path"] == r["path"] and back["problem"]["map_frame"] == m["map_frame"]
+
+
 def test_a_saved_case_is_a_problems_jsonl_line_and_loads_back(pool, tmp_path):
     rec = handlers.family_world({"family": "rooms", "seed": 2, "clearance": 1.0}, CFG)["problem"]
     res = handlers.plan({"problem": rec, "planner": "astar"}, CFG, pool)["result"]

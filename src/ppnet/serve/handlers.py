@@ -311,18 +311,14 @@ def plan(body: dict, cfg: ServeConfig, pool) -> dict:
 def load_case(body, cfg: ServeConfig) -> dict:
     """A case saved from the page (a problems.jsonl record, its results under ``results``), or any
     problems.jsonl record with its map inline / its circles -> ``{"problem", "results"}``, checked
-    like a problem the page sends (results: their rows as saved; paths in world units)."""
+    like a problem the page sends (results: their rows as saved; a ROS map's paths in its frame,
+    ``path_world`` in world units, as ``ppnet plan`` writes them)."""
     body = _object(body, "the file")
     results = body.get("results", [])
     if not isinstance(results, list) or not all(isinstance(r, dict) for r in results):
         raise ValueError("'results' must be a list of result records")
     p = check_record({k: v for k, v in body.items() if k != "results"}, cfg)
-    rows = []
     for r in results:
-        r = dict(r)
-        if r.get("frame") == "map" and "path_world" in r:
-            r["path"] = r["path_world"]
         if not isinstance(r.get("planner"), str) or not isinstance(r.get("path", []), list):
             raise ValueError("each result record needs 'planner' and a 'path' list")
-        rows.append(r)
-    return {"problem": _page_record(p), "results": rows}
+    return {"problem": _page_record(p), "results": results}

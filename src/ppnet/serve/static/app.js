@@ -163,12 +163,13 @@ function draw() {
   }
   state.order.forEach((name, k) => {  // earlier paths wider: a path under a later one stays visible
     const r = state.results[name];
-    if (!r || !r.path || r.path.length < 2) return;
+    const path = r && (r.frame === "map" ? r.path_world : r.path);  // a ROS map's path is in its frame
+    if (!path || path.length < 2) return;
     CTX.strokeStyle = colour(name);
     CTX.lineWidth = 3 + 2.5 * (state.order.length - 1 - k);
     CTX.setLineDash(r.success ? [] : [6, 4]);
     CTX.beginPath();
-    r.path.forEach(([x, y], i) => (i ? CTX.lineTo(x * s, y * s) : CTX.moveTo(x * s, y * s)));
+    path.forEach(([x, y], i) => (i ? CTX.lineTo(x * s, y * s) : CTX.moveTo(x * s, y * s)));
     CTX.stroke();
   });
   CTX.setLineDash([]);
