@@ -166,7 +166,7 @@ function draw() {
     const path = r && (r.frame === "map" ? r.path_world : r.path);  // a ROS map's path is in its frame
     if (!path || path.length < 2) return;
     CTX.strokeStyle = colour(name);
-    CTX.lineWidth = 3 + 2.5 * (state.order.length - 1 - k);
+    CTX.lineWidth = 3 + 1.5 * Math.min(state.order.length - 1 - k, 5);
     CTX.setLineDash(r.success ? [] : [6, 4]);
     CTX.beginPath();
     path.forEach(([x, y], i) => (i ? CTX.lineTo(x * s, y * s) : CTX.moveTo(x * s, y * s)));
