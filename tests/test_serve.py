@@ -33,10 +33,7 @@ from ppnet.serve.handlers import ServeConfig  # noqa: E402
 from ppnet.serve.pool import PlannerPool  # noqa: E402
 
 DATA = Path(__file__).parent / "data"
-# the torch backend here: the onnxruntime one would export every model to ONNX first in each test session
-# (conftest's throw-away cache), twice as the two workers start; the server's default is onnxruntime
-TORCH = {"backend": "torch"}
-CFG = ServeConfig(workers=2, run_timeout_s=20.0, planner_options={"ppnet": TORCH, "ppnet_astar": TORCH})
+CFG = ServeConfig(workers=2, run_timeout_s=20.0)
 
 
 @pytest.fixture(scope="module")
