@@ -490,3 +490,35 @@ def test_http_limits_and_bad_json(server):
     with urllib.request.urlopen(server + "/static/app.js") as r:
         js = r.read().decode()
     assert "http://" not in js and "https://" not in js  # nothing fetched from elsewhere
+
+
+def test_body_limit_counts_a_streamed_body():
+    """A chunked body (no Content-Length) is counted as it arrives: 413 past the limit."""
+    import http.client
+
+    import uvicorn
+
+    from ppnet.serve.app import create_app
+
+    port = _free_port()
+    app = create_app(ServeConfig(max_request_bytes=1000), pool=object())  # no planner runs here
+    srv = uvicorn.Server(uvicorn.Config(app, host="127.0.0.1", port=port, log_level="warning"))
+    th = threading.Thread(target=srv.run, daemon=True)
+    th.start()
+    try:
+        for _ in range(200):
+            if srv.started:
+                break
+            time.sleep(0.05)
+        conn = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
+        conn.request("POST", "/api/load", body=(b"x" * 500 for _ in range(10)), encode_chunked=True,
+                     headers={"Transfer-Encoding": "chunked"})
+        r = conn.getresponse()
+        assert r.status == 413 and json.load(r)["error"] == "request larger than the limit of 1000 bytes"
+        conn = http.client.HTTPConnection("127.0.0.1", port, timeout=10)
+        conn.request("POST", "/api/load", body=b'{"id": 1}')  # under the limit: the handler's own message
+        r = conn.getresponse()
+        assert r.status == 400 and json.load(r)["error"] == "problem 1: field 'world_size': missing"
+    finally:
+        srv.should_exit = True
+        th.join(10)
