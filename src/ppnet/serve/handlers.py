@@ -112,7 +112,7 @@ def _page_record(p: Problem) -> dict:
 
 def info(cfg: ServeConfig) -> dict:
     """What the page needs to build its controls: planners, families, limits."""
-    from ppnet.data.mapkind import SUITE_KINDS
+    from ppnet.data.mapsuites import SUITE_KINDS
 
     return {"planners": list(cfg.planners), "learned": list(LEARNED),
             "ompl": list(OMPL_PAGE), "families": list(SUITE_KINDS), "limits": cfg.limits()}
@@ -135,10 +135,10 @@ def random_world(body: dict, cfg: ServeConfig) -> dict:
 
 def family_world(body: dict, cfg: ServeConfig) -> dict:
     """``{"family", "seed", "clearance"}`` -> ``{"problem"}``: a map of that map-suite family
-    (:func:`ppnet.data.mapkind.suite_map`; 256 px over 50 units, the large ones 1024 px over 200)
+    (:func:`ppnet.data.mapsuites.suite_map`; 256 px over 50 units, the large ones 1024 px over 200)
     with a start and a goal at least 0.4 x the side apart, both clear by the clearance (not
     checked for a path: the page is where one finds out)."""
-    from ppnet.data.mapkind import SUITE_KINDS, suite_map
+    from ppnet.data.mapsuites import SUITE_KINDS, suite_map
     from ppnet.geometry.validity import GridChecker
 
     body = _object(body, "the request")
