@@ -190,7 +190,7 @@ def test_upload_png_movingai_and_ros_maps(tmp_path):
     assert m["grid_shape"][0] == m["grid_shape"][1] and m["world_size"] == 49.0
 
     save_map_png(tmp_path / "floor.png", grid)  # ROS: the YAML names the image; uploaded under any name
-    yaml_text = b"image: floor.png\nresolution: 0.1\norigin: [-1.0, -2.0, 0.0]\n"
+    yaml_text = b"image: maps/floor.png\nresolution: 0.1\norigin: [-1.0, -2.0, 0.0]\n"  # in a folder there
     m = handlers.upload_map([("floor.yaml", yaml_text), ("upload-1.png", (tmp_path / "floor.png").read_bytes())],
                             CFG)["map"]
     assert m["world_size"] == pytest.approx(8.0) and m["map_frame"]["resolution"] == 0.1

@@ -228,9 +228,9 @@ def upload_map(files: list[tuple[str, bytes]], cfg: ServeConfig, world_size: flo
                     raise ValueError("a ROS map is two files: its .yaml and the image it names")
                 yname, ydata = yamls[0]
                 iname, idata = others[0]
-                image = _ros_image_name(ydata, yname)
+                ydata, image = _ros_yaml_for_upload(ydata, yname)
                 (tmp / yname).write_bytes(ydata)
-                (tmp / image).write_bytes(idata)  # under the name the YAML gives it
+                (tmp / image).write_bytes(idata)  # the second file is the image, whatever its name
                 grid, frame = load_ros_map(tmp / yname)
                 name, S = yname, frame.world_size
             else:
@@ -253,7 +253,9 @@ def upload_map(files: list[tuple[str, bytes]], cfg: ServeConfig, world_size: flo
     return {"map": d}
 
 
-def _ros_image_name(ydata: bytes, yname: str) -> str:
+def _ros_yaml_for_upload(ydata: bytes, yname: str) -> tuple[bytes, str]:
+    """(the YAML with its ``image`` pointing at the uploaded image beside it, that image's file
+    name): the image keeps the base name the YAML gives it (a folder or an absolute path dropped)."""
     import yaml
 
     try:
@@ -262,7 +264,11 @@ def _ros_image_name(ydata: bytes, yname: str) -> str:
         raise ValueError(f"ROS map {yname!r}: not a YAML file ({type(e).__name__})") from None
     if not isinstance(info, dict) or not isinstance(info.get("image"), str) or not info["image"]:
         raise ValueError(f"ROS map {yname!r}: field 'image' (the image file's name) missing")
-    return _safe_name(info["image"])
+    image = _safe_name(info["image"])
+    if image == yname:
+        raise ValueError(f"ROS map {yname!r}: its image has the YAML's own name")
+    info["image"] = image
+    return yaml.safe_dump(info).encode(), image
 
 
 # ----------------------------------------------------------------------------- planning
