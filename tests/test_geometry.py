@@ -185,7 +185,9 @@ def test_pull_taut_shortens_a_detour():
 
 def test_plan_problem_fixture_is_valid():  # the shapes the other tests rely on
     p = Problem("t", 50.0, (5.0, 25.0), (45.0, 25.0), 1.0, circles=np.array([[25.0, 25.0, 5.0]]))
-    assert p.kind in ("circles", "map")
+    assert p.kind == "circles"
+    q = Problem("m", 50.0, (5.0, 25.0), (45.0, 25.0), 1.0, grid=np.zeros((8, 8), bool))
+    assert q.kind == "map"
 
 
 def test_problem_tensor_is_the_problem_image_over_255():

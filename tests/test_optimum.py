@@ -60,7 +60,8 @@ def test_disconnected_problem_is_a_failure():
     opt = optimum(p)
     assert math.isinf(opt.cost) and opt.path is None
     res = OptimumPlanner().plan(p)
-    assert not res.success and res.reason
+    assert not res.success and res.reason == "start and goal are not connected"
+    assert res.path == [] and res.cost == math.inf and res.extras["optimal_cost"] is None
 
 
 def test_optimum_planner_result_is_rechecked_and_close_to_cost():
