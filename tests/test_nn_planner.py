@@ -31,20 +31,42 @@ def _problem(grid=None):
                    circles=np.array([[25.0, 10.0, 3.0]]))
 
 
+def _problems():
+    """The one-circle problem and seven seeded five-circle worlds corner to corner."""
+    out = [_problem()]
+    rng = np.random.default_rng(0)
+    for i in range(7):
+        circles = np.column_stack([rng.uniform(10, 40, (5, 2)), rng.uniform(1, 4, 5)])
+        out.append(Problem(id=f"r{i}", world_size=50.0, start=(3.0, 3.0 + 6 * i), goal=(47.0, 47.0 - 6 * i),
+                           clearance=1.0, circles=circles))
+    return out
+
+
+# successes of 8 with the untrained micro models, measured: greedy 0, astar 8, hybrid 8, paper 0 (an
+# untrained waypoint map has no ridge to walk; the A* stage plans on the path space). Minimums with margin:
+MIN_SUCCESSES = {"greedy": 0, "astar": 6, "hybrid": 6, "paper": 0}
+
+
 @pytest.mark.parametrize("decoder", ["greedy", "astar", "hybrid", "paper"])
 def test_plan_result_follows_contract(model_dir, decoder):
     pl = PPNetPlanner(model=model_dir, decoder=decoder, threads=1)
     assert pl.name == "ppnet"
-    r = pl.plan(_problem())
-    for k in ("seg_ms", "gen_ms", "extract_ms", "check_ms"):
-        assert r.extras[k] >= 0
-    assert r.time_ms >= r.extras["seg_ms"] + r.extras["gen_ms"]
-    if r.success:
-        assert check_path(_problem(), r.path).valid and r.cost == pytest.approx(check_path(_problem(), r.path).cost)
-        assert r.path[0] == [5.0, 25.0] and r.path[-1] == [45.0, 25.0]
-    else:
-        assert r.reason == "no path extracted" or r.reason.startswith("path invalid")
-        assert r.cost == float("inf")
+    probs = _problems()
+    results = [pl.plan(p) for p in probs]
+    for p, r in zip(probs, results):
+        for k in ("seg_ms", "gen_ms", "extract_ms", "check_ms"):
+            assert r.extras[k] >= 0
+        assert r.time_ms >= r.extras["seg_ms"] + r.extras["gen_ms"]
+        if r.success:
+            chk = check_path(p, r.path)
+            assert chk.valid and r.cost == pytest.approx(chk.cost)
+            assert r.path[0] == list(p.start) and r.path[-1] == list(p.goal)
+            assert r.extras["solved_by"] and r.reason == ""
+        else:
+            assert r.reason == "no path extracted" or r.reason.startswith("path invalid"), r.reason
+            assert r.cost == float("inf") and r.path == []
+    ok = sum(r.success for r in results)
+    assert ok >= MIN_SUCCESSES[decoder], [r.reason for r in results]
 
 
 def test_any_square_grid_size_is_resampled(model_dir):
