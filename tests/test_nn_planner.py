@@ -62,9 +62,11 @@ def test_plan_result_follows_contract(model_dir, decoder):
             assert chk.valid and r.cost == pytest.approx(chk.cost)
             assert r.path[0] == list(p.start) and r.path[-1] == list(p.goal)
             assert r.extras["solved_by"] and r.reason == ""
-        else:
-            assert r.reason == "no path extracted" or r.reason.startswith("path invalid"), r.reason
+        elif r.reason == "no path extracted":
             assert r.cost == float("inf") and r.path == []
+        else:  # a path was extracted, and the final exact check refused it: kept, for a look
+            assert r.reason.startswith("path invalid"), r.reason
+            assert r.cost == float("inf") and not check_path(p, r.path).valid
     ok = sum(r.success for r in results)
     assert ok >= MIN_SUCCESSES[decoder], [r.reason for r in results]
 
@@ -228,8 +230,11 @@ def test_clearance_view_model_sees_the_maps_clearance_view(tmp_path):
     assert np.array_equal(view, clearance_view(g, 200.0, 1.0, 64)) and not np.array_equal(view, p.occupancy(64))
     r, maps = pl.plan_with_maps(p)
     assert maps.space.shape == (64, 64) and r.extras["view"] == 64
-    if r.success:
-        assert check_path(p, r.path).valid
+    # measured: the untrained networks' path (through the wall, the doorway gone at 64 px) is caught by
+    # the final exact check: a failure that says why, never an invalid success
+    assert not r.success and r.reason.startswith("path invalid: segment"), r.reason
+    assert r.cost == float("inf") and not check_path(p, r.path).valid  # the rejected path is kept, for a look
+    assert r.extras["invalid_cost"] == pytest.approx(check_path(p, r.path).cost)
     if "ppnet-c1-64" in shipped_models():  # a model trained on obstacles is shown them
         plain = PPNetPlanner(model="ppnet-c1-64", threads=1)
         assert plain.render == "grid" and np.array_equal(plain.view_grid(p, 64), p.occupancy(64))
