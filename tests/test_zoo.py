@@ -1,5 +1,6 @@
 """Shipped models: chosen by nearest clearance, warn when not exact, plan verified paths."""
 
+import numpy as np
 import pytest
 
 from ppnet.planners.ppnet.planner import AutoPPNetPlanner
@@ -32,9 +33,9 @@ def test_model_follows_the_clearance_relative_to_the_world():
         model_for_clearance(1.0, 0.0)
 
 
-def _problem(c):
-    return problem_from_dict({"id": "t", "world_size": 50.0, "start": [5.0, 25.0], "goal": [45.0, 25.0],
-                              "clearance": c, "circles": [[25.0, 27.0, 6.0], [30.0, 10.0, 4.0]]})
+def _problem(c, y=25.0, more=()):
+    return problem_from_dict({"id": "t", "world_size": 50.0, "start": [5.0, y], "goal": [45.0, 50.0 - y],
+                              "clearance": c, "circles": [[25.0, 27.0, 6.0], [30.0, 10.0, 4.0], *more]})
 
 
 def test_auto_planner_plans_a_verified_path():
@@ -50,15 +51,24 @@ def test_auto_planner_plans_a_verified_path():
 def test_auto_planner_warns_for_other_clearances(capsys):
     from ppnet.geometry.validity import check_path
 
-    p = _problem(1.2)
-    res = AutoPPNetPlanner().plan(p)
+    rng = np.random.default_rng(0)
+    probs = [_problem(1.2)] + [
+        _problem(1.2, float(rng.uniform(5, 45)),
+                 [[float(rng.uniform(10, 40)), float(rng.uniform(10, 40)), float(rng.uniform(1, 4))] for _ in range(3)])
+        for _ in range(7)]
+    pl = AutoPPNetPlanner()
+    results = [pl.plan(p) for p in probs]
     assert "no shipped model for clearance 1.2 in a 50-unit world" in capsys.readouterr().err
-    assert res.extras["model"] in ("ppnet-c1-64", "ppnet-c1") and res.extras["model_size"] > 0  # c = 1, judged at 1.2
-    assert res.extras["models_tried"][0] == "ppnet-c1-64"
-    if res.success:
-        assert check_path(p, res.path).valid  # a success keeps the asked clearance, not the model's
-    else:
-        assert res.reason and res.cost == float("inf") and res.extras.get("solved_by") is None
+    for p, res in zip(probs, results):
+        assert res.extras["model"] in ("ppnet-c1-64", "ppnet-c1") and res.extras["model_size"] > 0  # c = 1, judged at 1.2
+        assert res.extras["models_tried"][0] == "ppnet-c1-64"
+        if res.success:
+            assert check_path(p, res.path).valid  # a success keeps the asked clearance, not the model's
+            assert res.extras["solved_by"] and res.cost == pytest.approx(check_path(p, res.path).cost)
+        else:
+            assert res.reason and res.cost == float("inf") and res.extras.get("solved_by") is None
+    # measured: 8 of 8 (7 by the greedy walk, 1 by the bridge), all with ppnet-c1-64; a margin of 2
+    assert sum(r.success for r in results) >= 6, [r.reason for r in results]
 
 
 class _Fixed:
