@@ -128,21 +128,47 @@ def test_encoder_reuse_skips_the_enet_stage(tmp_path, dataset, trained):
     assert all(torch.equal(v, b.encoder.state_dict()[k]) for k, v in a.encoder.state_dict().items())
 
 
+def _check_outcomes(probs, res, cfg):
+    """Both branches: a success is valid, said by which stage; a failure says which budget ran out,
+    and that budget is spent exactly."""
+    for p, r in zip(probs, res):
+        if r.success:
+            assert check_path(p, np.array(r.path)).valid
+            assert r.extras["solved_by"] == ("neural replanning" if r.extras["replans"] else "neural planning")
+        elif r.reason.startswith("no feasible connection"):
+            assert r.extras["steps_plan"] == cfg.plan_steps and r.path == [] and r.extras["steps_replan"] == 0
+        else:
+            assert r.reason.startswith(f"iterations exhausted: {cfg.replan_steps} replanning steps spent"), r.reason
+            assert r.extras["steps_replan"] == cfg.replan_steps and r.path == []
+        assert r.extras["steps_plan"] <= cfg.plan_steps and r.extras["steps_replan"] <= cfg.replan_steps
+
+
 def test_planner_successes_are_valid_and_seeded(dataset, trained):
     from ppnet.problem import read_problems
 
     probs = read_problems(dataset / "problems.jsonl")
     pl = MPNetPlanner(model=trained, seed=0)
     res = [pl.plan(p) for p in probs]
-    for p, r in zip(probs, res):
-        if r.success:
-            assert check_path(p, np.array(r.path)).valid
-            assert r.extras["solved_by"] in ("neural planning", "neural replanning")
-        else:
-            assert r.reason.startswith(("no feasible connection", "iterations exhausted"))
-        assert r.extras["steps_plan"] <= 80 and r.extras["steps_replan"] <= 50
+    _check_outcomes(probs, res, pl.config)  # this 60-iteration net solves none of the 16 (measured)
     again = [MPNetPlanner(model=trained, seed=0).plan(p) for p in probs]
     assert [r.path for r in res] == [r.path for r in again]
+    assert [r.reason for r in res] == [r.reason for r in again]
+
+
+def test_shipped_planner_solves_a_minimum_of_the_problems(dataset):
+    from ppnet.nn.mpnet_planner import resolve_mpnet
+    from ppnet.problem import read_problems
+
+    try:
+        resolve_mpnet(None)
+    except ValueError:
+        pytest.skip("no shipped MPNet model")
+    probs = read_problems(dataset / "problems.jsonl")
+    pl = MPNetPlanner(seed=0)
+    res = [pl.plan(p) for p in probs]
+    _check_outcomes(probs, res, pl.config)
+    # measured with mpnet-c1: 7 of 16 (all by neural replanning); a margin of 2
+    assert sum(r.success for r in res) >= 5, [r.reason for r in res]
 
 
 def test_planner_straight_line_and_bad_start(trained):
