@@ -175,3 +175,50 @@ def test_summary_counts_no_path_and_false_ones_on_solvable_problems():
     s = summarize([row(1, True, None), row(2, True, 12.0), row(3, False, 9.0)])
     assert s["no_path"] == 2 and s["no_path_on_solvable"] == 1 and s["successes"] == 0
     assert s["failures"] == {NO_PATH: 2, "no grid path": 1}
+
+
+def _circle_distance(circles: np.ndarray, pts: np.ndarray) -> np.ndarray:
+    """Brute force: distance from each point to the union of the discs (0 inside one)."""
+    d = np.hypot(pts[:, None, 0] - circles[None, :, 0], pts[:, None, 1] - circles[None, :, 1]) - circles[None, :, 2]
+    return np.maximum(d.min(1), 0.0)
+
+
+def test_circle_worlds_against_a_dense_flood_fill():
+    """On small seeded circle worlds, a fine grid of points (step h) flood-filled over the free
+    space inflated by the clearance: where the points at distance >= c + m (m: the margin that keeps
+    every move between 8-neighbours at c) join start and goal, a valid path exists and the proof
+    must not say "no path"; where even the points at distance >= c - sqrt 2 h_cell - h / sqrt 2 (all
+    that a chain of the proof's possibly free cells can pass through) do not join them, the proof
+    must say "no path". Both kinds of problems occur."""
+    rng = np.random.default_rng(21)
+    S, h = 20.0, 0.05
+    ctr = (np.arange(int(S / h)) + 0.5) * h
+    X, Y = np.meshgrid(ctr, ctr)  # row = y, column = x
+    pts = np.stack([X.ravel(), Y.ravel()], 1)
+    eight = np.ones((3, 3), dtype=bool)
+    connected = proven = closed = 0
+    for world in range(24):
+        c = float(rng.choice([0.5, 1.0, 1.5]))
+        k = int(rng.integers(8, 15))
+        circles = np.column_stack([rng.uniform(0, S, k), rng.uniform(0, S, k), rng.uniform(1.0, 4.0, k)])
+        d = _circle_distance(circles, pts).reshape(X.shape)
+        m = math.sqrt(c * c + h * h / 2) - c
+        under, _ = ndimage.label(d >= c + m, structure=eight)  # joined here: a valid path exists
+        h_cell = S / possibly_free(Problem("w", S, (1, 1), (2, 2), c, circles)).shape[0]
+        over, _ = ndimage.label(d >= c - math.sqrt(2) * h_cell - h / math.sqrt(2) - 1e-9, structure=eight)
+        cand = np.argwhere(d >= c + m)
+        if len(cand) < 2:
+            continue
+        for _ in range(6):
+            (r0, c0), (r1, c1) = cand[rng.choice(len(cand), 2, replace=False)]
+            p = Problem("w", S, (float(ctr[c0]), float(ctr[r0])), (float(ctr[c1]), float(ctr[r1])), c, circles)
+            says_none = no_path_exists(p)
+            joined = under[r0, c0] == under[r1, c1]
+            apart = over[r0, c0] != over[r1, c1]
+            assert not (joined and says_none), (world, c, p.start, p.goal)  # sound: never "no path" with a path
+            if apart:  # disconnected even through every point a proof chain could pass: proven
+                assert says_none, (world, c, p.start, p.goal)
+            connected += bool(joined)
+            proven += bool(says_none)
+            closed += bool(apart)
+    assert connected >= 10 and proven >= 10 and closed >= 5, (connected, proven, closed)  # measured: 118, 21, 16
