@@ -15,7 +15,7 @@ def register(sub) -> None:
                                    "path, cost, time) and prints a line each. Without shipped weights it "
                                    "draws EDaGe-PP samples instead.")
     p.add_argument("--out", type=Path, default=Path("out/demo"), help="output folder for figures")
-    p.add_argument("--count", type=int, default=3, help="fresh problems per clearance")
+    p.add_argument("--count", type=int, default=3, help="fresh problems per clearance (0: the hand-made map only)")
     p.add_argument("--seed", type=int, default=DEMO_SEED, help="seed of the fresh problems")
     p.set_defaults(func=cmd_demo)
 
@@ -33,6 +33,8 @@ def _hand_made_problem(clearance: float):
 
 
 def cmd_demo(args) -> int:
+    if args.count < 0:
+        raise ValueError(f"--count must be >= 0, got {args.count}")
     args.out.mkdir(parents=True, exist_ok=True)
     try:
         from ppnet.nn.zoo import shipped_cards
