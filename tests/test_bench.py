@@ -306,7 +306,8 @@ def test_polished_ompl_path_is_never_longer_and_stays_valid():
         pytest.skip("ompl 2.0 not installed")
     probs = [Problem(i, 50.0, (5.0, 25.0 + i), (45.0, 25.0 - i), 1.0, np.array([[25.0, 25.0, 4.0]]))
              for i in range(2)]
-    rows = run_planner("rrtstar", probs, RunConfig(time_limit=0.1, options={"polish": True}), progress=False)
+    # until the first path within 3 x the optimum, 20 s at most: no short budget for a loaded machine to miss
+    rows = run_planner("rrtstar", probs, RunConfig(time_limit=20.0, until=3.0, options={"polish": True}), progress=False)
     for p, r in zip(probs, rows):
         assert r.success and check_path(p, r.path).valid
         assert r.cost <= r.extras["cost_planned"] + 1e-9 and r.extras["polish_ms"] >= 0

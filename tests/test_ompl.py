@@ -30,15 +30,44 @@ def _easy():
     return Problem("easy", 50.0, (5.0, 25.0), (45.0, 25.0), 1.0, circles)
 
 
+# Budgets with margin for a loaded machine (2 cores shared by several jobs): a planner runs until its
+# first path within FIRST of the optimum (measured on the easy problem: 0.1 to 3 ms for every planner),
+# with CAP seconds as the cap; it never depends on what a short fixed budget allows.
+FIRST, CAP = 2.0, 20.0
+
+
+def _first_improvement(res) -> list:
+    assert res["improvements"], f"no solution at all: {res['reason']!r}"  # a clear message, not an IndexError
+    return res["improvements"][0]
+
+
 @pytest.mark.parametrize("name", OMPL_NAMES)
 def test_planner_solves_easy_problem_with_a_valid_path(name):
     if not _bound(name):
         pytest.skip(f"{name}: its ompl build is not installed here")
     p = _easy()
-    [res] = run_isolated(name, [p], {"time_limit": 0.3, "seed": 1}, timeout_s=60, python=python_for(name))
+    opt = optimum(p, with_path=False).cost
+    p.extra["optimal_cost"] = opt
+    [res] = run_isolated(name, [p], {"time_limit": CAP, "until": FIRST, "seed": 1}, timeout_s=3 * CAP,
+                         python=python_for(name))
     assert res["success"], res["reason"]
     chk = check_path(p, res["path"])
     assert chk.valid and chk.cost == pytest.approx(res["cost"], rel=1e-9)
+    assert opt - 1e-6 <= res["cost"] <= FIRST * opt + 1e-9
+    assert res["threshold_reached"] and res["threshold_ms"] <= res["solve_ms"] + 1e-6
+    assert _first_improvement(res)[1] >= res["cost"] - 1e-9
+
+
+def test_a_fixed_budget_is_spent_and_only_improves():
+    if not _bound("rrtstar"):
+        pytest.skip("ompl 2.0 not installed")
+    p = _easy()
+    [res] = run_isolated("rrtstar", [p], {"time_limit": 1.0, "seed": 1}, timeout_s=3 * CAP,
+                         python=python_for("rrtstar"))
+    assert res["success"], res["reason"]
+    assert res["solve_ms"] >= 990.0  # no threshold: the whole budget
+    costs = [c for _, c in res["improvements"]]
+    assert costs and all(b < a for a, b in zip(costs, costs[1:])) and costs[-1] == pytest.approx(res["cost"], rel=1e-9)
     assert res["cost"] >= optimum(p, with_path=False).cost - 1e-6
 
 
@@ -49,21 +78,23 @@ def test_until_mode_stops_at_the_threshold(name):
     p = _easy()
     opt = optimum(p, with_path=False).cost
     p.extra["optimal_cost"] = opt
-    [res] = run_isolated(name, [p], {"time_limit": 5.0, "until": 1.10}, timeout_s=60, python=python_for(name))
-    assert res["success"] and res["threshold_reached"]
+    [res] = run_isolated(name, [p], {"time_limit": CAP, "until": 1.10}, timeout_s=3 * CAP, python=python_for(name))
+    assert res["success"] and res["threshold_reached"], res["reason"]
     assert res["cost"] <= 1.10 * opt + 1e-9
     assert res["threshold_ms"] <= res["solve_ms"] + 1e-6
-    assert res["solve_ms"] < 4000  # stopped well before the 5 s cap
+    assert res["solve_ms"] < 0.75 * CAP * 1e3  # stopped well before the cap (measured: under 1 ms)
 
 
 def test_same_seed_same_result_in_fresh_workers():
     if not _bound("rrtstar"):
         pytest.skip("ompl 2.0 not installed")
     p = _easy()
-    a = run_isolated("rrtstar", [p], {"time_limit": 0.05, "seed": 7}, python=python_for("rrtstar"))
-    b = run_isolated("rrtstar", [p], {"time_limit": 0.05, "seed": 7}, python=python_for("rrtstar"))
-    # a time budget makes iteration counts vary; the first solution of a seeded run does not
-    assert a[0]["improvements"][0][1] == b[0]["improvements"][0][1]
+    p.extra["optimal_cost"] = optimum(p, with_path=False).cost
+    opts = {"time_limit": CAP, "until": FIRST}  # stops at the first solution: no iteration count left to time
+    a, b, other = (run_isolated("rrtstar", [p], dict(opts, seed=s), timeout_s=3 * CAP, python=python_for("rrtstar"))[0]
+                   for s in (7, 7, 8))
+    assert _first_improvement(a)[1] == _first_improvement(b)[1] and a["path"] == b["path"]
+    assert other["path"] != a["path"]  # and the seed is what made them equal (measured: 41.94 vs 52.83)
 
 
 def test_problem_encoding_round_trips_maps():
