@@ -1,7 +1,9 @@
 """Validity checkers: exact circle checks vs dense sampling; grid checker tolerance vs brute force."""
 
+import os
+
 import numpy as np
-from hypothesis import given
+from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from ppnet.geometry.distance import point_segment_distance
@@ -16,6 +18,13 @@ def test_point_segment_distance_known():
 
 
 coord = st.floats(0, 50, allow_nan=False)
+
+
+def test_hypothesis_runs_are_reproducible():
+    """tests/conftest.py's default profile: the same examples on every run (HYPOTHESIS_PROFILE=explore
+    draws fresh ones)."""
+    if os.environ.get("HYPOTHESIS_PROFILE", "ci") == "ci":
+        assert settings.default.derandomize and settings.default.database is None
 
 
 @given(st.lists(st.tuples(coord, coord, st.floats(0.1, 8)), min_size=1, max_size=8),
