@@ -156,7 +156,7 @@ def test_planner_successes_are_valid_and_seeded(dataset, trained):
 
 
 def test_shipped_planner_solves_a_minimum_of_the_problems(dataset):
-    from ppnet.nn.mpnet_planner import resolve_mpnet
+    from ppnet.planners.mpnet import resolve_mpnet
     from ppnet.problem import read_problems
 
     try:

@@ -1,4 +1,4 @@
-"""MPNet's planning loop (ppnet.nn.mpnet_planner) with a scripted network: the bidirectional
+"""MPNet's planning loop (ppnet.planners.mpnet) with a scripted network: the bidirectional
 steps alternate ends, a segment that is not valid is re-planned between its pair, a state in
 collision is dropped, the budgets end the loop with their reasons, and a success is the exact
 checker's."""
@@ -11,7 +11,7 @@ import pytest
 
 from ppnet.geometry.validity import check_path, make_checker
 from ppnet.nn.mpnet import from_unit, to_unit
-from ppnet.nn.mpnet_planner import MPNetPlanner
+from ppnet.planners.mpnet import MPNetPlanner
 from ppnet.problem import Problem
 
 S = 50.0
