@@ -42,17 +42,8 @@ def _problems():
     return out
 
 
-# successes of 8 with the untrained micro models, measured: greedy 0, astar 8, hybrid 8, paper 0 (an
-# untrained waypoint map has no ridge to walk; the A* stage plans on the path space). Minimums with margin:
-MIN_SUCCESSES = {"greedy": 0, "astar": 6, "hybrid": 6, "paper": 0}
-
-
-@pytest.mark.parametrize("decoder", ["greedy", "astar", "hybrid", "paper"])
-def test_plan_result_follows_contract(model_dir, decoder):
-    pl = PPNetPlanner(model=model_dir, decoder=decoder, threads=1)
-    assert pl.name == "ppnet"
-    probs = _problems()
-    results = [pl.plan(p) for p in probs]
+def _check_contract(probs, results):
+    """Both branches of the planner contract, per result."""
     for p, r in zip(probs, results):
         for k in ("seg_ms", "gen_ms", "extract_ms", "check_ms"):
             assert r.extras[k] >= 0
@@ -67,8 +58,53 @@ def test_plan_result_follows_contract(model_dir, decoder):
         else:  # a path was extracted, and the final exact check refused it: kept, for a look
             assert r.reason.startswith("path invalid"), r.reason
             assert r.cost == float("inf") and not check_path(p, r.path).valid
-    ok = sum(r.success for r in results)
-    assert ok >= MIN_SUCCESSES[decoder], [r.reason for r in results]
+
+
+# successes of 8 with the untrained micro models, measured: greedy 0, astar 8, hybrid 8, paper 0 (an
+# untrained waypoint map has no ridge to walk; the A* stage plans on the path space). Minimums with margin:
+MIN_SUCCESSES = {"greedy": 0, "astar": 6, "hybrid": 6, "paper": 0}
+# ... and with stub networks drawing a ridge along the straight start-goal segment (_stub_segment_ridge),
+# measured: greedy 7, astar 8, hybrid 8 (5 by the greedy walk, 3 by A*), paper 3 (5 refused as "path invalid")
+MIN_SUCCESSES_RIDGE = {"greedy": 5, "astar": 6, "hybrid": 6, "paper": 2}
+
+
+@pytest.mark.parametrize("decoder", ["greedy", "astar", "hybrid", "paper"])
+def test_plan_result_follows_contract(model_dir, decoder):
+    pl = PPNetPlanner(model=model_dir, decoder=decoder, threads=1)
+    assert pl.name == "ppnet"
+    probs = _problems()
+    results = [pl.plan(p) for p in probs]
+    _check_contract(probs, results)
+    assert sum(r.success for r in results) >= MIN_SUCCESSES[decoder], [r.reason for r in results]
+
+
+def _stub_segment_ridge(pl, p):
+    """SpaceSegNet: everything is path space; WaypointGenNet: a ridge of M along the straight
+    segment from the start's pixel to the goal's (logits)."""
+    from ppnet.planners.ppnet.extract import start_goal_rc
+
+    n = pl.size
+    s, g = (np.asarray(v, float) for v in start_goal_rc(p, n))
+    q = np.stack(np.mgrid[0:n, 0:n], -1).astype(float)  # (n, n, 2) rc
+    t = np.clip(((q - s) @ (g - s)) / ((g - s) @ (g - s)), 0.0, 1.0)
+    dist = np.linalg.norm(q - (s + t[..., None] * (g - s)), axis=-1)
+    logits = (8.0 * np.exp(-dist ** 2 / 2.0) - 4.0).astype(np.float32)
+    pl.seg = lambda x: np.stack([-np.ones((len(x), n, n)), np.ones((len(x), n, n))], 1).astype(np.float32)
+    pl.gen = lambda y: np.broadcast_to(logits, (len(y), n, n)).copy()
+
+
+@pytest.mark.parametrize("decoder", ["greedy", "astar", "hybrid", "paper"])
+def test_every_decoder_walks_a_ridge_to_a_minimum_count(model_dir, decoder):
+    pl = PPNetPlanner(model=model_dir, decoder=decoder, threads=1, backend="torch")
+    probs = _problems()
+    results = []
+    for p in probs:
+        _stub_segment_ridge(pl, p)
+        results.append(pl.plan(p))
+    _check_contract(probs, results)
+    assert sum(r.success for r in results) >= MIN_SUCCESSES_RIDGE[decoder], [r.reason for r in results]
+    stages = {r.extras["solved_by"] for r in results if r.success}
+    assert stages <= ({"greedy", "astar"} if decoder == "hybrid" else {decoder}), stages
 
 
 def test_any_square_grid_size_is_resampled(model_dir):
