@@ -31,20 +31,80 @@ def _problem(grid=None):
                    circles=np.array([[25.0, 10.0, 3.0]]))
 
 
+def _problems():
+    """The one-circle problem and seven seeded five-circle worlds corner to corner."""
+    out = [_problem()]
+    rng = np.random.default_rng(0)
+    for i in range(7):
+        circles = np.column_stack([rng.uniform(10, 40, (5, 2)), rng.uniform(1, 4, 5)])
+        out.append(Problem(id=f"r{i}", world_size=50.0, start=(3.0, 3.0 + 6 * i), goal=(47.0, 47.0 - 6 * i),
+                           clearance=1.0, circles=circles))
+    return out
+
+
+def _check_contract(probs, results):
+    """Both branches of the planner contract, per result."""
+    for p, r in zip(probs, results):
+        for k in ("seg_ms", "gen_ms", "extract_ms", "check_ms"):
+            assert r.extras[k] >= 0
+        assert r.time_ms >= r.extras["seg_ms"] + r.extras["gen_ms"]
+        if r.success:
+            chk = check_path(p, r.path)
+            assert chk.valid and r.cost == pytest.approx(chk.cost)
+            assert r.path[0] == list(p.start) and r.path[-1] == list(p.goal)
+            assert r.extras["solved_by"] and r.reason == ""
+        elif r.reason == "no path extracted":
+            assert r.cost == float("inf") and r.path == []
+        else:  # a path was extracted, and the final exact check refused it: kept, for a look
+            assert r.reason.startswith("path invalid"), r.reason
+            assert r.cost == float("inf") and not check_path(p, r.path).valid
+
+
+# successes of 8 with the untrained micro models, measured: greedy 0, astar 8, hybrid 8, paper 0 (an
+# untrained waypoint map has no ridge to walk; the A* stage plans on the path space). Minimums with margin:
+MIN_SUCCESSES = {"greedy": 0, "astar": 6, "hybrid": 6, "paper": 0}
+# ... and with stub networks drawing a ridge along the straight start-goal segment (_stub_segment_ridge),
+# measured: greedy 7, astar 8, hybrid 8 (5 by the greedy walk, 3 by A*), paper 3 (5 refused as "path invalid")
+MIN_SUCCESSES_RIDGE = {"greedy": 5, "astar": 6, "hybrid": 6, "paper": 2}
+
+
 @pytest.mark.parametrize("decoder", ["greedy", "astar", "hybrid", "paper"])
 def test_plan_result_follows_contract(model_dir, decoder):
     pl = PPNetPlanner(model=model_dir, decoder=decoder, threads=1)
     assert pl.name == "ppnet"
-    r = pl.plan(_problem())
-    for k in ("seg_ms", "gen_ms", "extract_ms", "check_ms"):
-        assert r.extras[k] >= 0
-    assert r.time_ms >= r.extras["seg_ms"] + r.extras["gen_ms"]
-    if r.success:
-        assert check_path(_problem(), r.path).valid and r.cost == pytest.approx(check_path(_problem(), r.path).cost)
-        assert r.path[0] == [5.0, 25.0] and r.path[-1] == [45.0, 25.0]
-    else:
-        assert r.reason == "no path extracted" or r.reason.startswith("path invalid")
-        assert r.cost == float("inf")
+    probs = _problems()
+    results = [pl.plan(p) for p in probs]
+    _check_contract(probs, results)
+    assert sum(r.success for r in results) >= MIN_SUCCESSES[decoder], [r.reason for r in results]
+
+
+def _stub_segment_ridge(pl, p):
+    """SpaceSegNet: everything is path space; WaypointGenNet: a ridge of M along the straight
+    segment from the start's pixel to the goal's (logits)."""
+    from ppnet.planners.ppnet.extract import start_goal_rc
+
+    n = pl.size
+    s, g = (np.asarray(v, float) for v in start_goal_rc(p, n))
+    q = np.stack(np.mgrid[0:n, 0:n], -1).astype(float)  # (n, n, 2) rc
+    t = np.clip(((q - s) @ (g - s)) / ((g - s) @ (g - s)), 0.0, 1.0)
+    dist = np.linalg.norm(q - (s + t[..., None] * (g - s)), axis=-1)
+    logits = (8.0 * np.exp(-dist ** 2 / 2.0) - 4.0).astype(np.float32)
+    pl.seg = lambda x: np.stack([-np.ones((len(x), n, n)), np.ones((len(x), n, n))], 1).astype(np.float32)
+    pl.gen = lambda y: np.broadcast_to(logits, (len(y), n, n)).copy()
+
+
+@pytest.mark.parametrize("decoder", ["greedy", "astar", "hybrid", "paper"])
+def test_every_decoder_walks_a_ridge_to_a_minimum_count(model_dir, decoder):
+    pl = PPNetPlanner(model=model_dir, decoder=decoder, threads=1, backend="torch")
+    probs = _problems()
+    results = []
+    for p in probs:
+        _stub_segment_ridge(pl, p)
+        results.append(pl.plan(p))
+    _check_contract(probs, results)
+    assert sum(r.success for r in results) >= MIN_SUCCESSES_RIDGE[decoder], [r.reason for r in results]
+    stages = {r.extras["solved_by"] for r in results if r.success}
+    assert stages <= ({"greedy", "astar"} if decoder == "hybrid" else {decoder}), stages
 
 
 def test_any_square_grid_size_is_resampled(model_dir):
@@ -206,8 +266,11 @@ def test_clearance_view_model_sees_the_maps_clearance_view(tmp_path):
     assert np.array_equal(view, clearance_view(g, 200.0, 1.0, 64)) and not np.array_equal(view, p.occupancy(64))
     r, maps = pl.plan_with_maps(p)
     assert maps.space.shape == (64, 64) and r.extras["view"] == 64
-    if r.success:
-        assert check_path(p, r.path).valid
+    # measured: the untrained networks' path (through the wall, the doorway gone at 64 px) is caught by
+    # the final exact check: a failure that says why, never an invalid success
+    assert not r.success and r.reason.startswith("path invalid: segment"), r.reason
+    assert r.cost == float("inf") and not check_path(p, r.path).valid  # the rejected path is kept, for a look
+    assert r.extras["invalid_cost"] == pytest.approx(check_path(p, r.path).cost)
     if "ppnet-c1-64" in shipped_models():  # a model trained on obstacles is shown them
         plain = PPNetPlanner(model="ppnet-c1-64", threads=1)
         assert plain.render == "grid" and np.array_equal(plain.view_grid(p, 64), p.occupancy(64))
