@@ -221,7 +221,7 @@ class GridChecker(_Checker):
 
     SAMPLE = 0.25  # segment sampling step, in pixels
 
-    def __init__(self, grid: np.ndarray, world_size: float, clearance: float):
+    def __init__(self, grid: np.ndarray, world_size: float, clearance: float, shared: "GridChecker | None" = None):
         g = np.asarray(grid, dtype=bool)
         if g.ndim != 2 or g.shape[0] != g.shape[1]:
             raise ValueError(f"grid must be square, got shape {g.shape}")
@@ -231,9 +231,18 @@ class GridChecker(_Checker):
         self.clearance = float(clearance)
         self.px = self.world_size / self.n
         self.empty = not g.any()
+        if shared is not None and (shared.grid is not g or shared.world_size != self.world_size):
+            raise ValueError("a shared checker must be of the same grid and world size")
         if not self.empty:
             # (2, N, N) nearest blocked (row, col) and (N, N) centre distance to it, in pixels
-            self._feat, self._centre_dist = feature_transform(g)
+            if shared is not None:
+                self._feat, self._centre_dist = shared._feat, shared._centre_dist
+            else:
+                self._feat, self._centre_dist = feature_transform(g)
+        if shared is not None:  # the clearance-free fields too (centre_bound, centre_clearance)
+            if "_bound" in shared.__dict__:
+                self._bound = shared._bound
+            self._centres = shared.__dict__.setdefault("_centres", {})
 
     def point_clearance(self, pts: np.ndarray) -> np.ndarray:
         pts = np.ascontiguousarray(pts, dtype=np.float64).reshape(-1, 2)
@@ -314,11 +323,45 @@ def _grid_segments(a, b, feat, n, px, sample):  # pragma: no cover - compiled
 
 
 def make_checker(problem, clearance: float | None = None) -> _Checker:
-    """The checker for a Problem (exact for circles, grid for maps)."""
+    """The checker for a Problem (exact for circles, grid for maps).
+
+    A map whose grid is frozen (a read-only bool array that owns its data, :func:`freeze_grid`)
+    gets the same checker for every problem on it at one world size and clearance: its feature
+    transform and distance fields are computed once per map, not once per problem (the ROS 2
+    node plans many requests on one map)."""
     c = problem.clearance if clearance is None else clearance
     if problem.circles is not None:
         return CircleChecker(problem.circles, problem.world_size, c)
-    return GridChecker(problem.grid, problem.world_size, c)
+    g = problem.grid
+    if isinstance(g, np.ndarray) and g.dtype == bool and g.flags.owndata and not g.flags.writeable:
+        return _frozen_checker(g, float(problem.world_size), float(c))
+    return GridChecker(g, problem.world_size, c)
+
+
+def freeze_grid(grid) -> np.ndarray:
+    """A read-only copy of an occupancy grid that owns its data: :func:`make_checker` then
+    builds its checker once for all the problems on it."""
+    g = np.array(grid, dtype=bool, copy=True)
+    g.flags.writeable = False
+    return g
+
+
+_FROZEN: dict = {}  # id(grid) -> (the grid, {(world_size, clearance): GridChecker}); insertion order
+_FROZEN_MAPS = 4  # frozen grids kept, the most recent ones (each entry holds its grid: no id is reused)
+
+
+def _frozen_checker(g: np.ndarray, world_size: float, clearance: float) -> "GridChecker":
+    entry = _FROZEN.get(id(g))
+    if entry is None or entry[0] is not g:
+        while len(_FROZEN) >= _FROZEN_MAPS:
+            _FROZEN.pop(next(iter(_FROZEN)))
+        entry = _FROZEN[id(g)] = (g, {})
+    checkers = entry[1]
+    k = (world_size, clearance)
+    if k not in checkers:
+        other = next(iter(checkers.values()), None)  # the same grid at another clearance
+        checkers[k] = GridChecker(g, world_size, clearance, shared=other)
+    return checkers[k]
 
 
 def check_path(problem, path, checker=None) -> PathCheck:
