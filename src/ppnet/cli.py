@@ -19,6 +19,7 @@ COMMAND_MODULES = (
     "ppnet.commands.demo",  # demo
     "ppnet.commands.report",  # report
     "ppnet.commands.serve",  # serve (extra ppnet[serve])
+    "ppnet.commands.ros2",  # ros2 (the ROS 2 node; the ros2 extra)
 )
 
 

@@ -213,6 +213,9 @@ class MapPlanner:
             ans.reason = ("no map: nothing received on /map yet" if self.map_error is None
                           else f"no map: the last map on /map was refused ({self.map_error})")
             return
+        if start is None:
+            ans.reason = "no start: nothing received on /initialpose yet (RViz: 2D Pose Estimate)"
+            return
         clearance = self.settings.clearance
         ends = []
         for name, xy, fid in (("start", start, start_frame), ("goal", goal, goal_frame)):
