@@ -12,7 +12,7 @@ import pytest
 from ppnet.geometry.validity import check_path, freeze_grid, make_checker
 from ppnet.maps import load_map
 from ppnet.problem import Problem
-from ppnet.ros2.convert import (GridMessage, blocked_from_occupancy, frame_from_info, grid_and_frame,
+from ppnet.ros2.convert import (GridMessage, blocked_from_occupancy, float32_decimal, frame_from_info, grid_and_frame,
                                 occupancy_from_blocked, path_poses, quaternion_from_yaw, yaw_from_quaternion)
 from ppnet.ros2.planning import MapPlanner, NodeSettings
 
@@ -22,6 +22,11 @@ ARENA = Path(__file__).parent / "data" / "movingai" / "arena.map"
 def test_quaternion_round_trip():
     for yaw in (-3.0, -1.0, 0.0, 0.4, 2.5):
         assert yaw_from_quaternion(*quaternion_from_yaw(yaw)) == pytest.approx(yaw)
+
+
+def test_float32_resolution_reads_as_its_yaml_decimal():
+    for r in (0.05, 0.2, 0.025, 0.1, 1.0, 0.0123):
+        assert float32_decimal(float(np.float32(r))) == r
 
 
 def test_occupancy_rows_and_thresholds():

@@ -30,6 +30,14 @@ def quaternion_from_yaw(yaw: float) -> tuple[float, float, float, float]:
     return (0.0, 0.0, math.sin(yaw / 2.0), math.cos(yaw / 2.0))
 
 
+def float32_decimal(x: float) -> float:
+    """A float32 message field (``OccupancyGrid.info.resolution``) as the shortest decimal that
+    gives that float32: 0.05, not 0.05000000074505806, the number the map's YAML said (map_server
+    reads it as a double and sends a float32), so that the node and ``ppnet plan`` on the same
+    YAML see the same metres."""
+    return float(str(np.float32(x)))
+
+
 def blocked_from_occupancy(data, width: int, height: int, occupied_thresh: int = OCCUPIED_THRESH) -> np.ndarray:
     """(H, W) bool, True = blocked, row 0 at the top (ppnet's image order), from an
     ``OccupancyGrid``'s ``data``: cells >= ``occupied_thresh`` and unknown cells (-1, or any

@@ -17,7 +17,7 @@ import array
 import numpy as np
 
 from ppnet.planners.base import NO_PATH
-from ppnet.ros2.convert import GridMessage, path_poses, quaternion_from_yaw
+from ppnet.ros2.convert import GridMessage, float32_decimal, path_poses, quaternion_from_yaw
 from ppnet.ros2.planning import MapPlanner, NodeSettings
 
 NODE_NAME = "ppnet_planner"
@@ -56,7 +56,7 @@ def grid_message(msg) -> GridMessage:
     """The :class:`GridMessage` of a ``nav_msgs/OccupancyGrid`` (no copy of its cells)."""
     info, o = msg.info, msg.info.origin
     data = np.frombuffer(msg.data, dtype=np.int8) if isinstance(msg.data, array.array) else np.asarray(msg.data)
-    return GridMessage(msg.header.frame_id or DEFAULT_FRAME, float(info.resolution),
+    return GridMessage(msg.header.frame_id or DEFAULT_FRAME, float32_decimal(info.resolution),
                        (o.position.x, o.position.y), (o.orientation.x, o.orientation.y, o.orientation.z,
                                                       o.orientation.w),
                        int(info.width), int(info.height), data)
@@ -175,9 +175,18 @@ def make_node():
                 m = self.core.set_map(gm)
             except ValueError as e:
                 self.get_logger().warning(f"map refused: {e}; requests are refused until a usable map arrives")
+                self._publish_info({"event": "map", "map": self.core.maps_received, "accepted": False,
+                                    "reason": str(e)})
                 return
             self.get_logger().info(f"map {m.number}: {m.describe()}, {100 * m.blocked_fraction:.1f} % blocked, "
                                    f"prepared in {m.prepare_ms:.1f} ms")
+            self._publish_info({"event": "map", "map": m.number, "accepted": True, "reason": "",
+                                "frame_id": m.frame_id, "frame": m.frame.to_dict(), "prepare_ms": m.prepare_ms})
+
+        def _publish_info(self, d: dict):
+            import json
+
+            self.info_pub.publish(String(data=json.dumps(d)))
 
         # -------------------------------------------------------------- requests
 

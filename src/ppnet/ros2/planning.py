@@ -121,7 +121,7 @@ class Answer:
 
     def info(self, planner: str, map_number: int | None) -> str:
         """The JSON published on ``/ppnet_planner/info``."""
-        d = {"request": self.request, "source": self.source, "success": self.success, "reason": self.reason,
+        d = {"event": "plan", "request": self.request, "source": self.source, "success": self.success, "reason": self.reason,
              "cost": self.cost if math.isfinite(self.cost) else None,
              "time_ms": self.time_ms if math.isfinite(self.time_ms) else None,
              "total_ms": self.total_ms if math.isfinite(self.total_ms) else None,
