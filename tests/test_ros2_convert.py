@@ -149,3 +149,15 @@ def test_missing_ros_is_one_line():
     p = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=120)
     assert p.returncode == 2
     assert p.stderr.strip().count("\n") == 0 and "pip install 'ppnet[ros2]'" in p.stderr
+
+
+def test_info_is_json_even_with_non_finite_extras():
+    import json
+
+    from ppnet.ros2.planning import Answer
+
+    ans = Answer(3, "make_plan", np.zeros((0, 2)), "no path found",
+                 extras={"cost_raw": float("inf"), "n": np.int64(4), "v": np.array([1.0, np.nan]), "o": object()})
+    d = json.loads(ans.info("ppnet_astar", 1))
+    assert d["extras"]["cost_raw"] is None and d["extras"]["n"] == 4 and d["extras"]["v"] == [1.0, None]
+    assert d["cost"] is None and d["reason"] == "no path found" and not d["success"]

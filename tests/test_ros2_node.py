@@ -3,7 +3,6 @@
 process's own ROS_DOMAIN_ID. A client node here publishes the maps, calls the service, sets
 parameters and reads /plan and /ppnet_planner/info."""
 
-import json
 import math
 import os
 import signal
@@ -30,105 +29,17 @@ RES = 0.2  # m per cell of the test maps
 CLEARANCE = 0.3  # the node's default, m
 
 
-class Client:
-    """The test's own node: publishers, subscribers and service clients of everything the planner offers."""
-
-    def __init__(self):
-        from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
-        from nav_msgs.msg import OccupancyGrid, Path as PathMsg
-        from nav_msgs.srv import GetPlan
-        from rcl_interfaces.srv import GetParameters, SetParameters
-        from rclpy.executors import SingleThreadedExecutor
-        from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
-        from std_msgs.msg import String
-
-        rclpy.init()
-        self.node = rclpy.create_node("ppnet_test_client")
-        self.ex = SingleThreadedExecutor()
-        self.ex.add_node(self.node)
-        latched = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                             durability=DurabilityPolicy.TRANSIENT_LOCAL)
-        self.map_pub = self.node.create_publisher(OccupancyGrid, "/map", latched)
-        self.initial_pub = self.node.create_publisher(PoseWithCovarianceStamped, "/initialpose", 10)
-        self.goal_pub = self.node.create_publisher(PoseStamped, "/goal_pose", 10)
-        self.infos, self.plans = [], []
-        self.node.create_subscription(String, "/ppnet_planner/info", lambda m: self.infos.append(json.loads(m.data)),
-                                      1000)
-        self.node.create_subscription(PathMsg, "/plan", self.plans.append, latched)
-        self.plan_cli = self.node.create_client(GetPlan, "/ppnet_planner/make_plan")
-        self.set_cli = self.node.create_client(SetParameters, "/ppnet_planner/set_parameters")
-        self.get_cli = self.node.create_client(GetParameters, "/ppnet_planner/get_parameters")
-        self.GetPlan, self.PoseStamped, self.PoseWithCov = GetPlan, PoseStamped, PoseWithCovarianceStamped
-
-    def close(self):
-        self.node.destroy_node()
-        rclpy.shutdown()
-
-    def spin_until(self, cond, timeout=30.0):
-        end = time.monotonic() + timeout
-        while not cond():
-            if time.monotonic() > end:
-                raise AssertionError("timed out waiting for the node")
-            self.ex.spin_once(timeout_sec=0.05)
-
-    def call(self, cli, req, timeout=60.0):
-        fut = cli.call_async(req)
-        self.ex.spin_until_future_complete(fut, timeout_sec=timeout)
-        assert fut.done(), "no answer from the node"
-        return fut.result()
-
-    def info_after(self, k: int, event: str) -> dict:
-        """The first info message of ``event`` after the first k infos."""
-        self.spin_until(lambda: any(d["event"] == event for d in self.infos[k:]))
-        return next(d for d in self.infos[k:] if d["event"] == event)
-
-    def publish_map(self, gm: GridMessage) -> dict:
-        from ppnet.ros2.node import occupancy_grid
-
-        k = len(self.infos)
-        self.map_pub.publish(occupancy_grid(gm))
-        return self.info_after(k, "map")
-
-    def make_plan(self, start, goal, start_frame="map", goal_frame="map"):
-        """(path (k, 2) from the response, the answer's info, the response's Path)."""
-        req = self.GetPlan.Request()
-        req.start.header.frame_id, req.goal.header.frame_id = start_frame, goal_frame
-        req.start.pose.position.x, req.start.pose.position.y = (float(v) for v in start)
-        req.goal.pose.position.x, req.goal.pose.position.y = (float(v) for v in goal)
-        k = len(self.infos)
-        plan = self.call(self.plan_cli, req).plan
-        info = self.info_after(k, "plan")
-        from ppnet.ros2.node import path_xy
-
-        return path_xy(plan), info, plan
-
-    def set_params(self, **kw):
-        from rcl_interfaces.srv import SetParameters
-        from rclpy.parameter import Parameter
-
-        req = SetParameters.Request()
-        req.parameters = [Parameter(k, value=v).to_parameter_msg() for k, v in kw.items()]
-        return self.call(self.set_cli, req).results
-
-    def get_param(self, name):
-        from rcl_interfaces.srv import GetParameters
-        from rclpy.parameter import parameter_value_to_python
-
-        req = GetParameters.Request()
-        req.names = [name]
-        return parameter_value_to_python(self.call(self.get_cli, req).values[0])
-
-
 @pytest.fixture(scope="module")
 def ros(tmp_path_factory):
+    from ppnet.ros2.client import PlanClient
+
     log_path = tmp_path_factory.mktemp("ros2") / "node.log"
     log = open(log_path, "w")
     proc = subprocess.Popen([sys.executable, "-m", "ppnet.cli", "ros2"], stdout=log, stderr=subprocess.STDOUT)
-    client = Client()
+    client = PlanClient("ppnet_test_client")
     try:
-        assert client.plan_cli.wait_for_service(timeout_sec=120), log_path.read_text()
-        client.set_cli.wait_for_service(timeout_sec=30)
-        client.proc, client.log_path = proc, log_path
+        client.wait_for_node()
+        client.proc = proc
         yield client
         assert proc.poll() is None, f"the node died: {log_path.read_text()[-2000:]}"
     finally:
@@ -222,17 +133,11 @@ def test_rviz_initialpose_goal_pose_to_plan(ros, tmp_path):
     ros.publish_map(GridMessage.from_blocked(blocked, RES, origin))
     f = _frame(blocked, origin)
     s, g = f.to_map([[9 * RES + 0.1, 9 * RES + 0.1], [39 * RES + 0.1, 39 * RES + 0.1]])
-    start = ros.PoseWithCov()
-    start.header.frame_id = "map"
-    start.pose.pose.position.x, start.pose.pose.position.y = float(s[0]), float(s[1])
-    ros.initial_pub.publish(start)
+    ros.send_initial_pose(s)
     ros.ex.spin_once(timeout_sec=0.5)
     time.sleep(0.5)  # the start must be there before the goal
-    goal = ros.PoseStamped()
-    goal.header.frame_id = "map"
-    goal.pose.position.x, goal.pose.position.y = float(g[0]), float(g[1])
     n, k = len(ros.plans), len(ros.infos)
-    ros.goal_pub.publish(goal)
+    ros.send_goal_pose(g)
     info = ros.info_after(k, "plan")
     ros.spin_until(lambda: len(ros.plans) > n)
     assert info["source"] == "goal_pose" and info["success"], info["reason"]
@@ -280,11 +185,11 @@ def test_bad_maps_keep_it_serving(ros, tmp_path):
 
 
 def test_robustness_loop_and_map_update(ros, tmp_path):
-    """1,000 seeded requests, a third of them bad: each answered, never a path that fails the exact
+    """1,000 seeded requests, 3 in 7 of them bad (200 with ppnet_astar, 800 with astar): each answered, never a path that fails the exact
     check on the map the test published; a map update half-way takes effect at once."""
     yaml, blocked, _ = _maps(tmp_path)[0]
     origin = (4.0, -7.5, -2.0)  # the arena turned and moved
-    assert ros.set_params(planner="astar")[0].successful  # a fast planner: 1,000 requests in seconds
+    assert ros.set_params(planner="ppnet_astar")[0].successful  # the default for 200 requests, then grid A*
     ros.publish_map(GridMessage.from_blocked(blocked, RES, origin))
     f = _frame(blocked, origin)
     rng = np.random.default_rng(24)
@@ -305,6 +210,8 @@ def test_robustness_loop_and_map_update(ros, tmp_path):
     clear = clear_points(blocked)
     t0 = time.monotonic()
     for i in range(1000):
+        if i == 200:
+            assert ros.set_params(planner="astar")[0].successful  # a fast planner for the other 800
         if i == 500:
             blocked = blocked.copy()
             blocked[block] = True

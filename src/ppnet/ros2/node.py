@@ -104,6 +104,21 @@ def path_xy(msg) -> np.ndarray:
     return np.array([[p.pose.position.x, p.pose.position.y] for p in msg.poses], dtype=np.float64).reshape(-1, 2)
 
 
+def _guarded(method):
+    """A callback that logs an unexpected exception as one error line instead of ending the node."""
+    import functools
+
+    @functools.wraps(method)
+    def run(self, *args):
+        try:
+            return method(self, *args)
+        except Exception as e:  # noqa: BLE001 - the node keeps serving
+            self.get_logger().error(f"{method.__name__}: {type(e).__name__}: {e}")
+            return args[-1] if method.__name__ == "_on_make_plan" else None  # the (empty) service response
+
+    return run
+
+
 def make_node():
     """The node (rclpy must be initialised). ValueError for bad parameters given at start."""
     from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
@@ -169,6 +184,7 @@ def make_node():
                 self.get_logger().info(f"parameters set: {changes}")
             return SetParametersResult(successful=True)
 
+        @_guarded
         def _on_map(self, msg):
             try:
                 gm = grid_message(msg)
@@ -186,7 +202,9 @@ def make_node():
         def _publish_info(self, d: dict):
             import json
 
-            self.info_pub.publish(String(data=json.dumps(d)))
+            from ppnet.ros2.planning import jsonable
+
+            self.info_pub.publish(String(data=json.dumps(jsonable(d), allow_nan=False)))
 
         # -------------------------------------------------------------- requests
 
@@ -211,6 +229,7 @@ def make_node():
                 log.warning(f"request {ans.request} ({ans.source}): no path: {ans.reason}")
             return path
 
+        @_guarded
         def _on_make_plan(self, request, response):
             st, gl = request.start, request.goal
             ans = self.core.plan((st.pose.position.x, st.pose.position.y), (gl.pose.position.x, gl.pose.position.y),
@@ -218,11 +237,13 @@ def make_node():
             response.plan = self._answer(ans)
             return response
 
+        @_guarded
         def _on_initial_pose(self, msg):
             p = msg.pose.pose.position
             self._start = (p.x, p.y, msg.header.frame_id)
             self.get_logger().debug(f"start from /initialpose: ({p.x:.3f}, {p.y:.3f}) in {msg.header.frame_id!r}")
 
+        @_guarded
         def _on_goal_pose(self, msg):
             p = msg.pose.position
             start = None if self._start is None else self._start[:2]

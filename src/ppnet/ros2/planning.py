@@ -126,16 +126,24 @@ class Answer:
              "time_ms": self.time_ms if math.isfinite(self.time_ms) else None,
              "total_ms": self.total_ms if math.isfinite(self.total_ms) else None,
              "vertices": int(len(self.path)), "planner": planner, "map": map_number, "extras": self.extras}
-        return json.dumps(d, default=_jsonable, allow_nan=False)
+        return json.dumps(jsonable(d), allow_nan=False)
 
 
-def _jsonable(v):
+def jsonable(v):
+    """``v`` with every value JSON can carry: numpy scalars and arrays as numbers and lists, non-finite
+    floats as None, anything else unknown as its str."""
+    if isinstance(v, dict):
+        return {str(k): jsonable(x) for k, x in v.items()}
+    if isinstance(v, (list, tuple)):
+        return [jsonable(x) for x in v]
+    if isinstance(v, np.ndarray):
+        return jsonable(v.tolist())
     if isinstance(v, np.generic):
         v = v.item()
-    if isinstance(v, float) and not math.isfinite(v):
-        return None
-    if isinstance(v, np.ndarray):
-        return v.tolist()
+    if isinstance(v, float):
+        return v if math.isfinite(v) else None
+    if v is None or isinstance(v, (bool, int, str)):
+        return v
     return str(v)
 
 
