@@ -26,7 +26,8 @@ from ppnet.ros2.node import NODE_NAME, occupancy_grid, path_xy, require_ros
 class PlanClient:
     """Publishers, subscribers and service clients of everything the planner node offers."""
 
-    def __init__(self, name: str = "ppnet_plan_client", node: str = NODE_NAME):
+    def __init__(self, name: str = "ppnet_plan_client", node: str = NODE_NAME, plans: bool = True):
+        """``plans``: subscribe /plan too (into :attr:`plans`)."""
         require_ros()
         import rclpy
         from geometry_msgs.msg import PoseStamped, PoseWithCovarianceStamped
@@ -51,10 +52,12 @@ class PlanClient:
         self.infos: list[dict] = []  # every /<node>/info message, parsed
         self.plans: list = []  # every /plan message
         self.node.create_subscription(String, f"/{node}/info", lambda m: self.infos.append(json.loads(m.data)), 1000)
-        self.node.create_subscription(Path, "/plan", self.plans.append, latched)
+        if plans:
+            self.node.create_subscription(Path, "/plan", self.plans.append, latched)
         self.plan_cli = self.node.create_client(GetPlan, f"/{node}/make_plan")
         self.set_cli = self.node.create_client(SetParameters, f"/{node}/set_parameters")
         self.get_cli = self.node.create_client(GetParameters, f"/{node}/get_parameters")
+        self.last_call_s = float("nan")
         self._GetPlan, self._PoseStamped, self._PoseWithCov = GetPlan, PoseStamped, PoseWithCovarianceStamped
 
     def __enter__(self):
@@ -112,7 +115,9 @@ class PlanClient:
         req.goal.pose.position.x, req.goal.pose.position.y = (float(v) for v in goal)
         req.start.pose.orientation.w = req.goal.pose.orientation.w = 1.0
         k = len(self.infos)
+        t0 = time.perf_counter()
         plan = self.call(self.plan_cli, req).plan
+        self.last_call_s = time.perf_counter() - t0  # the service round trip, request to response
         return path_xy(plan), (self.info_after(k, "plan") if info else None), plan
 
     def send_initial_pose(self, xy, frame: str = "map") -> None:

@@ -13,6 +13,7 @@ This is the only module of ppnet that imports rclpy; it runs everything on one e
 from __future__ import annotations
 
 import array
+import time
 
 import numpy as np
 
@@ -153,6 +154,8 @@ def make_node():
             self.create_subscription(OccupancyGrid, "/map", self._on_map, latched)
             self.create_subscription(PoseWithCovarianceStamped, "/initialpose", self._on_initial_pose, 10)
             self.create_subscription(PoseStamped, "/goal_pose", self._on_goal_pose, 10)
+            self._pending = []  # (Path, info) of answers not yet published
+            self._publish_guard = self.create_guard_condition(self._publish_pending)
             self.create_service(GetPlan, "~/make_plan", self._on_make_plan)
             s = self.core.settings
             self.get_logger().info(f"ready: planner {s.planner}, clearance {s.clearance:g} m; waiting for /map")
@@ -211,12 +214,18 @@ def make_node():
         def _frame_id(self) -> str:
             return self.core.map.frame_id if self.core.map is not None else DEFAULT_FRAME
 
-        def _answer(self, ans):
+        def _answer(self, ans, t0: float, deferred: bool = False):
+            """The Path of an answer; published on /plan with its info (after the service's response is
+            sent, when ``deferred``: the guard condition's callback runs once this callback returned)."""
             path = path_message(ans.path, self._frame_id(), self.get_clock().now().to_msg())
-            self.plan_pub.publish(path)
+            ans.message_ms = (time.perf_counter() - t0) * 1e3 - ans.total_ms  # building the Path
             s = self.core.settings
-            self.info_pub.publish(String(data=ans.info(s.planner,
-                                                       None if self.core.map is None else self.core.map.number)))
+            info = String(data=ans.info(s.planner, None if self.core.map is None else self.core.map.number))
+            self._pending.append((path, info))
+            if deferred:
+                self._publish_guard.trigger()
+            else:
+                self._publish_pending()
             log = self.get_logger()
             if ans.success:
                 stage = ans.extras.get("solved_by") or ans.extras.get("decoder_used") or s.planner
@@ -231,11 +240,18 @@ def make_node():
 
         @_guarded
         def _on_make_plan(self, request, response):
+            t0 = time.perf_counter()
             st, gl = request.start, request.goal
             ans = self.core.plan((st.pose.position.x, st.pose.position.y), (gl.pose.position.x, gl.pose.position.y),
                                  st.header.frame_id, gl.header.frame_id, source="make_plan")
-            response.plan = self._answer(ans)
+            response.plan = self._answer(ans, t0, deferred=True)
             return response
+
+        def _publish_pending(self):
+            while self._pending:
+                path, info = self._pending.pop(0)
+                self.plan_pub.publish(path)
+                self.info_pub.publish(info)
 
         @_guarded
         def _on_initial_pose(self, msg):
@@ -247,9 +263,10 @@ def make_node():
         def _on_goal_pose(self, msg):
             p = msg.pose.position
             start = None if self._start is None else self._start[:2]
+            t0 = time.perf_counter()
             ans = self.core.plan(start, (p.x, p.y), "" if self._start is None else self._start[2],
                                  msg.header.frame_id, source="goal_pose")
-            self._answer(ans)
+            self._answer(ans, t0)
 
     return PlannerNode()
 

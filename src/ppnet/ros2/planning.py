@@ -114,6 +114,7 @@ class Answer:
     time_ms: float = float("nan")  # the planner's own time
     total_ms: float = float("nan")  # the whole request in the node (checks, planning, re-check)
     extras: dict = field(default_factory=dict)  # the planner's result extras
+    message_ms: float = float("nan")  # the node: building the reply's nav_msgs/Path after total_ms
 
     @property
     def success(self) -> bool:
@@ -125,6 +126,7 @@ class Answer:
              "cost": self.cost if math.isfinite(self.cost) else None,
              "time_ms": self.time_ms if math.isfinite(self.time_ms) else None,
              "total_ms": self.total_ms if math.isfinite(self.total_ms) else None,
+             "message_ms": self.message_ms if math.isfinite(self.message_ms) else None,
              "vertices": int(len(self.path)), "planner": planner, "map": map_number, "extras": self.extras}
         return json.dumps(jsonable(d), allow_nan=False)
 
