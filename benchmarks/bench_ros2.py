@@ -48,7 +48,7 @@ def net_dev() -> dict[str, tuple[int, int]]:
 
 def bench_maps(names):
     """[(name, blocked (H, W) image order, resolution m, origin (x, y, yaw), clearance m)]."""
-    from ppnet.data.mapkind import SCALING_PX, scaled_map
+    from ppnet.data.mapsuites import SCALING_PX, scaled_map
     from ppnet.maps import read_grid
 
     out = []
