@@ -161,3 +161,20 @@ def test_info_is_json_even_with_non_finite_extras():
     d = json.loads(ans.info("ppnet_astar", 1))
     assert d["extras"]["cost_raw"] is None and d["extras"]["n"] == 4 and d["extras"]["v"] == [1.0, None]
     assert d["cost"] is None and d["reason"] == "no path found" and not d["success"]
+
+
+@pytest.mark.parametrize("model", ["ppnet-c1", "ppnet-large"])  # a pooled view, a clearance view
+def test_planner_keeps_a_frozen_maps_view(model):
+    from ppnet.planners.ppnet.planner import PPNetPlanner
+
+    planner = PPNetPlanner(model=model)
+    g = load_map(ARENA)
+    frozen = freeze_grid(g)
+    p = Problem("a", 49.0, (10.5, 10.5), (30.5, 30.5), 1.0, None, None, frozen, {})
+    q = Problem("b", 49.0, (12.5, 10.5), (35.5, 30.5), 1.0, None, None, frozen, {})
+    n = planner.view_size(p)
+    v = planner.view_grid(p, n)
+    assert planner.view_grid(q, n) is v and not v.flags.writeable
+    plain = Problem("c", 49.0, (10.5, 10.5), (30.5, 30.5), 1.0, None, None, g, {})
+    assert np.array_equal(planner.view_grid(plain, n), v) and planner.view_grid(plain, n) is not v
+    assert planner.plan(p).cost == pytest.approx(planner.plan(plain).cost)

@@ -333,9 +333,16 @@ def make_checker(problem, clearance: float | None = None) -> _Checker:
     if problem.circles is not None:
         return CircleChecker(problem.circles, problem.world_size, c)
     g = problem.grid
-    if isinstance(g, np.ndarray) and g.dtype == bool and g.flags.owndata and not g.flags.writeable:
+    if is_frozen(g):
         return _frozen_checker(g, float(problem.world_size), float(c))
     return GridChecker(g, problem.world_size, c)
+
+
+def is_frozen(grid) -> bool:
+    """A frozen grid (:func:`freeze_grid`): a read-only bool array that owns its data, so that
+    nothing can change it in place; what is derived from it may be kept with it."""
+    return (isinstance(grid, np.ndarray) and grid.dtype == bool and grid.flags.owndata
+            and not grid.flags.writeable)
 
 
 def freeze_grid(grid) -> np.ndarray:

@@ -180,7 +180,7 @@ def make_node():
                         changes[p.name] = _param_value(p.name, p.value)
                 if changes:
                     self.core.update(**changes)
-            except ValueError as e:
+            except Exception as e:  # noqa: BLE001 - ValueError for bad values; a planner failing to build too
                 self.get_logger().warning(f"parameters {sorted(changes) or [p.name for p in params]} refused: {e}")
                 return SetParametersResult(successful=False, reason=str(e))
             if changes:

@@ -196,11 +196,31 @@ class PPNetPlanner:
     def view_grid(self, problem, n: int) -> np.ndarray:
         """(n, n) bool, True = blocked: the obstacles as the networks see them: pooled to the view
         (``Problem.occupancy``), or, for a clearance-view model, the map's clearance view
-        (circle worlds: of their raster at 4 n)."""
+        (circle worlds: of their raster at 4 n). A frozen map grid's view is kept with this planner
+        (a few, the latest): a map planned on again and again (the ROS 2 node) is pooled once per
+        view side and clearance, not per problem."""
+        from ppnet.geometry.validity import is_frozen
+
+        key = None
+        if is_frozen(problem.grid):
+            key = (id(problem.grid), n, float(problem.world_size),
+                   float(problem.clearance) if self.render == "cspace" else None)
+            views = self.__dict__.setdefault("_frozen_views", {})
+            hit = views.get(key)
+            if hit is not None and hit[0] is problem.grid:
+                return hit[1]
         if self.render != "cspace":
-            return problem.occupancy(n)
-        grid = problem.grid if problem.grid is not None else problem.occupancy(4 * n)
-        return clearance_view(grid, problem.world_size, problem.clearance, n)
+            view = problem.occupancy(n)
+        else:
+            grid = problem.grid if problem.grid is not None else problem.occupancy(4 * n)
+            view = clearance_view(grid, problem.world_size, problem.clearance, n)
+        if key is not None:
+            while len(views) >= 8:
+                views.pop(next(iter(views)))
+            view = np.array(view, dtype=bool)
+            view.flags.writeable = False
+            views[key] = (problem.grid, view)  # the entry holds its grid: its id is not reused meanwhile
+        return view
 
     def maps(self, problems) -> tuple[list[PPNetMaps], float, float]:
         """The networks on a batch: (one PPNetMaps per problem, seg_ms, gen_ms) for the batch.
