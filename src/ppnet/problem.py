@@ -112,7 +112,7 @@ class Problem:
             "clearance": float(self.clearance),
         }
         if self.circles is not None:
-            d["circles"] = [[float(v) for v in row] for row in self.circles]
+            d["circles"] = np.asarray(self.circles, dtype=np.float64).tolist()  # floats, one C pass
         else:
             d["map"] = self.map_path
             if inline_grid:

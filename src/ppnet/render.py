@@ -121,7 +121,14 @@ def xy_to_rc(xy: np.ndarray, world_size: float, n: int) -> np.ndarray:
     xy = np.asarray(xy, dtype=np.float64).reshape(-1, 2)
     px = world_size / n
     rc = np.floor(xy[:, ::-1] / px).astype(np.int64)
-    return np.clip(rc, 0, n - 1)
+    return np.minimum(np.maximum(rc, 0), n - 1)  # np.clip's, without its per-call overhead
+
+
+def pixel_rc(pt, world_size: float, n: int) -> tuple[int, int]:
+    """:func:`xy_to_rc` of one point, in plain Python (the same floor of the same float64
+    quotient): no numpy call for the two ends of a problem."""
+    px = world_size / n
+    return (min(max(math.floor(float(pt[1]) / px), 0), n - 1), min(max(math.floor(float(pt[0]) / px), 0), n - 1))
 
 
 def rc_to_xy(rc: np.ndarray, world_size: float, n: int) -> np.ndarray:
@@ -144,7 +151,7 @@ def _marker_windows(start, goal, world_size: float, n: int, marker: int):
     h = marker // 2
     out = []
     for pt in (start, goal):
-        r, c = xy_to_rc(np.asarray(pt), world_size, n)[0]
+        r, c = pixel_rc(pt, world_size, n)
         out.append((slice(max(r - h, 0), r + h + 1), slice(max(c - h, 0), c + h + 1)))
     return out
 

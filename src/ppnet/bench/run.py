@@ -59,6 +59,7 @@ from ppnet.problem import Problem, dumps_record, iter_records, problem_from_dict
 
 EOF = {"eof": True}  # read(): the worker closed its channel (exited or crashed)
 READY_TIMEOUT_S = 180.0  # start-up + warm-up (imports, numba compilation) of one worker
+IN_FLIGHT = 4  # problems sent to one worker ahead of its answers (docs/speed.md: the CLI's overhead)
 THREAD_ENV = {"OMP_NUM_THREADS": "1", "OPENBLAS_NUM_THREADS": "1", "MKL_NUM_THREADS": "1",
               "NUMBA_NUM_THREADS": "1"}  # one core per worker: no BLAS thread pools spinning
 HIDDEN_KEYS = ("path", "files")  # a dataset's label path and files: the planner does not see them
@@ -697,7 +698,9 @@ def run_isolated(planner: str, problems: list[Problem], options: dict | None = N
     as ``PlanResult.to_dict()`` records (a :func:`failure` record, ``crashed: True``, for a
     problem whose worker died or ran out of time).
 
-    ``timeout_s`` bounds each problem (from sending it to receiving the answer).
+    ``timeout_s`` bounds each problem (from the answer before it, or from sending it, to its
+    answer): each worker has up to IN_FLIGHT problems queued, answered in order; those queued
+    behind a problem that timed out or crashed its worker are planned again by a fresh one.
     ``on_result(k, result)`` is called as results arrive (progress bars).
     """
     if workers < 1:
@@ -721,24 +724,33 @@ def run_isolated(planner: str, problems: list[Problem], options: dict | None = N
 
     def slot():
         w = None
+        flight: list[int] = []  # sent to w, not yet answered, in the order sent (w answers in order)
         try:
             while True:
-                try:
-                    k = jobs.get_nowait()
-                except queue.Empty:
+                while len(flight) < IN_FLIGHT:  # keep the worker busy while this side reads and writes
+                    try:
+                        k = jobs.get_nowait()
+                    except queue.Empty:
+                        break
+                    if w is None or not w.alive():
+                        w = _Worker(python, planner, options)
+                    if not w.send({"i": k, "problem": _wire(problems[k])}):
+                        w.kill()
+                        for j in flight:  # not started: another worker takes them
+                            jobs.put(j)
+                        flight = []
+                        done(k, failure(problems[k], f"worker crashed before the problem ({w.exit_reason()})"))
+                        w = None
+                        continue
+                    flight.append(k)
+                if not flight:
                     break
-                p = problems[k]
-                if w is None or not w.alive():
-                    w = _Worker(python, planner, options)
-                t0 = time.perf_counter()
-                if not w.send({"i": k, "problem": _wire(p)}):
-                    w.kill()
-                    done(k, failure(p, f"worker crashed before the problem ({w.exit_reason()})"))
-                    w = None
-                    continue
+                k = flight[0]
+                t0 = time.perf_counter()  # the head problem's clock starts when the one before it is answered
                 msg = w.read(timeout_s)
                 wall = (time.perf_counter() - t0) * 1e3
                 if msg is not None and msg is not EOF and msg.get("i") == k:
+                    flight.pop(0)
                     done(k, msg["result"])
                     continue
                 if msg is None:
@@ -751,7 +763,10 @@ def run_isolated(planner: str, problems: list[Problem], options: dict | None = N
                     reason = f"worker crashed ({w.exit_reason()})"
                 w.kill()
                 w = None
-                done(k, failure(p, reason, wall, crashed=True))
+                for j in flight[1:]:  # queued behind the failed one, not started: planned again
+                    jobs.put(j)
+                flight = []
+                done(k, failure(problems[k], reason, wall, crashed=True))
         except BaseException as e:  # start-up failure: stop every slot
             errors.append(e)
             while True:

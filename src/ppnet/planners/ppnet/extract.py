@@ -21,7 +21,7 @@ from ppnet.geometry.fields import clearance_view, move_margin, safe_cells
 from ppnet.geometry.paths import pull_taut, repair, shortcut, shortcut_cells
 from ppnet.geometry.search import corridor_search, seeded_search
 from ppnet.geometry.validity import make_checker, path_length
-from ppnet.render import rc_to_xy, xy_to_rc
+from ppnet.render import pixel_rc, rc_to_xy
 
 # 8-neighbourhood offsets (dr, dc) and their lengths
 NBRS = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)], dtype=np.int64)
@@ -162,9 +162,9 @@ def rc_path_to_xy(rc: np.ndarray, start_xy, goal_xy, world_size: float, n: int) 
 
 
 def start_goal_rc(problem, n: int) -> tuple[np.ndarray, np.ndarray]:
-    """Pixels of the start and goal on an n x n map of the problem's world (one ``xy_to_rc`` call)."""
-    s, g = xy_to_rc(np.array([problem.start, problem.goal], dtype=np.float64), problem.world_size, n)
-    return s, g
+    """Pixels of the start and goal on an n x n map of the problem's world (``xy_to_rc``'s, by ``pixel_rc``)."""
+    return (np.array(pixel_rc(problem.start, problem.world_size, n)),
+            np.array(pixel_rc(problem.goal, problem.world_size, n)))
 
 
 DECODERS = ("greedy", "astar", "hybrid", "bridge", "paper")
@@ -200,10 +200,11 @@ class ExtractConfig:
         return asdict(self)
 
 
-def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None,
+def extract_path(problem, space: np.ndarray | None, prob,
                  config: ExtractConfig | str | None = None, checker=None,
                  space_prob: np.ndarray | None = None,
-                 view_free: np.ndarray | None = None) -> tuple[np.ndarray | None, dict]:
+                 view_free: np.ndarray | None = None,
+                 free: np.ndarray | None = None) -> tuple[np.ndarray | None, dict]:
     """Decoder + world coordinates + repair + simplification: (xy path or None, figures).
 
     ``config``: an :class:`ExtractConfig`, or a decoder name with the other defaults. Decoder
@@ -217,30 +218,45 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None,
     (:func:`fine_search`). ``smooth_px``: pixel-level noise on a flat-topped ridge
     otherwise turns the walk back on itself (150 held-out c = 3 problems: 113 walks arrive
     unblurred, 143 at 1 px; benchmarks/bench_extraction.py).
+    ``prob``: M, or a callable returning it: "hybrid" then runs the corridor search on the safe
+    cells (which needs no M) before it asks for M (``PPNetPlanner``'s overlap: WaypointGenNet
+    runs in another thread meanwhile; the result is the same). ``free``: the safe cells
+    (:func:`ppnet.geometry.fields.safe_cells` at the maps' side) when the caller has them.
     Figures: cost_raw (the decoder's polyline), waypoints_raw, repaired, decoder_used, safe.
     """
     cfg = ExtractConfig(decoder=config) if isinstance(config, str) else (config or ExtractConfig())
+    blurred = cfg.smooth_px > 0 and cfg.decoder in ("greedy", "hybrid")
+
+    got: list = []
+
+    def ready():  # M itself (asked for once), blurred where the walk wants it
+        if not got:
+            m = prob() if callable(prob) else prob
+            got.append(blur(m, cfg.smooth_px) if m is not None and blurred else m)
+        return got[0]
+
     if cfg.decoder == "paper":
-        return paper_path(problem, prob, cfg.goal_radius)
+        return paper_path(problem, prob() if callable(prob) else prob, cfg.goal_radius)
     chk = checker or make_checker(problem)
-    if prob is not None and cfg.smooth_px > 0 and cfg.decoder in ("greedy", "hybrid"):
-        prob = blur(prob, cfg.smooth_px)
-    free = None
-    if cfg.safe:
-        m = space if space is not None else prob
+    if cfg.safe and free is None:
+        m = space if space is not None else ready()
         free = safe_cells(problem, m.shape[0], chk)
-    maps = (space, prob, space_prob)
+    elif not cfg.safe:
+        free = None
     if cfg.decoder != "hybrid":
-        return _extract_safe(problem, maps, cfg.decoder, cfg, chk, free)[:2]
+        return _extract_safe(problem, (space, ready(), space_prob), cfg.decoder, cfg, chk, free)[:2]
     # hybrid: the walk and the corridor search on the safe cells, the shorter valid path wins
     # (the walk can follow the longer of two branches of M; the corridor search takes the
     # shortest route inside the predicted space); then each unrestricted with repair; then the
     # bridge over the safe cells. The first stage that gives a valid path ends it.
     first = None
     if free is not None:
+        # the corridor search first (it needs no M, which may still be on its way), then the walk
+        tried = {"astar": _extract_one(problem, (space, None, space_prob), "astar", cfg, chk, free)}
+        tried["greedy"] = _extract_one(problem, (space, ready(), space_prob), "greedy", cfg, chk, free)
         found = []
         for decoder in ("greedy", "astar"):
-            path, figs, valid = _extract_one(problem, maps, decoder, cfg, chk, free)
+            path, figs, valid = tried[decoder]
             figs = {**figs, "safe": True}
             if valid:
                 found.append((path_length(path), path, figs))
@@ -249,6 +265,7 @@ def extract_path(problem, space: np.ndarray | None, prob: np.ndarray | None,
         if found:
             _, path, figs = min(found, key=lambda f: f[0])
             return path, figs
+    maps = (space, ready(), space_prob)
     if cfg.fine and space_prob is not None and problem.grid is not None:
         path, figs = fine_search(problem, space_prob, chk, cfg, view_free)
         if path is not None:

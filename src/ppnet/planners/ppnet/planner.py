@@ -92,11 +92,11 @@ class PPNetPlanner:
                  decoder: str = "hybrid", shortcut: bool = True, repair: bool = True, threads: int | None = None,
                  goal_radius: float = 1.5, corridor_threshold: float = 0.3,
                  fallback: str | None = None, bridge: bool = True, view: str | int = "model",
-                 view_max: int = 512, fine: int = 2048):
+                 view_max: int = 512, fine: int = 2048, overlap: bool = False):
         self.options = dict(model=model, seg=seg, gen=gen, device=device, backend=backend, decoder=decoder,
                             shortcut=shortcut, repair=repair, threads=threads, goal_radius=goal_radius,
                             corridor_threshold=corridor_threshold, fallback=fallback, bridge=bridge, view=view,
-                            view_max=view_max, fine=fine)
+                            view_max=view_max, fine=fine, overlap=overlap)
         auto = backend == "auto"  # onnxruntime when installed (faster here, see the README), else torch
         backend = resolve_backend(backend, device)
         if decoder not in DECODERS:
@@ -143,6 +143,11 @@ class PPNetPlanner:
                                      bridge=bridge, fine=int(fine))
         self.corridor_logit = float(np.log(corridor_threshold / (1.0 - corridor_threshold)))
         self._pool = None
+        # plan(): the networks in a second thread while this one does the CPU work that does not
+        # wait for them (the checker and safe cells during SpaceSegNet, the corridor search during
+        # WaypointGenNet); the same result, in less wall time (docs/speed.md)
+        self.overlap = bool(overlap) and self.gen is not None and decoder == "hybrid"
+        self._thread = None
         z = np.zeros((1, 3, self.size, self.size), np.float32)  # warm-up: allocations, kernels
         for _ in range(2):
             self.seg(z)
@@ -168,6 +173,9 @@ class PPNetPlanner:
             chk = make_checker(p)  # kernels only long / bent paths reach
             pull_taut(np.array([[1.0, 25.0], [25.0, 24.0], [49.0, 25.0]]), chk)
             extract_path(p, space, prob, "hybrid", space_prob=prob)
+        if self.overlap:  # the thread started, its first calls made
+            for p in (Problem("warm-up", 50.0, (1.0, 25.0), (49.0, 25.0), 1.0, circles=np.array([[25.0, 25.0, 2.0]])),):
+                self.plan(p)
 
     def view_size(self, problem) -> int:
         """The networks' input side for ``problem``. ``view="model"`` (the default): the model's
@@ -237,12 +245,15 @@ class PPNetPlanner:
                for k, p in enumerate(problems)]
         return out, (t1 - t) * 1e3, (t2 - t1) * 1e3
 
-    def _extract(self, problem, maps: PPNetMaps, t0, seg_ms, gen_ms) -> PlanResult:
+    def _extract(self, problem, maps: PPNetMaps, t0, seg_ms, gen_ms, prob=None, chk=None, free=None) -> PlanResult:
+        """The extraction and the re-check of ``maps``; ``prob`` (M or a callable giving it),
+        ``chk`` and ``free`` (safe cells): the overlapped plan's, made while the networks ran."""
         t = time.perf_counter()
         hybrid = self.extract.decoder == "hybrid"  # P(space) guides its corridor search and its bridge
-        chk = make_checker(problem)  # one exact checker for the extraction and the re-check
-        path, figs = extract_path(problem, maps.corridor, maps.prob, self.extract, checker=chk,
-                                  space_prob=maps.space_prob if hybrid else None, view_free=maps.view_free)
+        chk = chk or make_checker(problem)  # one exact checker for the extraction and the re-check
+        path, figs = extract_path(problem, maps.corridor, maps.prob if prob is None else prob, self.extract,
+                                  checker=chk, space_prob=maps.space_prob if hybrid else None,
+                                  view_free=maps.view_free, free=free)
         extras = {"seg_ms": seg_ms, "gen_ms": gen_ms, "decoder": self.extract.decoder, "backend": self.backend,
                   "model_size": self.size, "view": int(maps.space.shape[0]), **figs}
         t_check = time.perf_counter()
@@ -263,8 +274,47 @@ class PPNetPlanner:
     def plan_with_maps(self, problem) -> tuple[PlanResult, PPNetMaps]:
         """The result and the intermediate maps it was extracted from."""
         t0 = time.perf_counter()
+        if self.overlap:
+            return self._plan_overlapped(problem, t0)
         maps, seg_ms, gen_ms = self.maps([problem])
         return self._extract(problem, maps[0], t0, seg_ms, gen_ms), maps[0]
+
+    def _plan_overlapped(self, problem, t0: float) -> tuple[PlanResult, PPNetMaps]:
+        """:meth:`plan_with_maps` with the networks in a second thread (onnxruntime and torch
+        release the GIL): the exact checker and the safe cells are made while SpaceSegNet runs,
+        the corridor search on the safe cells while WaypointGenNet runs, the walk on M after it.
+        The same maps and the same path as one after the other (``extras["overlap"]``)."""
+        from concurrent.futures import ThreadPoolExecutor
+
+        from ppnet.geometry.fields import safe_cells
+
+        if self._thread is None:
+            self._thread = ThreadPoolExecutor(1, thread_name_prefix="ppnet-net")
+        n = self.view_size(problem)
+        view = self.view_grid(problem, n)
+        x = np.empty((1, 3, n, n), np.float32)  # (1, 3, N, N): the problem image / 255
+        problem_tensor(view, problem.start, problem.goal, problem.world_size, out=x[0])
+        seg = self._thread.submit(_timed, self.seg, x)
+        chk = make_checker(problem)  # meanwhile: the exact checker and the safe cells
+        free = safe_cells(problem, n, chk) if self.extract.safe else None
+        logits, seg_ms = seg.result()  # (1, 2, N, N)
+        diff = logits[0, 1] - logits[0, 0]  # (N, N): logit of P(space)
+        space = diff > 0
+        gen = self._thread.submit(_timed, self.gen, space[None, None].astype(np.float32))
+        got = {}
+
+        def prob():  # M, once WaypointGenNet has given it (the corridor search ran meanwhile)
+            if "M" not in got:
+                m, got["gen_ms"] = gen.result()  # (1, N, N) logits
+                got["M"] = expit(m[0])
+            return got["M"]
+
+        cview = self.render == "cspace" and problem.grid is not None
+        maps = PPNetMaps(space, diff > self.corridor_logit, None, expit(diff), ~view if cview else None)
+        res = self._extract(problem, maps, t0, seg_ms, 0.0, prob=prob, chk=chk, free=free)
+        maps.prob = prob()  # waited for even when no stage asked for it
+        res.extras.update(gen_ms=got["gen_ms"], overlap=True)
+        return res, maps
 
     def plan_batch(self, problems, batch: int = 16, workers: int = 1) -> list[PlanResult]:
         """Networks run ``batch`` problems at a time; each result's time_ms is its share of the
@@ -304,16 +354,26 @@ class PPNetPlanner:
         return out
 
     def close(self) -> None:
-        """Stop the worker processes of ``plan_batch(..., workers > 1)``, if any."""
+        """Stop the worker processes of ``plan_batch(..., workers > 1)`` and the network thread, if any."""
         if self._pool is not None:
             self._pool[0].shutdown()
             self._pool = None
+        if getattr(self, "_thread", None) is not None:
+            self._thread.shutdown()
+            self._thread = None
 
     def __del__(self):
         try:
             self.close()
         except Exception:  # noqa: BLE001 - interpreter shutdown
             pass
+
+
+def _timed(net, x: np.ndarray) -> tuple[np.ndarray, float]:
+    """(net(x), its milliseconds): a network call in the overlap thread."""
+    t = time.perf_counter()
+    out = net(x)
+    return out, (time.perf_counter() - t) * 1e3
 
 
 def make_fallback(fallback: str | None):
