@@ -70,7 +70,7 @@ MIN_SUCCESSES_RIDGE = {"greedy": 5, "astar": 6, "hybrid": 6, "paper": 2}
 
 @pytest.mark.parametrize("decoder", ["greedy", "astar", "hybrid", "paper"])
 def test_plan_result_follows_contract(model_dir, decoder):
-    pl = PPNetPlanner(model=model_dir, decoder=decoder, threads=1)
+    pl = PPNetPlanner(model=model_dir, decoder=decoder, threads=1, straight=False)  # the networks' path
     assert pl.name == "ppnet"
     probs = _problems()
     results = [pl.plan(p) for p in probs]
@@ -117,7 +117,7 @@ def test_any_square_grid_size_is_resampled(model_dir):
 
 
 def test_batch_plans_match_single(model_dir):
-    pl = PPNetPlanner(model=model_dir, decoder="greedy", threads=1)
+    pl = PPNetPlanner(model=model_dir, decoder="greedy", threads=1, straight=False)  # the networks batched
     probs = [_problem(), _problem(np.zeros((64, 64), bool))]
     single = [pl.plan(p) for p in probs]
     batch = pl.plan_batch(probs, batch=2)
@@ -189,7 +189,7 @@ def test_evaluate_reports_every_decoder(model_dir):
 def test_astar_fallback_only_when_ppnet_fails(model_dir):
     """ppnet_astar: a PPNet failure becomes grid A*'s (re-checked) answer, flagged as such;
     a PPNet success is left alone."""
-    pl = PPNetPlanner(model=model_dir, threads=1, fallback="astar")
+    pl = PPNetPlanner(model=model_dir, threads=1, fallback="astar", straight=False)  # the networks' answer
     n = pl.size
     # the bridge decoder refuses paths outside the predicted space: with none, PPNet fails
     pl.seg = lambda x: np.stack([np.ones((len(x), n, n)), -np.ones((len(x), n, n))], 1).astype(np.float32)

@@ -92,11 +92,12 @@ class PPNetPlanner:
                  decoder: str = "hybrid", shortcut: bool = True, repair: bool = True, threads: int | None = None,
                  goal_radius: float = 1.5, corridor_threshold: float = 0.3,
                  fallback: str | None = None, bridge: bool = True, view: str | int = "model",
-                 view_max: int = 512, fine: int = 2048, overlap: bool = False):
+                 view_max: int = 512, fine: int = 2048, overlap: bool = False,
+                 straight: bool = True):
         self.options = dict(model=model, seg=seg, gen=gen, device=device, backend=backend, decoder=decoder,
                             shortcut=shortcut, repair=repair, threads=threads, goal_radius=goal_radius,
                             corridor_threshold=corridor_threshold, fallback=fallback, bridge=bridge, view=view,
-                            view_max=view_max, fine=fine, overlap=overlap)
+                            view_max=view_max, fine=fine, overlap=overlap, straight=straight)
         auto = backend == "auto"  # onnxruntime when installed (faster here, see the README), else torch
         backend = resolve_backend(backend, device)
         if decoder not in DECODERS:
@@ -147,6 +148,8 @@ class PPNetPlanner:
         # wait for them (the checker and safe cells during SpaceSegNet, the corridor search during
         # WaypointGenNet); the same result, in less wall time (docs/speed.md)
         self.overlap = bool(overlap) and self.gen is not None and decoder == "hybrid"
+        # plan / plan_batch: the straight segment first (straight_line); not for the paper's rule alone
+        self.straight = bool(straight) and decoder != "paper"
         self._thread = None
         z = np.zeros((1, 3, self.size, self.size), np.float32)  # warm-up: allocations, kernels
         for _ in range(2):
@@ -269,17 +272,30 @@ class PPNetPlanner:
         return res
 
     def plan(self, problem) -> PlanResult:
-        return self.plan_with_maps(problem)[0]
-
-    def plan_with_maps(self, problem) -> tuple[PlanResult, PPNetMaps]:
-        """The result and the intermediate maps it was extracted from."""
+        """The straight segment when it is valid (``straight``; :func:`straight_line`), else
+        :meth:`plan_with_maps`'s result (the same exact checker for both)."""
         t0 = time.perf_counter()
-        if self.overlap:
-            return self._plan_overlapped(problem, t0)
-        maps, seg_ms, gen_ms = self.maps([problem])
-        return self._extract(problem, maps[0], t0, seg_ms, gen_ms), maps[0]
+        chk = make_checker(problem)
+        if self.straight:
+            hit = straight_line(problem, chk, t0)
+            if hit is not None:
+                return self._finish_straight(problem, hit)
+        return self.plan_with_maps(problem, chk, t0)[0]
 
-    def _plan_overlapped(self, problem, t0: float) -> tuple[PlanResult, PPNetMaps]:
+    def _finish_straight(self, problem, res: PlanResult) -> PlanResult:
+        res.extras.update(backend=self.backend, model_size=self.size)
+        return res if self.fallback is None else with_fallback(problem, res, self.fallback)
+
+    def plan_with_maps(self, problem, checker=None, t0: float | None = None) -> tuple[PlanResult, PPNetMaps]:
+        """The result and the intermediate maps it was extracted from (the networks always run).
+        ``checker``: the problem's exact checker when the caller made it (at ``t0``)."""
+        t0 = time.perf_counter() if t0 is None else t0
+        if self.overlap:
+            return self._plan_overlapped(problem, t0, checker)
+        maps, seg_ms, gen_ms = self.maps([problem])
+        return self._extract(problem, maps[0], t0, seg_ms, gen_ms, chk=checker), maps[0]
+
+    def _plan_overlapped(self, problem, t0: float, chk=None) -> tuple[PlanResult, PPNetMaps]:
         """:meth:`plan_with_maps` with the networks in a second thread (onnxruntime and torch
         release the GIL): the exact checker and the safe cells are made while SpaceSegNet runs,
         the corridor search on the safe cells while WaypointGenNet runs, the walk on M after it.
@@ -295,7 +311,7 @@ class PPNetPlanner:
         x = np.empty((1, 3, n, n), np.float32)  # (1, 3, N, N): the problem image / 255
         problem_tensor(view, problem.start, problem.goal, problem.world_size, out=x[0])
         seg = self._thread.submit(_timed, self.seg, x)
-        chk = make_checker(problem)  # meanwhile: the exact checker and the safe cells
+        chk = chk or make_checker(problem)  # meanwhile: the exact checker and the safe cells
         free = safe_cells(problem, n, chk) if self.extract.safe else None
         logits, seg_ms = seg.result()  # (1, 2, N, N)
         diff = logits[0, 1] - logits[0, 0]  # (N, N): logit of P(space)
@@ -323,17 +339,29 @@ class PPNetPlanner:
         planner, one inference thread each); results come back in order."""
         if workers > 1 and len(problems) > 1:
             return self._pool_plan(problems, batch, workers)
-        out = []
-        for a in range(0, len(problems), batch):
-            chunk = problems[a:a + batch]
+        out: list = [None] * len(problems)
+        todo, chks = [], {}  # the problems the networks plan; their checkers and the milliseconds spent so far
+        for i, p in enumerate(problems):
+            t0 = time.perf_counter()
+            chk = make_checker(p)
+            hit = straight_line(p, chk, t0) if self.straight else None
+            if hit is not None:
+                out[i] = self._finish_straight(p, hit)
+            else:
+                todo.append(i)
+                chks[i] = (chk, (time.perf_counter() - t0) * 1e3)
+        for a in range(0, len(todo), batch):
+            idx = todo[a:a + batch]
+            chunk = [problems[i] for i in idx]
             t0 = time.perf_counter()
             maps, seg_ms, gen_ms = self.maps(chunk)
             share = (time.perf_counter() - t0) * 1e3 / len(chunk)
-            for p, m in zip(chunk, maps):
-                r = self._extract(p, m, time.perf_counter(), seg_ms / len(chunk), gen_ms / len(chunk))
-                r.time_ms += share
+            for i, p, m in zip(idx, chunk, maps):
+                chk, before = chks[i]
+                r = self._extract(p, m, time.perf_counter(), seg_ms / len(chunk), gen_ms / len(chunk), chk=chk)
+                r.time_ms += share + before
                 r.extras["batch"] = len(chunk)
-                out.append(r)
+                out[i] = r
         return out
 
     def _pool_plan(self, problems, batch: int, workers: int) -> list[PlanResult]:
@@ -367,6 +395,24 @@ class PPNetPlanner:
             self.close()
         except Exception:  # noqa: BLE001 - interpreter shutdown
             pass
+
+
+STRAIGHT = "straight line"  # solved_by of a straight-line success
+
+
+def straight_line(problem, checker, t0: float) -> PlanResult | None:
+    """The straight segment start -> goal as a success when the exact checker passes it (then it
+    is the optimum: nothing is shorter), else None: a check of one segment before the networks
+    (issue 23's fast path for easy problems; ``extras["solved_by"]`` "straight line"). ``t0``:
+    ``time.perf_counter()`` when the plan began (its time_ms counts from there)."""
+    seg = np.array([problem.start, problem.goal], dtype=np.float64)
+    t = time.perf_counter()
+    if not checker.check_path(seg).valid:
+        return None
+    res = finish(problem, seg, t0, {"solved_by": STRAIGHT, "decoder_used": STRAIGHT, "seg_ms": 0.0, "gen_ms": 0.0,
+                                    "extract_ms": 0.0}, checker=checker)
+    res.extras["check_ms"] = (time.perf_counter() - t) * 1e3
+    return res if res.success else None
 
 
 def _timed(net, x: np.ndarray) -> tuple[np.ndarray, float]:
@@ -507,20 +553,38 @@ class AutoPPNetPlanner:
 
     def _finish(self, problem, res: PlanResult, tried: list[str], total_ms: float) -> PlanResult:
         res.extras["model"], res.extras["models_tried"] = tried[-1], list(tried)
+        if res.extras.get("solved_by") == STRAIGHT:  # no network ran (straight_line)
+            res.extras["models_tried"] = []
         if res.success and len(tried) > 1:
             res.extras["solved_by"] = f"{res.extras['solved_by']} ({tried[-1]})"
         res.time_ms = total_ms
         return res if self.fallback is None else with_fallback(problem, res, self.fallback)
 
     def plan(self, problem):
-        return self.plan_with_maps(problem)[0]
+        """The straight segment when it is valid (the first model's ``straight``,
+        :func:`straight_line`: no network runs; ``models_tried`` empty), else the cascade's
+        result (:meth:`plan_with_maps`; one exact checker for all of it)."""
+        names = self.problem_models(problem)
+        first = self.planner(names[0])  # loaded (once) before the clock starts
+        if not getattr(first, "straight", False):
+            return self.plan_with_maps(problem)[0]
+        t0 = time.perf_counter()
+        chk = make_checker(problem)
+        hit = straight_line(problem, chk, t0)
+        if hit is not None:
+            hit.extras.update(model=names[0], models_tried=[])
+            return hit if self.fallback is None else with_fallback(problem, hit, self.fallback)
+        return self.plan_with_maps(problem, chk, t0)[0]
 
-    def plan_with_maps(self, problem) -> tuple[PlanResult, PPNetMaps]:
+    def plan_with_maps(self, problem, checker=None, t0: float | None = None) -> tuple[PlanResult, PPNetMaps]:
         """The cascade's result and the maps of the last model that ran (the one whose result
-        is returned; grid A*'s path when the fallback answered)."""
+        is returned; grid A*'s path when the fallback answered). ``checker``: the problem's exact
+        checker when the caller made it (at ``t0``), shared by every model."""
         tried, total = [], 0.0
         for name in self.problem_models(problem):
-            res, maps = self.planner(name).plan_with_maps(problem)
+            pl = self.planner(name)
+            res, maps = pl.plan_with_maps(problem) if checker is None else pl.plan_with_maps(problem, checker, t0)
+            t0 = None  # the next model's time counts from its own start
             tried.append(name)
             total += res.time_ms
             if res.success:

@@ -1,0 +1,103 @@
+"""Issue 23's speed paths: the straight-line check before the networks (taken only where the
+exact checker passes the segment), the overlapped plan (the same path as the plain one), the
+start / goal pixels without numpy, the worker protocol's queue (results in order)."""
+
+import numpy as np
+import pytest
+
+from ppnet.geometry.validity import check_path
+from ppnet.planners.ppnet.planner import STRAIGHT, AutoPPNetPlanner, PPNetPlanner
+from ppnet.problem import Problem, problem_from_dict
+from ppnet.render import pixel_rc, xy_to_rc
+
+FREE = Problem("free", 50.0, (5.0, 25.0), (45.0, 25.0), 1.0, circles=np.array([[25.0, 10.0, 3.0]]))
+BLOCKED = Problem("blocked", 50.0, (5.0, 25.0), (45.0, 25.0), 1.0, circles=np.array([[25.0, 25.5, 3.0]]))
+# the segment passes 0.9 from a circle: closer than the clearance, so the line must be refused
+GRAZED = Problem("grazed", 50.0, (5.0, 25.0), (45.0, 25.0), 1.0, circles=np.array([[25.0, 29.0, 3.1]]))
+
+
+@pytest.fixture(scope="module")
+def cascade():
+    pl = AutoPPNetPlanner()
+    yield pl
+    pl.close()
+
+
+def test_straight_line_is_taken_on_a_free_line_and_is_exactly_checked(cascade):
+    r = cascade.plan(FREE)
+    assert r.success and r.extras["solved_by"] == STRAIGHT and r.extras["models_tried"] == []
+    assert r.path == [[5.0, 25.0], [45.0, 25.0]]
+    chk = check_path(FREE, r.path)
+    assert chk.valid and r.cost == pytest.approx(40.0) == pytest.approx(chk.cost)
+
+
+@pytest.mark.parametrize("problem", [BLOCKED, GRAZED], ids=["blocked", "grazed"])
+def test_straight_line_is_not_taken_when_the_segment_is_invalid(cascade, problem):
+    assert not check_path(problem, [problem.start, problem.goal]).valid
+    r = cascade.plan(problem)
+    assert r.extras.get("solved_by") != STRAIGHT and r.extras["models_tried"]  # the networks ran
+    assert r.success and len(r.path) > 2 and check_path(problem, r.path).valid
+
+
+def test_straight_line_on_a_map_and_in_batches(cascade):
+    grid = np.zeros((64, 64), bool)
+    grid[20:44, 30:34] = True  # a wall across the line y = 25 (row = y / cell, as xy_to_rc)
+    walled = Problem("walled", 50.0, (5.0, 25.0), (45.0, 25.0), 1.0, grid=grid)
+    open_map = Problem("open", 50.0, (5.0, 5.0), (45.0, 5.0), 1.0, grid=grid)
+    probs = [FREE, BLOCKED, walled, open_map]
+    batch = cascade.plan_batch(probs, batch=4)
+    single = [cascade.plan(p) for p in probs]
+    assert [r.path for r in batch] == [r.path for r in single]
+    assert [r.extras.get("solved_by") == STRAIGHT for r in batch] == [True, False, False, True]
+    assert batch[0].success and batch[3].success and batch[3].path == [[5.0, 5.0], [45.0, 5.0]]
+    assert all(check_path(p, r.path).valid for p, r in zip(probs, batch) if r.success)
+
+
+def test_straight_line_can_be_switched_off():
+    pl = PPNetPlanner(model="ppnet-c1-64", straight=False)
+    r = pl.plan(FREE)
+    assert r.extras["solved_by"] != STRAIGHT and r.extras["seg_ms"] > 0 and check_path(FREE, r.path).valid
+
+
+def test_overlapped_plan_gives_the_plain_plans_path():
+    plain = PPNetPlanner(model="ppnet-c1-64", straight=False)
+    over = PPNetPlanner(model="ppnet-c1-64", straight=False, overlap=True)
+    try:
+        rng = np.random.default_rng(3)
+        for k in range(6):
+            circles = np.column_stack([rng.uniform(12, 38, 8), rng.uniform(12, 38, 8), rng.uniform(1, 3, 8)])
+            p = Problem(k, 50.0, (3.0, 3.0 + 4 * k), (47.0, 47.0 - 4 * k), 1.0, circles=circles)
+            a, (b, maps) = plain.plan(p), over.plan_with_maps(p)
+            assert a.path == b.path and a.success == b.success and b.extras["overlap"] is True
+            assert maps.prob is not None and maps.prob.shape == (64, 64)
+            if a.success:
+                assert check_path(p, b.path).valid
+    finally:
+        over.close()
+
+
+def test_pixel_rc_is_xy_to_rc_of_one_point():
+    rng = np.random.default_rng(0)
+    for n in (37, 64, 96, 256):
+        pts = rng.uniform(-1.0, 51.0, (2000, 2))
+        pts[:100] = np.round(pts[:100] * n / 50.0) * 50.0 / n  # on pixel edges
+        assert (np.array([pixel_rc(p, 50.0, n) for p in pts]) == xy_to_rc(pts, 50.0, n)).all()
+
+
+def test_problem_record_keeps_every_circle_float():
+    circles = np.array([[1.0, 2.5, 0.1], [49.9, 0.0, 3.0]])
+    p = Problem(7, 50.0, (10.0, 10.0), (40.0, 40.0), 1.0, circles=circles)
+    d = p.to_dict()
+    assert d["circles"] == [[1.0, 2.5, 0.1], [49.9, 0.0, 3.0]]
+    assert all(type(v) is float for row in d["circles"] for v in row)
+    assert np.array_equal(problem_from_dict(d).circles, circles)
+
+
+def test_worker_queue_returns_results_in_order():
+    from ppnet.bench.run import IN_FLIGHT, run_isolated
+
+    probs = [Problem(f"p{k}", 10.0, (1.0, 1.0), (9.0, 9.0 - k / 10), 0.5, np.zeros((0, 3))) for k in range(13)]
+    res = run_isolated("astar", probs, workers=2, timeout_s=60.0)
+    assert IN_FLIGHT > 1
+    assert [r["id"] for r in res] == [p.id for p in probs] and all(r["success"] for r in res)
+    assert [r["path"][-1] for r in res] == [list(p.goal) for p in probs]
