@@ -252,11 +252,11 @@ def stage_throughput(out: Path, md: list[str], res: dict) -> None:
         extra = ["--workers", str(w)] + (["--batch", str(b)] if b > 1 else [])
         r_small = out / f"tp_{planner}_b{b}_w{w}_small.jsonl"
         r_big = out / f"tp_{planner}_b{b}_w{w}.jsonl"
-        t_small = plan_wall(small, planner, extra, r_small)
+        t_small = min(plan_wall(small, planner, extra, r_small) for _ in range(2))  # start-up: the quicker of two
         t_big = plan_wall(big, planner, extra, r_big)
         recs = [json.loads(x) for x in r_big.read_text().splitlines()]
         ok = sum(bool(r["success"]) for r in recs)
-        tps = n / max(t_big - t_small, 1e-9)
+        tps = n / (t_big - t_small) if t_big > t_small + 0.1 else float("nan")  # nan: start-up noise swamped it
         t = np.array([r["time_ms"] for r in recs], dtype=float)
         if planner == "astar" and w == 1:
             astar_med, astar_mean = float(np.median(t)), float(np.mean(t))

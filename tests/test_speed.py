@@ -93,11 +93,46 @@ def test_problem_record_keeps_every_circle_float():
     assert np.array_equal(problem_from_dict(d).circles, circles)
 
 
-def test_worker_queue_returns_results_in_order():
+def test_worker_queue_returns_results_in_order_without_waiting_on_buffered_answers():
+    """Answers that arrive together in one read of the pipe are all seen at once: none waits for
+    a timeout (each worker has IN_FLIGHT problems queued)."""
+    import time
+
     from ppnet.bench.run import IN_FLIGHT, run_isolated
 
-    probs = [Problem(f"p{k}", 10.0, (1.0, 1.0), (9.0, 9.0 - k / 10), 0.5, np.zeros((0, 3))) for k in range(13)]
-    res = run_isolated("astar", probs, workers=2, timeout_s=60.0)
-    assert IN_FLIGHT > 1
-    assert [r["id"] for r in res] == [p.id for p in probs] and all(r["success"] for r in res)
+    probs = [Problem(f"p{k}", 10.0, (1.0, 1.0), (9.0, 9.0 - k / 100), 0.5, np.zeros((0, 3))) for k in range(60)]
+    run_isolated("astar", probs[:2], workers=1, timeout_s=60.0)  # imports warm in the page cache
+    t = time.perf_counter()
+    res = run_isolated("astar", probs, workers=2, timeout_s=4.0)
+    assert IN_FLIGHT > 1 and time.perf_counter() - t < 60
+    assert [r["id"] for r in res] == [p.id for p in probs]
+    assert all(r["success"] for r in res), [r["reason"] for r in res if not r["success"]]
     assert [r["path"][-1] for r in res] == [list(p.goal) for p in probs]
+
+
+def test_worker_channel_reads_every_answer_of_one_burst():
+    """Two answers written at once reach this side in one read of the pipe: the second is
+    returned from the buffer, not waited for until the timeout."""
+    import selectors
+    import subprocess
+    import sys
+    import time
+
+    from ppnet.bench.run import _Worker
+
+    w = object.__new__(_Worker)  # the channel alone, on a child that writes two lines in one go, then waits
+    code = "import sys, time; sys.stdout.write('{\"i\": 0}\\n{\"i\": 1}\\n'); sys.stdout.flush(); time.sleep(30)"
+    w.proc = subprocess.Popen([sys.executable, "-c", code], stdin=subprocess.PIPE, stdout=subprocess.PIPE, text=True)
+    w.sel = selectors.DefaultSelector()
+    w.sel.register(w.proc.stdout, selectors.EVENT_READ)
+    w.buf = b""
+    try:
+        t = time.perf_counter()
+        assert w.read(10.0) == {"i": 0}
+        assert w.read(10.0) == {"i": 1}
+        assert time.perf_counter() - t < 5.0
+        assert w.read(0.2) is None  # nothing more: a timeout
+    finally:
+        w.proc.kill()
+        w.proc.wait()
+        w.sel.close()

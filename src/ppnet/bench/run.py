@@ -622,6 +622,7 @@ class _Worker:
                                      text=True, bufsize=1, start_new_session=True)
         self.sel = selectors.DefaultSelector()
         self.sel.register(self.proc.stdout, selectors.EVENT_READ)
+        self.buf = b""  # what came from the worker after the last full line read
         sent = self.send({"planner": planner, "options": options})
         msg = self.read(READY_TIMEOUT_S) if sent else None
         if msg is None or msg is EOF:
@@ -632,21 +633,24 @@ class _Worker:
             raise ValueError(f"planner {planner!r} cannot start: {msg['error']}")
 
     def read(self, timeout: float | None):
-        """Next message; None on timeout; EOF when the worker has gone."""
+        """Next message; None on timeout; EOF when the worker has gone. Lines are cut from this
+        side's own buffer of the pipe (several answers may arrive in one read, IN_FLIGHT)."""
         deadline = None if timeout is None else time.monotonic() + timeout
         while True:
+            while b"\n" in self.buf:
+                line, _, self.buf = self.buf.partition(b"\n")
+                if line.strip():
+                    try:
+                        return json.loads(line)
+                    except json.JSONDecodeError:
+                        continue
             left = None if deadline is None else max(deadline - time.monotonic(), 0.0)
             if not self.sel.select(left):
                 return None  # timeout
-            line = self.proc.stdout.readline()
-            if not line:
+            chunk = os.read(self.proc.stdout.fileno(), 1 << 16)
+            if not chunk:
                 return EOF  # worker gone
-            line = line.strip()
-            if line:
-                try:
-                    return json.loads(line)
-                except json.JSONDecodeError:
-                    continue
+            self.buf += chunk
 
     def send(self, obj) -> bool:
         try:
