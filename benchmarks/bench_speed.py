@@ -115,11 +115,17 @@ def lever_rows(problems_file: str, count: int, base_src: str | None) -> dict:
     lever, interleaved with grid A* problem by problem."""
     cmd = [PY, __file__, "--lever-worker", problems_file, "--lever-count", str(count)]
     got = json.loads(subprocess.run(cmd, check=True, capture_output=True, text=True).stdout)
-    if base_src:
+    if base_src:  # the other checkout's cascade and this one's, in turns (2 rounds each): the load drifts
         env = {**os.environ, "PYTHONPATH": base_src}
-        base = json.loads(subprocess.run(cmd + ["--base-only"], check=True, capture_output=True, text=True,
-                                         env=env).stdout)
-        got = {f"before: {k} ({base_src})": v for k, v in base.items() if k != "nets"} | got
+        pre = {}
+        for r in (1, 2):
+            base = json.loads(subprocess.run(cmd + ["--base-only"], check=True, capture_output=True, text=True,
+                                             env=env).stdout)["shipped cascade"]
+            this = json.loads(subprocess.run(cmd + ["--base-only"], check=True, capture_output=True,
+                                             text=True).stdout)["shipped cascade"]
+            pre[f"round {r}: shipped cascade of {base_src}"] = base
+            pre[f"round {r}: shipped cascade of this checkout"] = this
+        got = {**pre, **got}
     return got
 
 

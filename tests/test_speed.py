@@ -136,3 +136,19 @@ def test_worker_channel_reads_every_answer_of_one_burst():
         w.proc.kill()
         w.proc.wait()
         w.sel.close()
+
+
+def test_scaling_growth_rates_are_log_log_slopes():
+    from ppnet.bench.scaling import POOLED, growth_rates, scaling_markdown
+
+    table = {"quad": {str(s): {POOLED: {"time_ms_median": 1e-3 * s * s}} for s in (256, 512, 1024)},
+             "mixed": {"256": {POOLED: {"time_ms_median": 1.0}}, "512": {POOLED: {"time_ms_median": 2.0}},
+                       "1024": {POOLED: {"time_ms_median": 16.0}}},
+             "once": {"256": {POOLED: {"time_ms_median": 3.0}}, "512": {POOLED: {"time_ms_median": None}}}}
+    g = growth_rates(table)
+    assert g["quad"]["slope"] == pytest.approx(2.0) and g["quad"]["slope_last"] == pytest.approx(2.0)
+    assert g["mixed"]["slope_last"] == pytest.approx(3.0) and 1.0 < g["mixed"]["slope"] < 3.0
+    assert "once" not in g
+    assert "side^2.00" in scaling_markdown({"meta": {"kinds": [], "sides": [], "clearance": 1, "per_kind": 1,
+                                                     "seed": 0, "time_limit": 1, "world_units_per_px": 1},
+                                            "planners": {"quad": table["quad"]}})

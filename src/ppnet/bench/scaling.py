@@ -101,6 +101,23 @@ def crossings(table: dict) -> list[dict]:
     return out
 
 
+def growth_rates(table: dict) -> dict:
+    """{planner: {"slope": the least-squares slope of log median time against log side over every
+    side it answered at, "slope_last": the slope between its two largest sides}} (time grows as
+    side^slope; 2 = with the number of cells); planners with fewer than two sides are left out."""
+    out = {}
+    for name, by_side in table.items():
+        pts = [(math.log(int(s)), math.log(c[POOLED]["time_ms_median"])) for s, c in by_side.items()
+               if c.get(POOLED, {}).get("time_ms_median")]
+        pts.sort()
+        if len(pts) < 2:
+            continue
+        x, y = np.array(pts).T
+        slope = float(np.polyfit(x, y, 1)[0])
+        out[name] = {"slope": slope, "slope_last": float((y[-1] - y[-2]) / (x[-1] - x[-2]))}
+    return out
+
+
 def _fmt(x, nd=1) -> str:
     return "–" if x is None else f"{x:.{nd}f}"
 
@@ -125,6 +142,9 @@ def scaling_markdown(doc: dict) -> str:
                          + " | ".join(per) + f" | {_fmt(a['time_ms_median'])} | {_fmt(a['time_ms_p90'])} | {tk} "
                          f"| {_fmt(a['time_ms_median_solved'])} | {_fmt(a['cost_median'])} |")
     lines += ["", _footnote(meta)]
+    for name, g in growth_rates(table).items():
+        lines.append(f"- {name}: median time grows as side^{g['slope']:.2f} (log-log slope over every side; "
+                     f"{g['slope_last']:.2f} between the two largest)")
     for c in doc.get("crossings", []):
         a, b = c["planners"]
         ok = ", ".join(f"{n} {' -> '.join(f'{100 * r:.0f} %' for r in v)}" for n, v in c["success"].items())
@@ -152,13 +172,15 @@ def scaling_figure(doc: dict, path) -> None:
     meta, table = doc["meta"], doc["planners"]
     markers = {"rooms": "s", "maze": "^", "forest": "o"}
     fig, (ax, ax2) = plt.subplots(1, 2, figsize=(12, 5), dpi=110, gridspec_kw={"width_ratios": [3, 2]})
+    growth = growth_rates(table)
     for j, (name, by_side) in enumerate(table.items()):
         colour = f"C{j}"
         sides = sorted(int(s) for s in by_side)
         pooled = [by_side[str(s)][POOLED] for s in sides]
         xs = [s for s, c in zip(sides, pooled) if c["time_ms_median"]]
         ys = [c["time_ms_median"] for c in pooled if c["time_ms_median"]]
-        ax.plot(xs, ys, "-o", color=colour, lw=2.2, ms=6, label=name, zorder=3)
+        label = f"{name} (time ∝ side^{growth[name]['slope']:.2f})" if name in growth else name  # the growth rate
+        ax.plot(xs, ys, "-o", color=colour, lw=2.2, ms=6, label=label, zorder=3)
         for s, c in zip(sides, pooled):
             if c["time_ms_median"]:
                 ax.annotate(f"{100 * (c['success_rate'] or 0):.0f}%", (s, c["time_ms_median"]), fontsize=7,
