@@ -52,6 +52,8 @@ VIEW_STEP = 32  # network input sides are multiples of this (the U-Nets halve th
 
 
 NET_CHUNK = 4  # problems per network call (README, batched throughput)
+BATCH_CHECKER_CELLS = 512 * 512  # plan_batch holds the exact checkers of a batch's maps up to this size (the
+#                                  straight-line check first); larger maps skip it there (a 2048 px map's is 10s of MB)
 CSPACE_VIEW_CELLS = 8  # a clearance-view model sees a map at its own side, or finer: at most this many cells
 #                        per view pixel (a 2048 px map at 256 px); its walls must span a view pixel to stay closed
 CSPACE_SMALL_VIEW = 3 / 8  # ... and a map smaller than 8/3 of its side at 3/8 of the map's side (a 256 px map
@@ -146,7 +148,7 @@ class PPNetPlanner:
         self._pool = None
         # plan(): the networks in a second thread while this one does the CPU work that does not
         # wait for them (the checker and safe cells during SpaceSegNet, the corridor search during
-        # WaypointGenNet); the same result, in less wall time (docs/speed.md)
+        # WaypointGenNet); the same result; off by default: slower on this loaded VM (docs/speed.md)
         self.overlap = bool(overlap) and self.gen is not None and decoder == "hybrid"
         # plan / plan_batch: the straight segment first (straight_line); not for the paper's rule alone
         self.straight = bool(straight) and decoder != "paper"
@@ -253,7 +255,7 @@ class PPNetPlanner:
         ``chk`` and ``free`` (safe cells): the overlapped plan's, made while the networks ran."""
         t = time.perf_counter()
         hybrid = self.extract.decoder == "hybrid"  # P(space) guides its corridor search and its bridge
-        chk = chk or make_checker(problem)  # one exact checker for the extraction and the re-check
+        chk = make_checker(problem) if chk is None else chk  # one exact checker for the extraction and the re-check
         path, figs = extract_path(problem, maps.corridor, maps.prob if prob is None else prob, self.extract,
                                   checker=chk, space_prob=maps.space_prob if hybrid else None,
                                   view_free=maps.view_free, free=free)
@@ -311,7 +313,7 @@ class PPNetPlanner:
         x = np.empty((1, 3, n, n), np.float32)  # (1, 3, N, N): the problem image / 255
         problem_tensor(view, problem.start, problem.goal, problem.world_size, out=x[0])
         seg = self._thread.submit(_timed, self.seg, x)
-        chk = chk or make_checker(problem)  # meanwhile: the exact checker and the safe cells
+        chk = make_checker(problem) if chk is None else chk  # meanwhile: the exact checker and the safe cells
         free = safe_cells(problem, n, chk) if self.extract.safe else None
         logits, seg_ms = seg.result()  # (1, 2, N, N)
         diff = logits[0, 1] - logits[0, 0]  # (N, N): logit of P(space)
@@ -342,6 +344,10 @@ class PPNetPlanner:
         out: list = [None] * len(problems)
         todo, chks = [], {}  # the problems the networks plan; their checkers and the milliseconds spent so far
         for i, p in enumerate(problems):
+            if p.grid is not None and p.grid.size > BATCH_CHECKER_CELLS:
+                todo.append(i)  # a large map: its checker is made at its extraction, not held meanwhile
+                chks[i] = (None, 0.0)
+                continue
             t0 = time.perf_counter()
             chk = make_checker(p)
             hit = straight_line(p, chk, t0) if self.straight else None
