@@ -95,7 +95,7 @@ def _stub_segment_ridge(pl, p):
 
 @pytest.mark.parametrize("decoder", ["greedy", "astar", "hybrid", "paper"])
 def test_every_decoder_walks_a_ridge_to_a_minimum_count(model_dir, decoder):
-    pl = PPNetPlanner(model=model_dir, decoder=decoder, threads=1, backend="torch")
+    pl = PPNetPlanner(model=model_dir, decoder=decoder, threads=1, backend="torch", straight=False)  # the decoders
     probs = _problems()
     results = []
     for p in probs:
