@@ -52,6 +52,8 @@ VIEW_STEP = 32  # network input sides are multiples of this (the U-Nets halve th
 
 
 NET_CHUNK = 4  # problems per network call (README, batched throughput)
+BATCH_CHECKER_CELLS = 512 * 512  # plan_batch holds the exact checkers of a batch's maps up to this size (the
+#                                  straight-line check first); larger maps skip it there (a 2048 px map's is 10s of MB)
 CSPACE_VIEW_CELLS = 8  # a clearance-view model sees a map at its own side, or finer: at most this many cells
 #                        per view pixel (a 2048 px map at 256 px); its walls must span a view pixel to stay closed
 CSPACE_SMALL_VIEW = 3 / 8  # ... and a map smaller than 8/3 of its side at 3/8 of the map's side (a 256 px map
@@ -92,11 +94,12 @@ class PPNetPlanner:
                  decoder: str = "hybrid", shortcut: bool = True, repair: bool = True, threads: int | None = None,
                  goal_radius: float = 1.5, corridor_threshold: float = 0.3,
                  fallback: str | None = None, bridge: bool = True, view: str | int = "model",
-                 view_max: int = 512, fine: int = 2048):
+                 view_max: int = 512, fine: int = 2048, overlap: bool = False,
+                 straight: bool = True):
         self.options = dict(model=model, seg=seg, gen=gen, device=device, backend=backend, decoder=decoder,
                             shortcut=shortcut, repair=repair, threads=threads, goal_radius=goal_radius,
                             corridor_threshold=corridor_threshold, fallback=fallback, bridge=bridge, view=view,
-                            view_max=view_max, fine=fine)
+                            view_max=view_max, fine=fine, overlap=overlap, straight=straight)
         auto = backend == "auto"  # onnxruntime when installed (faster here, see the README), else torch
         backend = resolve_backend(backend, device)
         if decoder not in DECODERS:
@@ -143,6 +146,13 @@ class PPNetPlanner:
                                      bridge=bridge, fine=int(fine))
         self.corridor_logit = float(np.log(corridor_threshold / (1.0 - corridor_threshold)))
         self._pool = None
+        # plan(): the networks in a second thread while this one does the CPU work that does not
+        # wait for them (the checker and safe cells during SpaceSegNet, the corridor search during
+        # WaypointGenNet); the same result; off by default: slower on this loaded VM (docs/speed.md)
+        self.overlap = bool(overlap) and self.gen is not None and decoder == "hybrid"
+        # plan / plan_batch: the straight segment first (straight_line); not for the paper's rule alone
+        self.straight = bool(straight) and decoder != "paper"
+        self._thread = None
         z = np.zeros((1, 3, self.size, self.size), np.float32)  # warm-up: allocations, kernels
         for _ in range(2):
             self.seg(z)
@@ -168,6 +178,9 @@ class PPNetPlanner:
             chk = make_checker(p)  # kernels only long / bent paths reach
             pull_taut(np.array([[1.0, 25.0], [25.0, 24.0], [49.0, 25.0]]), chk)
             extract_path(p, space, prob, "hybrid", space_prob=prob)
+        if self.overlap:  # the thread started, its first calls made
+            for p in (Problem("warm-up", 50.0, (1.0, 25.0), (49.0, 25.0), 1.0, circles=np.array([[25.0, 25.0, 2.0]])),):
+                self.plan(p)
 
     def view_size(self, problem) -> int:
         """The networks' input side for ``problem``. ``view="model"`` (the default): the model's
@@ -257,12 +270,15 @@ class PPNetPlanner:
                for k, p in enumerate(problems)]
         return out, (t1 - t) * 1e3, (t2 - t1) * 1e3
 
-    def _extract(self, problem, maps: PPNetMaps, t0, seg_ms, gen_ms) -> PlanResult:
+    def _extract(self, problem, maps: PPNetMaps, t0, seg_ms, gen_ms, prob=None, chk=None, free=None) -> PlanResult:
+        """The extraction and the re-check of ``maps``; ``prob`` (M or a callable giving it),
+        ``chk`` and ``free`` (safe cells): the overlapped plan's, made while the networks ran."""
         t = time.perf_counter()
         hybrid = self.extract.decoder == "hybrid"  # P(space) guides its corridor search and its bridge
-        chk = make_checker(problem)  # one exact checker for the extraction and the re-check
-        path, figs = extract_path(problem, maps.corridor, maps.prob, self.extract, checker=chk,
-                                  space_prob=maps.space_prob if hybrid else None, view_free=maps.view_free)
+        chk = make_checker(problem) if chk is None else chk  # one exact checker for the extraction and the re-check
+        path, figs = extract_path(problem, maps.corridor, maps.prob if prob is None else prob, self.extract,
+                                  checker=chk, space_prob=maps.space_prob if hybrid else None,
+                                  view_free=maps.view_free, free=free)
         extras = {"seg_ms": seg_ms, "gen_ms": gen_ms, "decoder": self.extract.decoder, "backend": self.backend,
                   "model_size": self.size, "view": int(maps.space.shape[0]), **figs}
         t_check = time.perf_counter()
@@ -278,13 +294,65 @@ class PPNetPlanner:
         return res
 
     def plan(self, problem) -> PlanResult:
-        return self.plan_with_maps(problem)[0]
-
-    def plan_with_maps(self, problem) -> tuple[PlanResult, PPNetMaps]:
-        """The result and the intermediate maps it was extracted from."""
+        """The straight segment when it is valid (``straight``; :func:`straight_line`), else
+        :meth:`plan_with_maps`'s result (the same exact checker for both)."""
         t0 = time.perf_counter()
+        chk = make_checker(problem)
+        if self.straight:
+            hit = straight_line(problem, chk, t0)
+            if hit is not None:
+                return self._finish_straight(problem, hit)
+        return self.plan_with_maps(problem, chk, t0)[0]
+
+    def _finish_straight(self, problem, res: PlanResult) -> PlanResult:
+        res.extras.update(backend=self.backend, model_size=self.size)
+        return res if self.fallback is None else with_fallback(problem, res, self.fallback)
+
+    def plan_with_maps(self, problem, checker=None, t0: float | None = None) -> tuple[PlanResult, PPNetMaps]:
+        """The result and the intermediate maps it was extracted from (the networks always run).
+        ``checker``: the problem's exact checker when the caller made it (at ``t0``)."""
+        t0 = time.perf_counter() if t0 is None else t0
+        if self.overlap:
+            return self._plan_overlapped(problem, t0, checker)
         maps, seg_ms, gen_ms = self.maps([problem])
-        return self._extract(problem, maps[0], t0, seg_ms, gen_ms), maps[0]
+        return self._extract(problem, maps[0], t0, seg_ms, gen_ms, chk=checker), maps[0]
+
+    def _plan_overlapped(self, problem, t0: float, chk=None) -> tuple[PlanResult, PPNetMaps]:
+        """:meth:`plan_with_maps` with the networks in a second thread (onnxruntime and torch
+        release the GIL): the exact checker and the safe cells are made while SpaceSegNet runs,
+        the corridor search on the safe cells while WaypointGenNet runs, the walk on M after it.
+        The same maps and the same path as one after the other (``extras["overlap"]``)."""
+        from concurrent.futures import ThreadPoolExecutor
+
+        from ppnet.geometry.fields import safe_cells
+
+        if self._thread is None:
+            self._thread = ThreadPoolExecutor(1, thread_name_prefix="ppnet-net")
+        n = self.view_size(problem)
+        view = self.view_grid(problem, n)
+        x = np.empty((1, 3, n, n), np.float32)  # (1, 3, N, N): the problem image / 255
+        problem_tensor(view, problem.start, problem.goal, problem.world_size, out=x[0])
+        seg = self._thread.submit(_timed, self.seg, x)
+        chk = make_checker(problem) if chk is None else chk  # meanwhile: the exact checker and the safe cells
+        free = safe_cells(problem, n, chk) if self.extract.safe else None
+        logits, seg_ms = seg.result()  # (1, 2, N, N)
+        diff = logits[0, 1] - logits[0, 0]  # (N, N): logit of P(space)
+        space = diff > 0
+        gen = self._thread.submit(_timed, self.gen, space[None, None].astype(np.float32))
+        got = {}
+
+        def prob():  # M, once WaypointGenNet has given it (the corridor search ran meanwhile)
+            if "M" not in got:
+                m, got["gen_ms"] = gen.result()  # (1, N, N) logits
+                got["M"] = expit(m[0])
+            return got["M"]
+
+        cview = self.render == "cspace" and problem.grid is not None
+        maps = PPNetMaps(space, diff > self.corridor_logit, None, expit(diff), ~view if cview else None)
+        res = self._extract(problem, maps, t0, seg_ms, 0.0, prob=prob, chk=chk, free=free)
+        maps.prob = prob()  # waited for even when no stage asked for it
+        res.extras.update(gen_ms=got["gen_ms"], overlap=True)
+        return res, maps
 
     def plan_batch(self, problems, batch: int = 16, workers: int = 1) -> list[PlanResult]:
         """Networks run ``batch`` problems at a time; each result's time_ms is its share of the
@@ -293,17 +361,33 @@ class PPNetPlanner:
         planner, one inference thread each); results come back in order."""
         if workers > 1 and len(problems) > 1:
             return self._pool_plan(problems, batch, workers)
-        out = []
-        for a in range(0, len(problems), batch):
-            chunk = problems[a:a + batch]
+        out: list = [None] * len(problems)
+        todo, chks = [], {}  # the problems the networks plan; their checkers and the milliseconds spent so far
+        for i, p in enumerate(problems):
+            if p.grid is not None and p.grid.size > BATCH_CHECKER_CELLS:
+                todo.append(i)  # a large map: its checker is made at its extraction, not held meanwhile
+                chks[i] = (None, 0.0)
+                continue
+            t0 = time.perf_counter()
+            chk = make_checker(p)
+            hit = straight_line(p, chk, t0) if self.straight else None
+            if hit is not None:
+                out[i] = self._finish_straight(p, hit)
+            else:
+                todo.append(i)
+                chks[i] = (chk, (time.perf_counter() - t0) * 1e3)
+        for a in range(0, len(todo), batch):
+            idx = todo[a:a + batch]
+            chunk = [problems[i] for i in idx]
             t0 = time.perf_counter()
             maps, seg_ms, gen_ms = self.maps(chunk)
             share = (time.perf_counter() - t0) * 1e3 / len(chunk)
-            for p, m in zip(chunk, maps):
-                r = self._extract(p, m, time.perf_counter(), seg_ms / len(chunk), gen_ms / len(chunk))
-                r.time_ms += share
+            for i, p, m in zip(idx, chunk, maps):
+                chk, before = chks[i]
+                r = self._extract(p, m, time.perf_counter(), seg_ms / len(chunk), gen_ms / len(chunk), chk=chk)
+                r.time_ms += share + before
                 r.extras["batch"] = len(chunk)
-                out.append(r)
+                out[i] = r
         return out
 
     def _pool_plan(self, problems, batch: int, workers: int) -> list[PlanResult]:
@@ -324,16 +408,44 @@ class PPNetPlanner:
         return out
 
     def close(self) -> None:
-        """Stop the worker processes of ``plan_batch(..., workers > 1)``, if any."""
+        """Stop the worker processes of ``plan_batch(..., workers > 1)`` and the network thread, if any."""
         if self._pool is not None:
             self._pool[0].shutdown()
             self._pool = None
+        if getattr(self, "_thread", None) is not None:
+            self._thread.shutdown()
+            self._thread = None
 
     def __del__(self):
         try:
             self.close()
         except Exception:  # noqa: BLE001 - interpreter shutdown
             pass
+
+
+STRAIGHT = "straight line"  # solved_by of a straight-line success
+
+
+def straight_line(problem, checker, t0: float) -> PlanResult | None:
+    """The straight segment start -> goal as a success when the exact checker passes it (then it
+    is the optimum: nothing is shorter), else None: a check of one segment before the networks
+    (issue 23's fast path for easy problems; ``extras["solved_by"]`` "straight line"). ``t0``:
+    ``time.perf_counter()`` when the plan began (its time_ms counts from there)."""
+    seg = np.array([problem.start, problem.goal], dtype=np.float64)
+    t = time.perf_counter()
+    if not checker.check_path(seg).valid:
+        return None
+    res = finish(problem, seg, t0, {"solved_by": STRAIGHT, "decoder_used": STRAIGHT, "seg_ms": 0.0, "gen_ms": 0.0,
+                                    "extract_ms": 0.0}, checker=checker)
+    res.extras["check_ms"] = (time.perf_counter() - t) * 1e3
+    return res if res.success else None
+
+
+def _timed(net, x: np.ndarray) -> tuple[np.ndarray, float]:
+    """(net(x), its milliseconds): a network call in the overlap thread."""
+    t = time.perf_counter()
+    out = net(x)
+    return out, (time.perf_counter() - t) * 1e3
 
 
 def make_fallback(fallback: str | None):
@@ -467,20 +579,38 @@ class AutoPPNetPlanner:
 
     def _finish(self, problem, res: PlanResult, tried: list[str], total_ms: float) -> PlanResult:
         res.extras["model"], res.extras["models_tried"] = tried[-1], list(tried)
+        if res.extras.get("solved_by") == STRAIGHT:  # no network ran (straight_line)
+            res.extras["models_tried"] = []
         if res.success and len(tried) > 1:
             res.extras["solved_by"] = f"{res.extras['solved_by']} ({tried[-1]})"
         res.time_ms = total_ms
         return res if self.fallback is None else with_fallback(problem, res, self.fallback)
 
     def plan(self, problem):
-        return self.plan_with_maps(problem)[0]
+        """The straight segment when it is valid (the first model's ``straight``,
+        :func:`straight_line`: no network runs; ``models_tried`` empty), else the cascade's
+        result (:meth:`plan_with_maps`; one exact checker for all of it)."""
+        names = self.problem_models(problem)
+        first = self.planner(names[0])  # loaded (once) before the clock starts
+        if not getattr(first, "straight", False):
+            return self.plan_with_maps(problem)[0]
+        t0 = time.perf_counter()
+        chk = make_checker(problem)
+        hit = straight_line(problem, chk, t0)
+        if hit is not None:
+            hit.extras.update(model=names[0], models_tried=[])
+            return hit if self.fallback is None else with_fallback(problem, hit, self.fallback)
+        return self.plan_with_maps(problem, chk, t0)[0]
 
-    def plan_with_maps(self, problem) -> tuple[PlanResult, PPNetMaps]:
+    def plan_with_maps(self, problem, checker=None, t0: float | None = None) -> tuple[PlanResult, PPNetMaps]:
         """The cascade's result and the maps of the last model that ran (the one whose result
-        is returned; grid A*'s path when the fallback answered)."""
+        is returned; grid A*'s path when the fallback answered). ``checker``: the problem's exact
+        checker when the caller made it (at ``t0``), shared by every model."""
         tried, total = [], 0.0
         for name in self.problem_models(problem):
-            res, maps = self.planner(name).plan_with_maps(problem)
+            pl = self.planner(name)
+            res, maps = pl.plan_with_maps(problem) if checker is None else pl.plan_with_maps(problem, checker, t0)
+            t0 = None  # the next model's time counts from its own start
             tried.append(name)
             total += res.time_ms
             if res.success:
