@@ -11,7 +11,7 @@ venv: $(VENV)/.installed
 $(VENV)/.installed: pyproject.toml constraints.txt
 	python3 -m venv $(VENV)
 	$(PIP) torch==2.13.0
-	$(PIP) -e '.[test,ompl,onnx,cpp,serve,serve-test]'
+	$(PIP) -e '.[test,ompl,onnx,cpp,serve,serve-test,ray]'
 	touch $@
 
 # ompl==1.7.0 binds ABIT*/AIT*/EIT* but aborts at interpreter exit: it lives in its own venv,

@@ -228,6 +228,7 @@ class RunConfig:
     options: dict = field(default_factory=dict)  # planner-specific options (checked by the planner)
     options_for: dict = field(default_factory=dict)  # {planner name: options for that planner only}
     variants: dict = field(default_factory=dict)  # {label: (planner name, options)}: a planner run as "label"
+    executor: Any = None  # a Ray executor (ppnet.distributed) that plans the problems in chunks; None: this machine
 
     def __post_init__(self):
         if not (self.time_limit > 0 and math.isfinite(self.time_limit)):
@@ -375,6 +376,10 @@ def _run_rows(label: str, name: str, opts: dict, problems: list[Problem], cfg: R
                 bar.update(n)
 
     try:
+        if cfg.executor is not None:
+            res = solve_remote(cfg.executor, name, problems, opts, cfg.hard_timeout(), cfg.isolate, cfg.batch,
+                               on_result=tick)
+            return [BenchRow.from_dict({"planner": label, **r}) for r in res]
         if needs_isolation(name, cfg):
             res = run_isolated(name, problems, opts, workers=cfg.workers, timeout_s=cfg.hard_timeout(),
                                python=python_for(name), on_result=tick)
@@ -417,6 +422,101 @@ def _plan_chunk(planner, chunk: list[Problem], batch: int, workers: int = 1) -> 
         return out
     except Exception as e:  # a planner bug is a failure of those problems
         return [failure(p, f"planner error: {type(e).__name__}: {e}") for p in chunk]
+
+
+# ----------------------------------------------------------------------------- on an executor (Ray)
+
+PROBLEM_CHUNK = 25  # problems per task: fixed, so that OMPL's per-chunk seeding does not depend on the cluster
+
+
+def solve_remote(executor, name: str, problems: list[Problem], options: dict, timeout_s: float,
+                 isolate: bool | None = None, batch: int = 1, chunk: int = PROBLEM_CHUNK,
+                 on_result: Callable | None = None) -> list[dict]:
+    """Results (``PlanResult.to_dict()`` form, in problem order) of planner ``name`` on
+    ``problems``, planned in chunks of ``chunk`` problems by an executor of
+    :mod:`ppnet.distributed` (Ray). Each worker process makes the planner once (and warms it up
+    on the run's first problem, as a local run does) and keeps it for its next chunks; a
+    planner that needs isolation (OMPL, the ompl 1.7 venv, ``isolate``) runs as locally in a
+    child process, a fresh one per chunk, seeded at its start: a native crash fails one
+    problem, and a chunk's results do not depend on which worker ran it or what it ran before.
+    A model folder named by the ``model`` option travels in the object store with the problems
+    (a cluster node need not have it)."""
+    if not (isinstance(chunk, int) and chunk >= 1):
+        raise ValueError(f"chunk must be an integer >= 1, got {chunk!r}")
+    chunk = -(-chunk // batch) * batch  # whole batches per chunk, as a local run groups them
+    spec = None if ":" in name else get_spec(name)
+    if isolate is None:
+        isolate = spec is not None and (spec.env != "main" or spec.ompl_class is not None)
+    elif spec is not None and spec.env != "main":
+        isolate = True
+    opts = dict(options)
+    model_files = None
+    if isinstance(opts.get("model"), str) and Path(opts["model"]).is_dir():
+        folder = Path(opts["model"])
+        model_files = {str(f.relative_to(folder)): f.read_bytes() for f in sorted(folder.rglob("*")) if f.is_file()}
+    shared = {"planner": name, "options": opts, "model_files": model_files, "isolate": bool(isolate),
+              "timeout_s": float(timeout_s), "batch": int(batch), "problems": [_wire(p) for p in problems]}
+    results: list[dict | None] = [None] * len(problems)
+    spans = [(a, min(a + chunk, len(problems))) for a in range(0, len(problems), chunk)]
+    for (a, b), res in executor.map(_remote_chunk, shared, spans, what=f"{name} problems"):
+        results[a:b] = res
+        if on_result is not None:
+            on_result(n=b - a)
+    return results  # type: ignore[return-value]
+
+
+_REMOTE: dict = {}  # per worker process: (planner, options) -> planner, model digest -> folder
+
+
+def _remote_options(shared: dict) -> dict:
+    """The planner's options on this worker: a shipped model folder written out once, locally."""
+    opts = dict(shared["options"])
+    if shared["model_files"] is not None:
+        import hashlib
+        import tempfile
+
+        digest = hashlib.sha256(b"".join(k.encode() + v for k, v in sorted(shared["model_files"].items()))).hexdigest()
+        if ("model", digest) not in _REMOTE:
+            folder = Path(tempfile.mkdtemp(prefix=f"ppnet-model-{digest[:12]}-"))
+            for rel, data in shared["model_files"].items():
+                (folder / rel).parent.mkdir(parents=True, exist_ok=True)
+                (folder / rel).write_bytes(data)
+            _REMOTE[("model", digest)] = str(folder)
+        opts["model"] = _REMOTE[("model", digest)]
+    return opts
+
+
+def _remote_chunk(shared: dict, span: tuple[int, int]) -> list[dict]:
+    """One chunk of :func:`solve_remote`, in a worker process of the executor."""
+    a, b = span
+    chunk = [problem_from_dict(d, check=False) for d in shared["problems"][a:b]]
+    name, opts = shared["planner"], _remote_options(shared)
+    if shared["isolate"]:
+        return run_isolated(name, chunk, opts, workers=1, timeout_s=shared["timeout_s"], python=python_for(name))
+    key = ("planner", name, json.dumps(opts, sort_keys=True, default=str))
+    planner = _REMOTE.get(key)
+    if planner is None:
+        planner = make_planner_local(name, **opts)
+        try:
+            planner.plan(warmup_problem(problem_from_dict(shared["problems"][0], check=False)))
+        except Exception:
+            pass  # as in a local run: the real problems still go to it
+        _REMOTE[key] = planner
+    step = shared["batch"] if shared["batch"] > 1 and hasattr(planner, "plan_batch") else 1
+    out = []
+    for c in range(0, len(chunk), step):
+        out += _plan_chunk(planner, chunk[c:c + step], step)
+    return out
+
+
+def remote_label_solver(executor):
+    """A ``solve`` for :func:`ppnet.data.planned.generate_planner_dataset` on ``executor``:
+    :func:`label_solver`'s planner, in chunks on the cluster (isolated, as there)."""
+
+    def solve(method: str, problems: list[Problem], options: dict, workers: int, timeout_s: float) -> list[dict]:
+        return solve_remote(executor, method, problems, options, timeout_s, isolate=True)
+
+    return solve
 
 
 def bench_problems(path, limit: int | None = None, targets=None,

@@ -9,6 +9,7 @@ from pathlib import Path
 def register(sub) -> None:
     from ppnet.data.families import OBSTACLES
     from ppnet.data.registry import METHODS
+    from ppnet.distributed import add_executor_args
 
     p = sub.add_parser("generate", help="generate a dataset with EDaGe-PP (or a classical planner)",
                        description="Generate a training dataset. Multiprocess, resumable (re-run the same "
@@ -36,6 +37,7 @@ def register(sub) -> None:
                         "large maps of 4 cells per image pixel seen in their clearance view, labelled by grid A* "
                         "(the large-map model's data)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_executor_args(p)
     p.set_defaults(func=cmd_generate)
 
     p = sub.add_parser("map-suite", help="write held-out non-circle test maps (mazes, bug traps, rooms, ...)",
@@ -72,6 +74,12 @@ def register(sub) -> None:
 
 
 def cmd_generate(args) -> int:
+    from ppnet.distributed import with_executor
+
+    return with_executor(args, _generate)
+
+
+def _generate(args, executor) -> int:
     from ppnet.data.dataset import GenerateJob, generate_dataset, parse_shard
     from ppnet.data.edage import EdageConfig
     from ppnet.data.registry import generator_for
@@ -81,13 +89,13 @@ def cmd_generate(args) -> int:
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
     if generator_for(args.method, args.obstacles).sample is None:  # planner-labelled: one whole dataset
-        from ppnet.bench.run import label_solver
+        from ppnet.bench.run import label_solver, remote_label_solver
         from ppnet.data.planned import generate_planner_dataset
 
         summary = generate_planner_dataset(
             out_dir=args.out, count=args.count, clearance=args.clearance, seed=args.seed,
             method=args.method, workers=args.workers, image_size=args.image_size,
-            world_size=args.world_size, solve=label_solver)
+            world_size=args.world_size, solve=label_solver if executor is None else remote_label_solver(executor))
         print(summary)
         return 0
     cfg = EdageConfig(clearance=args.clearance, world_size=args.world_size,
@@ -97,7 +105,7 @@ def cmd_generate(args) -> int:
     import time
 
     t0 = time.perf_counter()
-    summary = generate_dataset(job, workers=args.workers, progress=not args.quiet)
+    summary = generate_dataset(job, workers=args.workers, progress=not args.quiet, executor=executor)
     dt = time.perf_counter() - t0
     print(f"{summary['out']}: {summary['generated']} generated, {summary['skipped']} already there, {dt:.1f} s")
     return 0

@@ -11,6 +11,7 @@ import json
 import sys
 from pathlib import Path
 
+from ppnet.distributed import add_executor_args, with_executor
 from ppnet.planners import DEFAULT_PLANNER
 from ppnet.scenario import DEFAULT_CLEARANCE
 
@@ -31,6 +32,7 @@ def _run_args(p: argparse.ArgumentParser) -> None:
                    help="a planner run under LABEL with fixed options (e.g. mpnet_rrt=mpnet:model=runs/mp_rrt); "
                         "name LABEL in --planners; repeatable")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
+    add_executor_args(p)
 
 
 def register(sub) -> None:
@@ -90,7 +92,7 @@ def register(sub) -> None:
     p.set_defaults(func=cmd_bench)
 
 
-def _config(args):
+def _config(args, executor=None):
     from ppnet.bench.run import RunConfig, parse_options, parse_variants
     from ppnet.planners import PPNET_PLANNERS
 
@@ -99,7 +101,7 @@ def _config(args):
                      timeout_s=args.timeout, batch=getattr(args, "batch", 1),
                      reference="target_cost" if getattr(args, "targets", None) is not None else "optimal_cost",
                      options=parse_options(args.option), options_for=options_for,
-                     variants=parse_variants(args.variant))
+                     variants=parse_variants(args.variant), executor=executor)
 
 
 def _single_problem(args):
@@ -121,6 +123,10 @@ def _scen_clearance(args) -> float:
 
 
 def cmd_plan(args) -> int:
+    return with_executor(args, _plan)
+
+
+def _plan(args, executor) -> int:
     from ppnet.bench.run import available_planners, run_planner
 
     if args.list_planners:
@@ -128,7 +134,7 @@ def cmd_plan(args) -> int:
             print(f"{name:18s} {doc}{'  [default]' if name == DEFAULT_PLANNER else ''}")
         return 0
     planner = args.planner or DEFAULT_PLANNER
-    cfg = _config(args)
+    cfg = _config(args, executor)
     if args.problems is not None or args.scen is not None:
         from ppnet.bench.run import write_rows
         from ppnet.problem import read_problems
@@ -167,13 +173,17 @@ def cmd_plan(args) -> int:
 
 
 def cmd_bench(args) -> int:
+    return with_executor(args, _bench)
+
+
+def _bench(args, executor) -> int:
     from ppnet.bench.report import run_bench
     from ppnet.bench.run import bench_problems
 
     names = [n.strip() for n in args.planners.split(",") if n.strip()]
     if not names:
         raise ValueError(f"--planners needs at least one name, got {args.planners!r}")
-    cfg = _config(args)
+    cfg = _config(args, executor)
     if args.clearance is not None and args.scen is None:
         raise ValueError("--clearance is for --scen (a problems file holds its own clearances)")
     problems, meta = bench_problems(args.problems if args.scen is None else args.scen, args.limit, args.targets,

@@ -7,6 +7,7 @@ from pathlib import Path
 
 def register(sub) -> None:
     from ppnet.bench.experiments.names import CLI_SCALES, PART_NAMES
+    from ppnet.distributed import add_executor_args
 
     p = sub.add_parser("report", help="reproduce the paper's tables and figures (results.md beside the paper's)",
                        description="Runs the paper's experiments at a scale and writes DIR/results.md (each table "
@@ -22,11 +23,12 @@ def register(sub) -> None:
     p.add_argument("--quiet", action="store_true", help="no progress bars")
     p.add_argument("--plan", action="store_true",
                    help="print every run of the scale with its size and an estimated time on a GPU node; run nothing")
+    add_executor_args(p)
     p.set_defaults(func=cmd_report)
 
 
 def cmd_report(args) -> int:
-    from ppnet.bench.experiments.reproduce import SCALES, parse_parts, run_report
+    from ppnet.bench.experiments.reproduce import SCALES, parse_parts
 
     parts = parse_parts(args.parts)
     if args.plan:
@@ -36,6 +38,15 @@ def cmd_report(args) -> int:
         return 0
     if args.out is None:
         raise ValueError("--out DIR is required (or --plan)")
-    path = run_report(args.out, SCALES[args.scale], parts, progress=not args.quiet)
+    from ppnet.distributed import with_executor
+
+    return with_executor(args, _report)
+
+
+def _report(args, executor) -> int:
+    from ppnet.bench.experiments.reproduce import SCALES, parse_parts, run_report
+
+    path = run_report(args.out, SCALES[args.scale], parse_parts(args.parts), progress=not args.quiet,
+                      executor=executor)
     print(path)
     return 0

@@ -32,7 +32,7 @@ import numpy as np
 
 from ppnet.data.edage import EdageConfig
 from ppnet.data.registry import SAMPLED, generate_sample, generator_for
-from ppnet.data.sample import sample_files, write_sample
+from ppnet.data.sample import sample_bytes, write_files
 from ppnet.io import atomic_write_text, load_png
 from ppnet.problem import dumps_record
 
@@ -81,16 +81,30 @@ def _chunk_path(out: Path, a: int) -> Path:
     return out / ".chunks" / f"chunk_{a:07d}.jsonl"
 
 
+def encode_chunk(shared: dict, chunk: tuple[int, int]) -> tuple[str, dict[str, bytes]]:
+    """Samples [a, b) of ``shared`` = {"config": EdageConfig.to_dict(), "seed": s} as (their
+    record lines, {file: PNG bytes}): pure in (seed, a, b, config), so any process or machine
+    makes the same bytes. A Ray task returns it (:mod:`ppnet.distributed`); the driver writes it."""
+    cfg = EdageConfig.from_dict(shared["config"])
+    lines, files = [], {}
+    for i in range(*chunk):
+        rec, data = sample_bytes(generate_sample(shared["seed"], i, cfg))
+        lines.append(dumps_record(rec) + "\n")
+        files.update(data)
+    return "".join(lines), files
+
+
+def _write_chunk(out: Path, a: int, lines: str, files: dict[str, bytes]) -> None:
+    """The images of a chunk in place, then (atomically) its record file: the chunk is done."""
+    for d in {rel.rsplit("/", 1)[0] for rel in files}:
+        (out / d).mkdir(parents=True, exist_ok=True)
+    write_files(out, files, atomic=False)
+    atomic_write_text(_chunk_path(out, a), lines)
+
+
 def _run_chunk(args) -> int:
     out, cfg_dict, seed, a, b = args
-    cfg = EdageConfig.from_dict(cfg_dict)
-    lines = []
-    for d in {sample_files(i)["problem"].rsplit("/", 1)[0] for i in range(a, b)}:
-        (Path(out) / d).mkdir(parents=True, exist_ok=True)
-    for i in range(a, b):
-        s = generate_sample(seed, i, cfg)
-        lines.append(dumps_record(write_sample(out, s, atomic=False)) + "\n")
-    atomic_write_text(_chunk_path(Path(out), a), "".join(lines))
+    _write_chunk(Path(out), a, *encode_chunk({"config": cfg_dict, "seed": seed}, (a, b)))
     return b - a
 
 
@@ -106,8 +120,10 @@ def parse_shard(text: str | None) -> tuple[int, int] | None:
     return k, n
 
 
-def generate_dataset(job: GenerateJob, workers: int = 1, progress: bool = True) -> dict:
-    """Generate (or resume) a dataset folder. Returns a summary dict."""
+def generate_dataset(job: GenerateJob, workers: int = 1, progress: bool = True, executor=None) -> dict:
+    """Generate (or resume) a dataset folder. Returns a summary dict. ``executor`` (a Ray
+    executor of :mod:`ppnet.distributed`; None: ``workers`` processes here) makes the chunks
+    elsewhere; this process writes them, as chunk files, the same bytes either way."""
     out = job.out
     out.mkdir(parents=True, exist_ok=True)
     man_path = out / "manifest.json"
@@ -131,7 +147,12 @@ def generate_dataset(job: GenerateJob, workers: int = 1, progress: bool = True) 
 
     lo, hi = job.index_range
     bar = tqdm(total=hi - lo, initial=done, unit="sample", disable=not progress, desc="generate")
-    if workers <= 1 or len(tasks) <= 1:
+    if executor is not None:
+        shared = {"config": job.cfg.to_dict(), "seed": job.seed}
+        for (a, b), (lines, files) in executor.map(encode_chunk, shared, todo, what="samples"):
+            _write_chunk(out, a, lines, files)
+            bar.update(b - a)
+    elif workers <= 1 or len(tasks) <= 1:
         for t in tasks:
             bar.update(_run_chunk(t))
     else:

@@ -95,22 +95,34 @@ def sample_record(s: Sample) -> dict:
     return d
 
 
-def write_sample(root: str | os.PathLike, s: Sample, atomic: bool = True) -> dict:
-    """Write the PNGs of a sample and return its record. ``atomic=False`` writes in
-    place: for chunked generation, where the chunk record written last (atomically) is
-    what marks the images complete."""
-    root = Path(root)
+def sample_bytes(s: Sample) -> tuple[dict, dict[str, bytes]]:
+    """(record, {file relative to the dataset folder: its PNG bytes}) of a sample: what
+    :func:`write_sample` writes (a Ray worker returns this, the driver writes it)."""
     files = sample_files(s.index, with_map=s.problem.circles is None)
     data = {"problem": problem_png(s.image), "space": png_bytes(s.space), "waypoints": png_bytes(s.waypoints)}
     if "map" in files:
         data["map"] = png_bytes(~s.problem.grid)
-    for k, b in data.items():
+    return sample_record(s), {files[k]: b for k, b in data.items()}
+
+
+def write_files(root: str | os.PathLike, data: dict[str, bytes], atomic: bool = True) -> None:
+    """Write {relative path: bytes} under ``root`` (folders made by the caller). ``atomic=False``
+    writes in place: for chunked generation, where the chunk record written last (atomically)
+    is what marks the images complete."""
+    root = Path(root)
+    for rel, b in data.items():
         if atomic:
-            atomic_write_bytes(root / files[k], b)
+            atomic_write_bytes(root / rel, b)
         else:
-            with open(root / files[k], "wb") as f:
+            with open(root / rel, "wb") as f:
                 f.write(b)
-    return sample_record(s)
+
+
+def write_sample(root: str | os.PathLike, s: Sample, atomic: bool = True) -> dict:
+    """Write the PNGs of a sample and return its record (``atomic``: :func:`write_files`)."""
+    rec, data = sample_bytes(s)
+    write_files(root, data, atomic)
+    return rec
 
 
 def load_sample_arrays(root: str | os.PathLike, rec: dict) -> tuple[np.ndarray, np.ndarray, np.ndarray]:

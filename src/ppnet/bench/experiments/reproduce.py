@@ -127,6 +127,7 @@ class Context:
     progress: bool = True
     log: object = print
     seeds: dict = field(default_factory=dict)  # what the running part used
+    executor: object = None  # a Ray executor (ppnet.distributed) for the datasets and benchmarks; None: here
 
     @property
     def data(self) -> Path:
@@ -174,7 +175,7 @@ def test_problems(ctx: Context, clearance: float = 1.0, count: int | None = None
     folder = ctx.data / f"test_s{seed}_c{clearance:g}_n{count}"
     if not (folder / "manifest.json").exists():
         generate_dataset(GenerateJob(out=folder, cfg=EdageConfig(clearance=clearance, image_size=IMAGE), seed=seed,
-                                     count=count), workers=1, progress=False)
+                                     count=count), workers=1, progress=False, executor=ctx.executor)
     ctx.seeds.setdefault("test problems", seed)
     return read_problems(folder / "problems.jsonl")
 
@@ -190,7 +191,7 @@ def train_sets(ctx: Context) -> dict[str, Path]:
     """The five training sets: the same ``train_count`` worlds (seed 300, c = 1, 96 px), labelled
     by EDaGe-PP and by RRT*, IRRT*, BIT*, ABIT* (until 1.05 x the EDaGe-PP label, or the
     budget): ``ppnet generate --count N --clearance 1 --seed 300 --image-size 96 [--method M]``."""
-    from ppnet.bench.run import label_solver
+    from ppnet.bench.run import label_solver, remote_label_solver
     from ppnet.data.dataset import GenerateJob, generate_dataset
     from ppnet.data.edage import EdageConfig
     from ppnet.data.planned import generate_planner_dataset
@@ -213,13 +214,15 @@ def train_sets(ctx: Context) -> dict[str, Path]:
         ctx.say(f"training set {m}: {s.train_count} samples")
         if m == "edage":
             generate_dataset(GenerateJob(out=folder, cfg=EdageConfig(clearance=1.0, image_size=IMAGE), seed=TRAIN_SEED,
-                                         count=s.train_count), workers=s.workers, progress=ctx.progress)
+                                         count=s.train_count), workers=s.workers, progress=ctx.progress,
+                             executor=ctx.executor)
         else:  # written whole into a new folder: a killed run leaves only the .partial folder
             part = folder.with_name(folder.name + ".partial")
             shutil.rmtree(part, ignore_errors=True)
             generate_planner_dataset(part, s.train_count, clearance=1.0, seed=TRAIN_SEED, method=m,
                                      workers=s.workers, image_size=IMAGE, time_limit=s.label_time_limit,
-                                     progress=ctx.progress, solve=label_solver)
+                                     progress=ctx.progress,
+                                     solve=label_solver if ctx.executor is None else remote_label_solver(ctx.executor))
             part.rename(folder)
         sets[m] = folder
     return sets
@@ -230,6 +233,8 @@ def bench_once(ctx: Context, folder: Path, problems: list[Problem], planners: li
     """``run_bench`` into ``folder`` unless it finished there before; (summary, rows by planner)."""
     if not (folder / "summary.json").exists():
         ctx.say(f"bench {', '.join(planners)} on {len(problems)} problems -> {folder}")
+        if ctx.executor is not None:
+            cfg = replace(cfg, executor=ctx.executor)
         run_bench(problems, planners, cfg, folder, meta=meta, progress=ctx.progress)
     summary = json.loads((folder / "summary.json").read_text())
     rows = {n: read_rows(folder / f"{n.replace(':', '_').replace('/', '_')}.jsonl") for n in planners}
@@ -850,8 +855,11 @@ def parse_parts(text: str | None) -> list[str]:
     return names
 
 
-def run_report(out, scale: ReportScale, parts: list[str] | None = None, progress: bool = True, log=print) -> Path:
-    """Run the parts not yet finished in ``out`` and (re)write ``out/results.md``."""
+def run_report(out, scale: ReportScale, parts: list[str] | None = None, progress: bool = True, log=print,
+               executor=None) -> Path:
+    """Run the parts not yet finished in ``out`` and (re)write ``out/results.md``. ``executor``
+    (Ray, :mod:`ppnet.distributed`) makes the datasets and runs the benchmarks; the timed
+    single-problem figures and the generation-time study stay on this machine."""
     from ppnet.io import git_commit
 
     out = Path(out)
@@ -865,7 +873,7 @@ def run_report(out, scale: ReportScale, parts: list[str] | None = None, progress
         atomic_write_text(scale_file, json.dumps(asdict(scale), indent=2) + "\n")
     for name in parts or list(PARTS):
         result = out / "parts" / name / "result.json"
-        ctx = Context(out, scale, progress, log)
+        ctx = Context(out, scale, progress, log, executor=executor)
         if result.exists():
             ctx.say(f"{name}: finished before, skipped")
             continue
