@@ -57,7 +57,12 @@ class RayExecutor:
                     ray.init(num_cpus=cfg.num_cpus or os.cpu_count(), include_dashboard=False,
                              _node_ip_address=LOOPBACK, **kw)
                 else:
+                    host = _reachable(cfg.address)
+                    if host is not None and _is_loopback(host):  # else Ray swaps 127.0.0.1 for the machine's IP
+                        kw["_node_ip_address"] = LOOPBACK
                     ray.init(address=cfg.address, **kw)
+            except ValueError:
+                raise
             except Exception as e:  # ConnectionError, RuntimeError, TimeoutError ... of ray.init
                 where = "a local Ray instance" if cfg.address is None else f"the Ray cluster at {cfg.address}"
                 msg = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
@@ -105,6 +110,29 @@ class RayExecutor:
         if self.owned and self.ray.is_initialized():
             self.ray.shutdown()
         self.owned = False
+
+
+def _is_loopback(host: str) -> bool:
+    return host == "localhost" or host.startswith("127.")
+
+
+def _reachable(address: str, timeout_s: float = 5.0) -> str | None:
+    """The host of a HOST:PORT address after checking that something listens there (Ray
+    itself would wait minutes for an address that never answers); None for "auto" and
+    ray:// addresses, which Ray resolves itself."""
+    import socket
+
+    if address == "auto" or "://" in address:
+        return None
+    host, sep, port = address.rpartition(":")
+    if not sep or not host or not port.isdigit():
+        raise ValueError(f"--address must be HOST:PORT (or auto), got {address!r}")
+    try:
+        with socket.create_connection((host, int(port)), timeout=timeout_s):
+            pass
+    except OSError as e:
+        raise ValueError(f"cannot reach the Ray cluster at {address}: {e.strerror or e}") from None
+    return host
 
 
 # ----------------------------------------------------------------------------- worker side
