@@ -108,7 +108,7 @@ def start_cluster(workers: int) -> tuple[str, list[subprocess.Popen]]:
     return addr, procs
 
 
-def stop_cluster(procs: list[subprocess.Popen]) -> None:
+def stop_cluster(addr: str, procs: list[subprocess.Popen]) -> None:
     for p in reversed(procs):
         try:
             os.killpg(p.pid, signal.SIGTERM)
@@ -120,6 +120,11 @@ def stop_cluster(procs: list[subprocess.Popen]) -> None:
         except subprocess.TimeoutExpired:
             os.killpg(p.pid, signal.SIGKILL)
             p.wait()
+    # what `ray start` left for a later ray.init() to find (it would try to join this dead head)
+    current = Path(tempfile.gettempdir()) / "ray" / "ray_current_cluster"
+    port = addr.rpartition(":")[2]
+    if current.exists() and current.read_text().strip().endswith(f":{port}"):
+        current.unlink()
 
 
 def main() -> int:
@@ -175,7 +180,7 @@ def main() -> int:
                 ex.close()
                 ray.shutdown()
             finally:
-                stop_cluster(procs)
+                stop_cluster(addr, procs)
     finally:
         shutil.rmtree(tmp, ignore_errors=True)
     res["uptime_end"] = subprocess.run(["uptime"], capture_output=True, text=True).stdout.strip()

@@ -37,7 +37,7 @@ PPNET = [sys.executable, "-m", "ppnet.cli"]
 
 @pytest.fixture(scope="module")
 def executor():
-    ray.init(num_cpus=2, include_dashboard=False, _node_ip_address=LOOPBACK, logging_level=logging.WARNING,
+    ray.init(address="local", num_cpus=2, include_dashboard=False, _node_ip_address=LOOPBACK, logging_level=logging.WARNING,
              runtime_env={"env_vars": WORKER_ENV})
     try:
         yield RayExecutor(ExecutorConfig(kind="ray"))  # uses this instance (and leaves it running)

@@ -54,7 +54,7 @@ class RayExecutor:
             kw = dict(runtime_env={"env_vars": env}, logging_level=logging.WARNING, log_to_driver=True)
             try:
                 if cfg.address is None:
-                    ray.init(num_cpus=cfg.num_cpus or os.cpu_count(), include_dashboard=False,
+                    ray.init(address="local", num_cpus=cfg.num_cpus or os.cpu_count(), include_dashboard=False,
                              _node_ip_address=LOOPBACK, **kw)
                 else:
                     host = _reachable(cfg.address)
