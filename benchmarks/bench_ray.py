@@ -84,28 +84,40 @@ def free_port() -> int:
         return s.getsockname()[1]
 
 
-def start_cluster(workers: int) -> tuple[str, list[subprocess.Popen]]:
-    """A head (0 CPUs) and ``workers`` nodes of 1 CPU on loopback, each ``ray start --block`` in
-    its own session (stopped by :func:`stop_cluster`, never by ``ray stop``, which would stop
-    every Ray node of this machine)."""
-    ray_cli = str(Path(sys.executable).with_name("ray"))
+def start_head() -> tuple[str, subprocess.Popen]:
+    """A head node with no CPUs on loopback, ``ray start --block`` in its own session (stopped by
+    :func:`stop_cluster`, never by ``ray stop``, which would stop every Ray node of this machine)."""
     port = free_port()
-    addr = f"127.0.0.1:{port}"
-    common = ["--node-ip-address", "127.0.0.1", "--block", "--disable-usage-stats"]
-    procs = [subprocess.Popen([ray_cli, "start", "--head", "--port", str(port), "--include-dashboard=false",
-                               "--num-cpus", "0", *common], start_new_session=True,
-                              stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)]
+    p = subprocess.Popen([RAY_CLI, "start", "--head", "--port", str(port), "--include-dashboard=false",
+                          "--num-cpus", "0", *NODE_ARGS], start_new_session=True,
+                         stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline:
         try:
             socket.create_connection(("127.0.0.1", port), timeout=1).close()
-            break
+            return f"127.0.0.1:{port}", p
         except OSError:
             time.sleep(0.5)
-    for _ in range(workers):
-        procs.append(subprocess.Popen([ray_cli, "start", "--address", addr, "--num-cpus", "1", *common],
-                                      start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL))
-    return addr, procs
+    raise RuntimeError("the head node did not start")
+
+
+def add_worker_node(addr: str, ex) -> subprocess.Popen:
+    """A worker node of one CPU, joined before this returns: nodes on one machine share Ray's
+    session folder, and two starting at once can take the same socket name (one raylet then
+    aborts), so they start one after the other."""
+    want = ex.cpus() + 1
+    p = subprocess.Popen([RAY_CLI, "start", "--address", addr, "--num-cpus", "1", *NODE_ARGS],
+                         start_new_session=True, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    deadline = time.monotonic() + 120
+    while ex.cpus() < want:
+        if time.monotonic() > deadline or p.poll() is not None:
+            raise RuntimeError("a worker node did not join")
+        time.sleep(0.5)
+    return p
+
+
+RAY_CLI = str(Path(sys.executable).with_name("ray"))
+NODE_ARGS = ["--node-ip-address", "127.0.0.1", "--block", "--disable-usage-stats"]
 
 
 def stop_cluster(addr: str, procs: list[subprocess.Popen]) -> None:
@@ -116,10 +128,14 @@ def stop_cluster(addr: str, procs: list[subprocess.Popen]) -> None:
             pass
     for p in reversed(procs):
         try:
-            p.wait(30)
+            p.wait(15)
         except subprocess.TimeoutExpired:
+            pass
+        try:  # what is left of the node's process group (a gcs_server can outlive its `ray start`)
             os.killpg(p.pid, signal.SIGKILL)
-            p.wait()
+        except ProcessLookupError:
+            pass
+        p.wait()
     # what `ray start` left for a later ray.init() to find (it would try to join this dead head)
     current = Path(tempfile.gettempdir()) / "ray" / "ray_current_cluster"
     port = addr.rpartition(":")[2]
@@ -167,16 +183,16 @@ def main() -> int:
         ex.close()
 
         if args.multinode:
-            addr, procs = start_cluster(2)
+            addr, head = start_head()
+            procs = [head]
             try:
                 t = time.perf_counter()
                 ex = RayExecutor(ExecutorConfig(kind="ray", address=addr))
-                while ex.cpus() < 2 and time.perf_counter() - t < 120:
-                    time.sleep(0.5)
+                init_s = time.perf_counter() - t
+                procs += [add_worker_node(addr, ex) for _ in range(2)]
                 nodes = [n["NodeManagerAddress"] for n in ray.nodes() if n["Alive"]]
                 res["ray_multinode"] = {"nodes": len(nodes), "cpus": ex.cpus(),
-                                        **measure("multinode", ex, time.perf_counter() - t, args, tmp, local,
-                                                  problems)}
+                                        **measure("multinode", ex, init_s, args, tmp, local, problems)}
                 ex.close()
                 ray.shutdown()
             finally:
