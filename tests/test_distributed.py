@@ -154,9 +154,9 @@ def test_a_killed_ray_worker_costs_only_its_chunk(executor, tmp_path, caplog):
 
 
 def test_a_killed_driver_resumes_to_the_uninterrupted_dataset(address, shared_tmp, tmp_path):
-    local = local_dataset(shared_tmp, 900)
+    local = local_dataset(shared_tmp, 600)
     out = tmp_path / "ds"
-    cmd = PPNET + ["generate", "--out", str(out), "--count", "900", "--seed", "7", "--image-size", "64", "--quiet",
+    cmd = PPNET + ["generate", "--out", str(out), "--count", "600", "--seed", "7", "--image-size", "64", "--quiet",
                    "--executor", "ray", "--address", address]
     env = dict(os.environ, RAY_USAGE_STATS_ENABLED="0")
     p = subprocess.Popen(cmd, env=env, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE)
@@ -169,7 +169,7 @@ def test_a_killed_driver_resumes_to_the_uninterrupted_dataset(address, shared_tm
     p.wait()
     p.stderr.close()
     done_before = len(list((out / ".chunks").glob("*.jsonl")))
-    assert 2 <= done_before < 9 and not (out / "problems.jsonl").exists()
+    assert 2 <= done_before < 6 and not (out / "problems.jsonl").exists()
     r = subprocess.run(cmd, env=env, capture_output=True, text=True, timeout=300)
     assert r.returncode == 0, r.stderr[-2000:]
     assert f"{done_before * 100} already there" in r.stdout
@@ -187,3 +187,36 @@ def test_unreachable_address_and_missing_ray_are_one_line_errors(tmp_path, monke
         RayExecutor(ExecutorConfig(kind="ray"))
     with pytest.raises(ValueError, match="--address is for --executor ray"):
         ExecutorConfig(kind="local", address="127.0.0.1:6379")
+
+
+def test_a_model_folder_travels_through_the_object_store(executor, shared_tmp, tmp_path):
+    """--model DIR: the folder's files go to the workers with the problems (a cluster node need
+    not have it) and each worker plans with its own copy; the same rows as a local run."""
+    import shutil
+
+    import ppnet
+    from ppnet.bench.run import run_planner
+
+    problems = read_problems(local_dataset(shared_tmp, 30) / "problems.jsonl")[:10]
+    folder = tmp_path / "my-model"
+    shutil.copytree(Path(ppnet.__file__).parent / "weights" / "ppnet-c1", folder)
+    cfg = RunConfig(options_for={"ppnet": {"model": str(folder)}})
+    local = [_without_times(r.to_dict()) for r in run_planner("ppnet", problems, cfg, progress=False)]
+    from ppnet.bench import run as run_mod
+
+    real = run_mod._remote_chunk
+
+    def spy(shared, span):  # sent by value, runs in the Ray worker: its rows say what the worker got
+        return [dict(r, model_shipped=shared["model_files"] is not None,
+                     model_dir=run_mod._remote_options(shared)["model"]) for r in real(shared, span)]
+
+    run_mod._remote_chunk = spy
+    try:
+        rows = run_planner("ppnet", problems, RunConfig(options_for=cfg.options_for, executor=executor), progress=False)
+    finally:
+        run_mod._remote_chunk = real
+    got = [_without_times(r.to_dict()) for r in rows]
+    assert all(r.pop("model_shipped") for r in got)
+    dirs = {r.pop("model_dir") for r in got}
+    assert dirs and all("ppnet-model-" in d and d != str(folder) for d in dirs)
+    assert got == local and sum(r["success"] for r in got) >= 8
