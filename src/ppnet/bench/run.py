@@ -476,11 +476,19 @@ def _remote_options(shared: dict) -> dict:
         import tempfile
 
         digest = hashlib.sha256(b"".join(k.encode() + v for k, v in sorted(shared["model_files"].items()))).hexdigest()
-        if ("model", digest) not in _REMOTE:
-            folder = Path(tempfile.mkdtemp(prefix=f"ppnet-model-{digest[:12]}-"))
-            for rel, data in shared["model_files"].items():
-                (folder / rel).parent.mkdir(parents=True, exist_ok=True)
-                (folder / rel).write_bytes(data)
+        if ("model", digest) not in _REMOTE:  # one folder per node and model (named by its content), kept
+            folder = Path(tempfile.gettempdir()) / f"ppnet-model-{digest[:16]}"
+            if not folder.is_dir():
+                import shutil
+
+                tmp = Path(tempfile.mkdtemp(prefix=f".{folder.name}-"))
+                for rel, data in shared["model_files"].items():
+                    (tmp / rel).parent.mkdir(parents=True, exist_ok=True)
+                    (tmp / rel).write_bytes(data)
+                try:
+                    os.rename(tmp, folder)  # whole or not at all
+                except OSError:  # another worker of this node was first
+                    shutil.rmtree(tmp, ignore_errors=True)
             _REMOTE[("model", digest)] = str(folder)
         opts["model"] = _REMOTE[("model", digest)]
     return opts
