@@ -47,8 +47,9 @@ def main() -> None:
     print(f"One run of `bash benchmarks/headline.sh` (load {load} at its start; the table by "
           "`benchmarks/headline_table.py`): " + "; ".join(
               f"{k}: {s['meta']['problems']} problems ({s['meta']['problems_file']})" for k, s in parts.items())
-          + ". BIT* runs until 1.05 × the optimum or 1 s. Times are per problem, one process, the exact re-check "
-            "included; read them as ratios to grid A* in the same run.")
+          + ". BIT* runs until 1.05 × the optimum or 1 s on the circle worlds and its whole 1 s on the map suite "
+            "(its cost there is what 1 s buys). Times are per problem, one process, the exact re-check included; read "
+            "them as ratios to grid A* in the same run. MPNet plans circle worlds only.")
 
 
 if __name__ == "__main__":
