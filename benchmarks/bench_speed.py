@@ -87,27 +87,25 @@ HEAD = ("| planner | verified success | mean cost ratio (to the optimum) | media
         "median / astar_cpp's |\n|---|---|---|---|---|---|---|")
 
 
-def stage_circles(out: Path, md: list[str], res: dict) -> None:
+def _suite_stage(out: Path, md: list[str], res: dict, kind: str, title: str, head: str) -> None:
+    """ppnet, astar and astar_cpp on data/{kind}_c{1,3}/problems.jsonl, one worker; a table per clearance."""
     planners = ["ppnet", "astar", "astar_cpp"]
     for c in (1, 3):
-        f = out / f"circles_c{c}"
-        sh([PPNET, "bench", "--problems", f"data/test_c{c}/problems.jsonl", "--planners", ",".join(planners),
-            "--workers", "1", "--quiet", "--out", str(f)])
+        f = out / f"{kind}_c{c}"
+        sh([PPNET, "bench", "--problems", f"data/{'test' if kind == 'circles' else kind}_c{c}/problems.jsonl",
+            "--planners", ",".join(planners), "--workers", "1", "--quiet", "--out", str(f)])
         rows, figs = bench_table(f, planners)
-        res[f"circles_c{c}"] = figs
-        md += [f"\n### Circle worlds, c = {c} (1,000 held-out problems)\n", HEAD, *rows]
+        res[f"{kind}_c{c}"] = figs
+        md += [f"\n### {title}, c = {c}\n", head, *rows]
+
+
+def stage_circles(out: Path, md: list[str], res: dict) -> None:
+    _suite_stage(out, md, res, "circles", "Circle worlds (1,000 held-out problems)", HEAD)
 
 
 def stage_maps(out: Path, md: list[str], res: dict) -> None:
-    planners = ["ppnet", "astar", "astar_cpp"]
-    for c in (1, 3):
-        f = out / f"maps_c{c}"
-        sh([PPNET, "bench", "--problems", f"data/maps_c{c}/problems.jsonl", "--planners", ",".join(planners),
-            "--workers", "1", "--quiet", "--out", str(f)])
-        rows, figs = bench_table(f, planners)
-        res[f"maps_c{c}"] = figs
-        md += [f"\n### The 256 px map suite, c = {c}\n", HEAD.replace("(to the optimum)", "(to the optimum, "
-               "where known)"), *rows]
+    _suite_stage(out, md, res, "maps", "The 256 px map suite",
+                 HEAD.replace("(to the optimum)", "(to the optimum, where known)"))
 
 
 def lever_rows(problems_file: str, count: int, base_src: str | None) -> dict:

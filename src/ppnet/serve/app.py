@@ -112,6 +112,14 @@ def create_app(cfg: ServeConfig | None = None, pool=None) -> FastAPI:
         except ValueError as e:
             return JSONResponse({"error": str(e)}, status_code=400)
 
+    async def _answer_body(request: Request, fn, *args, bad: str = ""):
+        """``fn(body, *args)`` for a JSON request body; a body that is not JSON is a 400."""
+        try:
+            body = await _json(request)
+        except ValueError as e:
+            return JSONResponse({"error": f"{bad}{e}"}, status_code=400)
+        return await _answer(fn, body, *args)
+
     @app.exception_handler(Exception)
     async def _internal(_request, exc):  # the traceback goes to the server's log, never to the page
         log.exception("internal error")
@@ -127,35 +135,19 @@ def create_app(cfg: ServeConfig | None = None, pool=None) -> FastAPI:
 
     @app.post("/api/random")
     async def api_random(request: Request):
-        try:
-            body = await _json(request)
-        except ValueError as e:
-            return JSONResponse({"error": str(e)}, status_code=400)
-        return await _answer(handlers.random_world, body, cfg)
+        return await _answer_body(request, handlers.random_world, cfg)
 
     @app.post("/api/family")
     async def api_family(request: Request):
-        try:
-            body = await _json(request)
-        except ValueError as e:
-            return JSONResponse({"error": str(e)}, status_code=400)
-        return await _answer(handlers.family_world, body, cfg)
+        return await _answer_body(request, handlers.family_world, cfg)
 
     @app.post("/api/plan")
     async def api_plan(request: Request):
-        try:
-            body = await _json(request)
-        except ValueError as e:
-            return JSONResponse({"error": str(e)}, status_code=400)
-        return await _answer(handlers.plan, body, cfg, pool)
+        return await _answer_body(request, handlers.plan, cfg, pool)
 
     @app.post("/api/load")
     async def api_load(request: Request):
-        try:
-            body = await _json(request)
-        except ValueError as e:
-            return JSONResponse({"error": f"not a saved case: {e}"}, status_code=400)
-        return await _answer(handlers.load_case, body, cfg)
+        return await _answer_body(request, handlers.load_case, cfg, bad="not a saved case: ")
 
     @app.post("/api/upload")
     async def api_upload(request: Request):
