@@ -69,6 +69,15 @@ class RayExecutor:
                 raise ValueError(f"cannot start or reach {where}: {msg}") from None
             self.owned = True
         self._task = ray.remote(num_cpus=1, max_retries=0)(ppnet_chunk)
+        if self.owned:
+            self._warm_workers()
+
+    def _warm_workers(self) -> None:
+        """Start one worker process per CPU of the instance this driver started, each with ppnet's
+        planning layers imported (numpy, scipy, numba, the compiled searches' cache): part of the
+        instance's start-up, not of the first chunks of a run."""
+        warm = self.ray.remote(num_cpus=1, max_retries=0)(_warm_worker)
+        self.ray.get([warm.remote() for _ in range(max(1, self.cpus()))])
 
     def cpus(self) -> int:
         return int(self.ray.cluster_resources().get("CPU", 0))
@@ -138,6 +147,17 @@ def _reachable(address: str, timeout_s: float = 5.0) -> str | None:
 # ----------------------------------------------------------------------------- worker side
 
 _SHARED: dict = {}  # object id -> the shared object, per worker process (the latest two runs)
+
+
+def _warm_worker() -> int:  # runs in a Ray worker process
+    import ppnet.bench.run  # noqa: F401  (the planning layers a chunk needs)
+    import ppnet.geometry.gridpath  # noqa: F401
+    from ppnet.geometry.search import search
+
+    import numpy as np
+
+    search(np.ones((4, 4), bool), [0], [0.0], [15], [0.0], (3, 3))  # load the compiled search from its cache
+    return os.getpid()
 
 
 def ppnet_chunk(fn, box, chunk):  # runs in a Ray worker process (its title: ray::ppnet_chunk)
