@@ -93,13 +93,13 @@ def as_problem(map: MapLike, start=None, goal=None, clearance: float | None = No
     if len(origin) not in (2, 3):
         raise ValueError(f"origin must be (x, y) or (x, y, yaw), got {origin!r}")
     x0, y0, yaw = (*origin, 0.0)[:3]
-    if isinstance(map, (str, os.PathLike)) and (resolution is None or Path(map).suffix.lower() in (".yaml", ".yml")):
+    from ppnet.maps import ROS_SUFFIXES, read_grid
+
+    if isinstance(map, (str, os.PathLike)) and (resolution is None or Path(map).suffix.lower() in ROS_SUFFIXES):
         if resolution is not None:
             raise ValueError("a ROS YAML states its own resolution and origin")
         return map_problem(Path(map), start, goal, clearance)
     if isinstance(map, (str, os.PathLike)):
-        from ppnet.maps import read_grid
-
         map = read_grid(map)
     if isinstance(map, np.ndarray):
         return grid_problem(map, start, goal, clearance, 1.0 if resolution is None else resolution, (x0, y0), yaw)

@@ -181,16 +181,8 @@ def problem_from_dict(d: Any, base_dir: str | os.PathLike | None = None,
         if not isinstance(raw, list):
             raise ProblemError(pid, "circles", f"expected a list of [x, y, r], got {raw!r}")
         circles = _circles_fast(raw)
-        rows = [] if circles is None else None
-        for i, item in enumerate(raw if circles is None else ()):  # the slow path names the bad entry
-            if not isinstance(item, (list, tuple)) or len(item) != 3:
-                raise ProblemError(pid, f"circles[{i}]", f"expected [x, y, r], got {item!r}")
-            x, y, r = (_finite_number(pid, f"circles[{i}]", v) for v in item)
-            if r < 0:
-                raise ProblemError(pid, f"circles[{i}]", f"radius must be >= 0, got {r}")
-            rows.append((x, y, r))
         if circles is None:
-            circles = np.array(rows, dtype=np.float64).reshape(-1, 3)
+            circles = _circles_checked(pid, raw)
     elif inline:
         grid = _inline_grid(pid, d)
         map_path = d.get("map")
@@ -214,7 +206,7 @@ def problem_from_dict(d: Any, base_dir: str | os.PathLike | None = None,
 
 def _circles_fast(raw: list) -> np.ndarray | None:
     """(k, 3) circles when every entry is a well-formed [x, y, r] of numbers (finite, r >= 0), else
-    None (then the entry-by-entry check finds and names the bad one)."""
+    None (then :func:`_circles_checked` finds and names the bad one)."""
     if not all(type(item) in (list, tuple) and len(item) == 3 for item in raw):
         return None
     if not {type(v) for item in raw for v in item} <= {int, float}:
@@ -223,6 +215,19 @@ def _circles_fast(raw: list) -> np.ndarray | None:
     if not (np.isfinite(a).all() and (a[:, 2] >= 0).all()):
         return None
     return a
+
+
+def _circles_checked(pid, raw: list) -> np.ndarray:
+    """(k, 3) circles, entry by entry: a ProblemError names the first bad entry."""
+    rows = []
+    for i, item in enumerate(raw):
+        if not isinstance(item, (list, tuple)) or len(item) != 3:
+            raise ProblemError(pid, f"circles[{i}]", f"expected [x, y, r], got {item!r}")
+        x, y, r = (_finite_number(pid, f"circles[{i}]", v) for v in item)
+        if r < 0:
+            raise ProblemError(pid, f"circles[{i}]", f"radius must be >= 0, got {r}")
+        rows.append((x, y, r))
+    return np.array(rows, dtype=np.float64).reshape(-1, 3)
 
 
 def _inline_grid(pid, d: dict) -> np.ndarray:

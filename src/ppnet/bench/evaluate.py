@@ -20,7 +20,7 @@ from dataclasses import replace
 
 import numpy as np
 
-from ppnet.geometry.validity import check_path
+from ppnet.geometry.validity import check_path, make_checker
 from ppnet.planners.ppnet.planner import PPNetPlanner
 
 EVAL_SEED = 777_000_001  # held-out test problems (training 0, validation 900001)
@@ -51,9 +51,13 @@ def evaluate(model, count: int = 200, seed: int = EVAL_SEED, clearance: float = 
         s = generate_sample(seed, i, cfg)
         ref = float(s.problem.extra.get("cost", np.nan))
         coarse = replace(s.problem, clearance=clearance - tol)
+        coarse_chk = None  # the image-resolution judge, made once per problem when a path needs it
         for d, pl in planners.items():
             r, maps = pl.plan_with_maps(s.problem)
-            image_ok = r.success or (len(r.path) > 1 and check_path(coarse, r.path).valid)
+            image_ok = r.success
+            if not image_ok and len(r.path) > 1:
+                coarse_chk = coarse_chk or make_checker(coarse)
+                image_ok = check_path(coarse, r.path, coarse_chk).valid
             rows[d].append((r.success, r.cost / ref if r.success else np.nan, r.time_ms,
                             r.extras.get("cost_raw", np.nan) / ref, r.reason,
                             [r.extras.get(k, np.nan) for k in STAGES], image_ok))
