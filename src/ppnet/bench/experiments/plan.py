@@ -79,7 +79,8 @@ def report_plan(scale, parts: list[str]) -> list[PlannedRun]:
                 add(PlannedRun(part, f"train SpaceSegNet {preset} (the paper's {name})",
                                f"{iters:,} iterations x batch {s.study_batch} at {s.study_image} px",
                                _train_hours("seg", preset, s.study_image, iters, s.study_batch, True)))
-            add(PlannedRun(part, "evaluate every preset", f"{s.study_eval:,} held-out problems each",
+            add(PlannedRun(part, "evaluate every preset (the held-out problems generated; planning them not counted)",
+                           f"{s.study_eval:,} held-out problems each",
                            _gen_hours(s.study_eval * len(rows), s.study_image)))
     if "data" in parts:
         add(PlannedRun("data", "EDaGe-PP training set", f"{s.train_count:,} samples at {IMAGE} px",
