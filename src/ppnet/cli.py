@@ -16,6 +16,7 @@ COMMAND_MODULES = (
     "ppnet.commands.data",  # generate, merge, verify, show
     "ppnet.commands.referee",  # plan, bench
     "ppnet.commands.nets",  # train, export, model-info
+    "ppnet.commands.curves",  # curves (training runs' log.csv as a figure)
     "ppnet.commands.demo",  # demo
     "ppnet.commands.report",  # report
     "ppnet.commands.serve",  # serve (extra ppnet[serve])

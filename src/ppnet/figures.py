@@ -97,3 +97,44 @@ def ppnet_figure(path, problem, result, maps, title: str = "") -> None:
     fig.tight_layout()
     save_figure(fig, path)
     plt.close(fig)
+
+
+def training_figure(runs: dict, path, title: str = "training") -> None:
+    """Training curves of runs (label -> run folder with ``log.csv``, :func:`ppnet.nn.zoo.read_log`):
+    the training loss (a moving mean over 10 logged rows, log scale) and every validation column
+    the runs filled, against the iteration."""
+    from ppnet.nn.zoo import read_log
+
+    logs = {label: read_log(run) for label, run in runs.items()}
+    val_keys = sorted({k for rows in logs.values() for r in rows for k, v in r.items()
+                       if k.startswith("val_") and v is not None})
+    plt = pyplot()
+    n = 1 + len(val_keys)
+    cols = min(n, 3)
+    fig, axes = plt.subplots(-(-n // cols), cols, figsize=(4.4 * cols, 3.3 * -(-n // cols)), squeeze=False)
+    for ax in axes.flat[n:]:
+        ax.axis("off")
+    ax0, val_axes = axes.flat[0], list(axes.flat[1:n])
+    for c, (label, rows) in enumerate(logs.items()):
+        color = f"C{c}"  # one colour per run in every panel
+        it = np.array([r["iter"] for r in rows if r.get("loss") is not None])
+        loss = np.array([r["loss"] for r in rows if r.get("loss") is not None])
+        if len(loss):
+            k = min(10, len(loss))
+            ax0.plot(it[k - 1:], np.convolve(loss, np.ones(k) / k, mode="valid"), color=color, label=label)
+        for ax, key in zip(val_axes, val_keys):
+            pts = [(r["iter"], r[key]) for r in rows if r.get(key) is not None]
+            if pts:
+                ax.plot(*zip(*pts), marker=".", color=color, label=label)
+    ax0.set_yscale("log")
+    ax0.set_title("training loss (mean of 10 rows)", fontsize=9)
+    for ax, key in zip(val_axes, val_keys):
+        ax.set_title(key.removeprefix("val_").replace("_", " "), fontsize=9)
+    for ax in [ax0, *val_axes]:
+        ax.set_xlabel("iteration")
+        ax.grid(alpha=0.3)
+    ax0.legend(fontsize=8)
+    fig.suptitle(title)
+    fig.tight_layout()
+    save_figure(fig, path)
+    plt.close(fig)

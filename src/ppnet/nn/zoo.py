@@ -86,6 +86,8 @@ def pack_model(seg, gen, out, half: bool = False) -> dict:
         card[kind] = {"source": str(src), "params": sum(p.numel() for p in model.parameters()),
                       "iter": meta.get("iter"), "val": meta.get("val"),
                       "preset": meta.get("train_config", {}).get("preset")}
+        if (src.parent / "log.csv").exists():  # the run's log: wall time over its sessions, last validation
+            card[kind]["training"] = run_summary(src.parent)
     atomic_write_text(out / "card.json", json.dumps(card, indent=2) + "\n")
     return card
 
@@ -111,3 +113,39 @@ def pack_mpnet(src, out, half: bool = True) -> dict:
                       "waypoints": meta.get("train_config", {}).get("waypoints")}}
     atomic_write_text(out / "card.json", json.dumps(card, indent=2) + "\n")
     return card
+
+
+def read_log(run) -> list[dict]:
+    """A training run's ``log.csv`` rows (``ppnet train``), numbers as floats, blanks as None."""
+    import csv
+
+    path = Path(run) / "log.csv"
+    if not path.exists():
+        raise ValueError(f"{run}: no log.csv (not a training run folder)")
+    with open(path, newline="") as f:
+        return [{k: (float(v) if v not in ("", None) else None) for k, v in row.items()} for row in csv.DictReader(f)]
+
+
+def run_summary(run) -> dict:
+    """What a training run's log says about it: iterations, wall time summed over its sessions
+    (each resumed session restarts ``elapsed_s``), the sessions, the speed of the last one and the
+    last validation row (the columns that validation filled)."""
+    rows = read_log(run)
+    if not rows:
+        return {"iters": 0, "wall_s": 0.0, "sessions": 0}
+    wall, sessions, last_elapsed = 0.0, 1, 0.0
+    for r in rows:
+        e = r.get("elapsed_s")
+        if e is None:
+            continue
+        if e < last_elapsed:  # a resumed session
+            wall += last_elapsed
+            sessions += 1
+        last_elapsed = e
+    wall += last_elapsed
+    val_keys = [k for k in rows[0] if k.startswith("val_")]
+    vals = [r for r in rows if any(r.get(k) is not None for k in val_keys)]
+    speed = [r["it_per_s"] for r in rows if r.get("it_per_s")]
+    return {"iters": int(rows[-1]["iter"]), "wall_s": round(wall, 1), "sessions": sessions,
+            "it_per_s_last": speed[-1] if speed else None,
+            "last_val": {k: v for k, v in vals[-1].items() if k.startswith("val_") and v is not None} if vals else {}}
