@@ -1,13 +1,15 @@
-"""The walk of one problem through a planner: the files a reader follows, how often the walk climbs
-back up to go down again, and how often it returns to a file already left.
+"""The walk of one problem through a planner: the files a reader follows, how often a call climbs
+back up a layer, how often the walk goes back and forth between layers, and how often it returns
+to a file already left.
 
 Every module of ``src/ppnet`` gets a rank from the import graph (0: imports nothing of ppnet;
 else 1 + the highest rank it imports). One ``planner.plan(problem)`` runs under a profiler
 (after a warm-up plan of the same problem, so that lazy imports and compiled kernels are not
 counted); the walk is the sequence of files that hold the running ppnet frame, call by call and
-return by return. A *climb back up* is a step into a higher-ranked file that the walk later
-leaves downward again (a back and forth between layers, e.g. extraction -> checker ->
-extraction -> checker); the final unwinding to the caller is none.
+return by return. A *climb back up* is a call into a higher-ranked file (upper-layer code run
+from a lower layer); a *back and forth* is a return into a higher-ranked file that the walk
+later leaves downward again (extraction -> checker -> extraction -> checker); a *return to a
+file already left* is a step into a file the walk had visited before.
 
     .venv/bin/python benchmarks/walk_climbs.py                       # default planner, one problem
     .venv/bin/python benchmarks/walk_climbs.py --planner ppnet --problems P.jsonl --index 3
@@ -85,17 +87,27 @@ def layer_of(path: str) -> int:
 
 def walk(planner, problem, rank: dict[str, int]) -> dict:
     """Trace one ``planner.plan(problem)``. The walk is the sequence of files that hold the
-    running ppnet frame, on every call and return between two files (consecutive repeats merged).
-    A climb back up: a step of the walk into a file of a higher rank that the walk later leaves
-    downward again (a back and forth, e.g. extraction -> checker -> extraction -> checker; the
-    final unwinding to the caller is no climb). A return to a file already left: a step into a
-    file the walk had visited before."""
+    running ppnet frame, on every call and return between two files (consecutive repeats merged;
+    with layer ranks, consecutive files of one layer are one step).
+
+    - a climb back up: a *call* from a file into a file of a higher rank (code of an upper layer
+      run from a lower one: a callback, or an object of an upper layer handed down);
+    - a back and forth: a *return* into a higher-ranked file that the walk later leaves downward
+      again (extraction -> checker -> extraction -> checker; the final unwinding is none);
+    - a return to a file already left: a step into a file the walk had visited before."""
     seq: list[str] = []
+    climbs: list[tuple[str, str]] = []
     by_file = len(set(rank.values())) > len(LAYERS) + 1  # ranks of the import graph, not layers
 
     def note(f: str) -> None:
         if not seq or (seq[-1] != f and (by_file or rank[seq[-1]] != rank[f])):
             seq.append(f)
+
+    def caller_of(frame):
+        back = frame.f_back
+        while back is not None and back.f_code.co_filename not in rank:
+            back = back.f_back  # through library frames (numpy, numba's dispatch) to ppnet's caller
+        return back
 
     def prof(frame, event, arg):
         if event not in ("call", "return"):
@@ -103,14 +115,13 @@ def walk(planner, problem, rank: dict[str, int]) -> dict:
         f = frame.f_code.co_filename
         if f not in rank:
             return
+        back = caller_of(frame)
         if event == "call":
+            if back is not None and rank[f] > rank[back.f_code.co_filename]:
+                climbs.append((back.f_code.co_filename, f))
             note(f)
-        else:  # back in the nearest ppnet caller
-            back = frame.f_back
-            while back is not None and back.f_code.co_filename not in rank:
-                back = back.f_back
-            if back is not None:
-                note(back.f_code.co_filename)
+        elif back is not None:  # back in the nearest ppnet caller
+            note(back.f_code.co_filename)
 
     sys.setprofile(prof)
     try:
@@ -119,14 +130,15 @@ def walk(planner, problem, rank: dict[str, int]) -> dict:
         sys.setprofile(None)
     # the last descent: after it the walk only climbs (the unwinding to the caller)
     last_down = max((i for i in range(1, len(seq)) if rank[seq[i]] < rank[seq[i - 1]]), default=0)
-    climbs = [(seq[i - 1], seq[i]) for i in range(1, last_down) if rank[seq[i]] > rank[seq[i - 1]]]
+    back_forth = [(seq[i - 1], seq[i]) for i in range(1, last_down) if rank[seq[i]] > rank[seq[i - 1]]]
     order, returns = [], 0
     for f in seq:
         if f in order:
             returns += 1
         else:
             order.append(f)
-    return {"result": res, "files": order, "steps": len(seq), "climbs": climbs, "returns": returns}
+    return {"result": res, "files": order, "steps": len(seq), "climbs": climbs, "back_forth": back_forth,
+            "returns": returns}
 
 
 def main() -> None:
@@ -164,14 +176,16 @@ def main() -> None:
     print(f"planner {name}, problem {problem.id}: success {w['result'].success}, "
           f"solved_by {w['result'].extras.get('solved_by')}")
     print(f"files visited: {len(w['files'])}; steps between files: {w['steps']}; "
-          f"climbs back up: {len(w['climbs'])}; returns to a file already left: {w['returns']}")
+          f"climbs back up (calls into a higher {a.by}): {len(w['climbs'])}; "
+          f"back and forths: {len(w['back_forth'])}; returns to a file already left: {w['returns']}")
     for f in w["files"]:
         print(f"  {a.by} {rank[f]:2d}  {short[f]}")
-    seen = {}
-    for a_, b in w["climbs"]:
-        seen[(a_, b)] = seen.get((a_, b), 0) + 1
-    for (a_, b), k in seen.items():
-        print(f"  climb x{k}: {short[a_]} (rank {rank[a_]}) -> {short[b]} (rank {rank[b]})")
+    for what in ("climbs", "back_forth"):
+        seen = {}
+        for a_, b in w[what]:
+            seen[(a_, b)] = seen.get((a_, b), 0) + 1
+        for (a_, b), k in seen.items():
+            print(f"  {what.replace('_', ' and ')} x{k}: {short[a_]} ({a.by} {rank[a_]}) -> {short[b]} ({a.by} {rank[b]})")
 
 
 if __name__ == "__main__":
