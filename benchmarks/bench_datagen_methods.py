@@ -29,7 +29,7 @@ def main() -> int:
     a = ap.parse_args()
     from ppnet.data.dataset import GenerateJob, generate_dataset
     from ppnet.data.edage import EdageConfig
-    from ppnet.bench.run import label_solver
+    from ppnet.bench.labels import label_solver
     from ppnet.data.planned import generate_planner_dataset
 
     rows = []

@@ -50,7 +50,8 @@ def gen(folder: Path, count: int, workers: int, executor=None) -> float:
 
 
 def plan(name: str, problems, workers: int, executor=None):
-    from ppnet.bench.run import RunConfig, run_planner
+    from ppnet.bench.run import run_planner
+    from ppnet.bench.settings import RunConfig
 
     t = time.perf_counter()
     rows = run_planner(name, problems, RunConfig(workers=workers, executor=executor), progress=False)

@@ -21,7 +21,7 @@ import argparse
 import sys
 import time
 
-from ppnet.bench.run import RunConfig, parse_variants, resolve_planner
+from ppnet.bench.settings import RunConfig, parse_variants, resolve_planner
 from ppnet.bench.scaling import run_scaling, scaling_markdown
 from ppnet.data.mapsuites import SCALING_KINDS, scaling_suite
 

@@ -10,7 +10,10 @@ import numpy as np
 import pytest
 
 from ppnet.bench.report import run_bench
-from ppnet.bench.run import BenchRow, RunConfig, read_rows, run_isolated, run_planner, write_rows
+from ppnet.bench.rows import BenchRow, read_rows, write_rows
+from ppnet.bench.run import run_planner
+from ppnet.bench.settings import RunConfig
+from ppnet.bench.workers import run_isolated
 from ppnet.bench.stats import summarize
 from ppnet.cli import main
 from ppnet.planners.base import finish
@@ -181,9 +184,9 @@ def test_cli_bad_input_is_one_line_and_nonzero(tmp_path, capsys, argv, message):
 
 @pytest.mark.ompl
 def test_planner_dataset_has_the_edage_format_and_verifies(tmp_path):
-    from ppnet.bench.run import probe_ompl
+    from ppnet.bench.interpreters import probe_ompl
     from ppnet.data.dataset import verify_dataset
-    from ppnet.bench.run import label_solver
+    from ppnet.bench.labels import label_solver
     from ppnet.data.planned import generate_planner_dataset
     import sys
 
@@ -199,7 +202,7 @@ def test_planner_dataset_has_the_edage_format_and_verifies(tmp_path):
 
 
 def test_attach_targets_keeps_solved_problems_only(tmp_path):
-    from ppnet.bench.run import attach_targets
+    from ppnet.bench.problems import attach_targets
 
     probs = [_free("a"), _free("b"), _free("c")]
     res = tmp_path / "r.jsonl"
@@ -282,7 +285,7 @@ def test_polish_is_one_step_for_any_planner_and_keeps_both_costs(tmp_path):
 
 def test_polish_keeps_the_planned_path_when_the_polished_one_is_invalid(monkeypatch):
     import ppnet.geometry.paths as paths
-    from ppnet.bench.run import polish_row
+    from ppnet.bench.polish import polish_row
     from ppnet.geometry.validity import check_path
 
     p = Problem("k", 50.0, (5.0, 25.0), (45.0, 25.0), 1.0, np.array([[25.0, 25.0, 4.0]]))
@@ -299,7 +302,7 @@ def test_polish_keeps_the_planned_path_when_the_polished_one_is_invalid(monkeypa
 def test_polished_ompl_path_is_never_longer_and_stays_valid():
     import sys
 
-    from ppnet.bench.run import probe_ompl
+    from ppnet.bench.interpreters import probe_ompl
     from ppnet.geometry.validity import check_path
 
     if "rrtstar" not in probe_ompl(sys.executable).get("planners", []):

@@ -23,7 +23,9 @@ os.environ["RAY_USAGE_STATS_ENABLED"] = "0"
 ray = pytest.importorskip("ray")
 
 from ppnet.bench.report import run_bench  # noqa: E402
-from ppnet.bench.run import RunConfig, label_solver, read_rows, remote_label_solver  # noqa: E402
+from ppnet.bench.labels import label_solver, remote_label_solver  # noqa: E402
+from ppnet.bench.rows import read_rows  # noqa: E402
+from ppnet.bench.settings import RunConfig  # noqa: E402
 from ppnet.data.dataset import GenerateJob, generate_dataset, verify_dataset  # noqa: E402
 from ppnet.data.edage import EdageConfig  # noqa: E402
 from ppnet.data.planned import generate_planner_dataset  # noqa: E402
@@ -202,19 +204,19 @@ def test_a_model_folder_travels_through_the_object_store(executor, shared_tmp, t
     shutil.copytree(Path(ppnet.__file__).parent / "weights" / "ppnet-c1", folder)
     cfg = RunConfig(options_for={"ppnet": {"model": str(folder)}})
     local = [_without_times(r.to_dict()) for r in run_planner("ppnet", problems, cfg, progress=False)]
-    from ppnet.bench import run as run_mod
+    from ppnet.bench import remote as remote_mod
 
-    real = run_mod._remote_chunk
+    real = remote_mod._remote_chunk
 
     def spy(shared, span):  # sent by value, runs in the Ray worker: its rows say what the worker got
         return [dict(r, model_shipped=shared["model_files"] is not None,
-                     model_dir=run_mod._remote_options(shared)["model"]) for r in real(shared, span)]
+                     model_dir=remote_mod._remote_options(shared)["model"]) for r in real(shared, span)]
 
-    run_mod._remote_chunk = spy
+    remote_mod._remote_chunk = spy
     try:
         rows = run_planner("ppnet", problems, RunConfig(options_for=cfg.options_for, executor=executor), progress=False)
     finally:
-        run_mod._remote_chunk = real
+        remote_mod._remote_chunk = real
     got = [_without_times(r.to_dict()) for r in rows]
     assert all(r.pop("model_shipped") for r in got)
     dirs = {r.pop("model_dir") for r in got}

@@ -6,7 +6,8 @@ import sys
 import numpy as np
 import pytest
 
-from ppnet.bench.run import _wire, ompl17_python, probe_ompl, python_for, run_isolated
+from ppnet.bench.interpreters import ompl17_python, probe_ompl, python_for
+from ppnet.bench.workers import run_isolated, to_wire
 from ppnet.planners import PLANNERS
 from ppnet.planners.optimum import optimum
 from ppnet.geometry.validity import check_path
@@ -102,6 +103,6 @@ def test_problem_encoding_round_trips_maps():
     grid[2:4, 3] = True
     p = Problem("m", 10.0, (1.0, 1.0), (9.0, 9.0), 0.5, None, "a.png", grid,
                 {"optimal_cost": 12.0, "path": [[1.0, 1.0], [9.0, 9.0]]})
-    q = problem_from_dict(_wire(p), check=False)  # what a worker process receives: no label path
+    q = problem_from_dict(to_wire(p), check=False)  # what a worker process receives: no label path
     assert np.array_equal(q.grid, grid) and q.extra == {"optimal_cost": 12.0} and q.start == p.start
     assert q.map_path == "a.png"

@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 from scipy import ndimage
 
-from ppnet.bench.run import BenchRow
+from ppnet.bench.rows import BenchRow
 from ppnet.bench.stats import summarize
 from ppnet.geometry.reach import no_path_exists, possibly_free
 from ppnet.geometry.validity import GridChecker, make_checker

@@ -94,7 +94,8 @@ def test_no_map_yet(ros):
 
 
 def test_make_plan_matches_ppnet_plan(ros, tmp_path):
-    from ppnet.bench.run import RunConfig, run_planner
+    from ppnet.bench.run import run_planner
+    from ppnet.bench.settings import RunConfig
 
     rng = np.random.default_rng(0)
     for yaml, blocked, origin in _maps(tmp_path):

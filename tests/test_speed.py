@@ -98,7 +98,7 @@ def test_worker_queue_returns_results_in_order_without_waiting_on_buffered_answe
     a timeout (each worker has IN_FLIGHT problems queued)."""
     import time
 
-    from ppnet.bench.run import IN_FLIGHT, run_isolated
+    from ppnet.bench.workers import IN_FLIGHT, run_isolated
 
     probs = [Problem(f"p{k}", 10.0, (1.0, 1.0), (9.0, 9.0 - k / 100), 0.5, np.zeros((0, 3))) for k in range(60)]
     run_isolated("astar", probs[:2], workers=1, timeout_s=60.0)  # imports warm in the page cache
@@ -118,7 +118,7 @@ def test_worker_channel_reads_every_answer_of_one_burst():
     import sys
     import time
 
-    from ppnet.bench.run import _Worker
+    from ppnet.bench.workers import _Worker
 
     w = object.__new__(_Worker)  # the channel alone, on a child that writes two lines in one go, then waits
     code = "import sys, time; sys.stdout.write('{\"i\": 0}\\n{\"i\": 1}\\n'); sys.stdout.flush(); time.sleep(30)"

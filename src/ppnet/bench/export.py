@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ppnet.bench.run import BenchRow
+from ppnet.bench.rows import BenchRow
 from ppnet.io import atomic_write_text
 from ppnet.problem import Problem
 

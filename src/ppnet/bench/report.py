@@ -1,7 +1,7 @@
 """Benchmark files and figures: run planners on a problem set, one row per (planner,
 problem), and write what a reader looks at.
 
-Files written by :func:`run_bench`: ``DIR/<planner>.jsonl`` (rows, :class:`ppnet.bench.run.BenchRow`),
+Files written by :func:`run_bench`: ``DIR/<planner>.jsonl`` (rows, :class:`ppnet.bench.rows.BenchRow`),
 ``summary.json`` (:func:`ppnet.bench.stats.summarize` per planner), ``summary.md`` (success
 rate, cost mean +- std, cost ratio mean / median / p95, time mean +- std / median / p95, and
 for until-mode runs the time at which the target was reached; with ``polish=true`` the cost
@@ -20,8 +20,10 @@ from pathlib import Path
 
 import numpy as np
 
-from ppnet.bench.run import (BenchRow, RunConfig, planner_options, polish_row, post_process, resolve_planner,
-                             run_planner, write_rows)
+from ppnet.bench.polish import polish_row
+from ppnet.bench.rows import BenchRow, write_rows
+from ppnet.bench.run import run_planner
+from ppnet.bench.settings import RunConfig, planner_options, post_process, resolve_planner
 from ppnet.bench.stats import add_labels, add_ratios, optimal_costs, summarize
 from ppnet.io import atomic_write_text
 from ppnet.planners import PLANNERS, PPNET_PLANNERS, make_planner_local

@@ -4,7 +4,7 @@ Problems come from :func:`ppnet.data.mapsuites.scaling_suite` (rooms, mazes, for
 2048 px, 50/256 world units per pixel); every planner runs through :func:`ppnet.bench.run.run_planner`
 (every success re-checked by the exact checker). :func:`run_scaling` writes
 
-* ``DIR/<planner>.jsonl``: the rows (:class:`ppnet.bench.run.BenchRow`);
+* ``DIR/<planner>.jsonl``: the rows (:class:`ppnet.bench.rows.BenchRow`);
 * ``DIR/scaling.json``: ``meta`` and, per planner, side and kind (and ``all``, the kinds pooled),
   :func:`cell`'s figures; ``crossings``, the sides where two planners' pooled median times cross;
 * ``DIR/scaling.png``: median time vs side, log-log (:func:`scaling_figure`).
@@ -25,7 +25,9 @@ from pathlib import Path
 
 import numpy as np
 
-from ppnet.bench.run import BenchRow, RunConfig, resolve_planner, run_planner, write_rows
+from ppnet.bench.rows import BenchRow, write_rows
+from ppnet.bench.run import run_planner
+from ppnet.bench.settings import RunConfig, resolve_planner
 from ppnet.io import atomic_write_text
 from ppnet.problem import Problem
 

@@ -1,10 +1,10 @@
 """Benchmark statistics: ratios to the optimum, quantiles, and the per-planner summary.
 
-The summary reads only the rows' generic fields (:class:`ppnet.bench.run.BenchRow`) and
+The summary reads only the rows' generic fields (:class:`ppnet.bench.rows.BenchRow`) and
 extras any planner may report: ``solved_by`` (the stage that produced a success),
 ``no_path`` (a failure proven to have no path: ``ppnet.geometry.reach``),
 ``threshold_reached`` / ``threshold_ms`` (until mode: when the cost first reached the
-target), ``cost_planned`` / ``polish_ms`` (``polish=true``: :func:`ppnet.bench.run.polish_row`;
+target), ``cost_planned`` / ``polish_ms`` (``polish=true``: :func:`ppnet.bench.polish.polish_row`;
 ``cost_ratio`` is then the polished path's, ``cost_ratio_planned`` the planned one's). Groups come from the problems, not from their ids: ``Problem.family`` (a map kind, or a
 MovingAI scenario's bucket). A proven "no path" is a failure like any other; on a problem whose
 reference optimum is finite (so a path exists) it is also counted as ``no_path_on_solvable``, which
@@ -17,7 +17,7 @@ import math
 
 import numpy as np
 
-from ppnet.bench.run import BenchRow
+from ppnet.bench.rows import BenchRow
 from ppnet.problem import Problem
 from ppnet.scenario import OCTILE_KEY
 

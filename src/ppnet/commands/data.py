@@ -89,7 +89,7 @@ def _generate(args, executor) -> int:
     if args.workers < 1:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
     if generator_for(args.method, args.obstacles).sample is None:  # planner-labelled: one whole dataset
-        from ppnet.bench.run import label_solver, remote_label_solver
+        from ppnet.bench.labels import label_solver, remote_label_solver
         from ppnet.data.planned import generate_planner_dataset
 
         summary = generate_planner_dataset(

@@ -1,6 +1,6 @@
 """Referee commands: ``plan`` (one problem or a problem file) and ``bench`` (planners side by side).
 
-Thin: parse, build a :class:`ppnet.bench.run.RunConfig`, call the library (:mod:`ppnet.bench`,
+Thin: parse, build a :class:`ppnet.bench.settings.RunConfig`, call the library (:mod:`ppnet.bench`,
 :mod:`ppnet.problem`).
 """
 
@@ -93,7 +93,7 @@ def register(sub) -> None:
 
 
 def _config(args, executor=None):
-    from ppnet.bench.run import RunConfig, parse_options, parse_variants
+    from ppnet.bench.settings import RunConfig, parse_options, parse_variants
     from ppnet.planners import PPNET_PLANNERS
 
     options_for = {k: {"model": args.model} for k in PPNET_PLANNERS} if args.model is not None else {}
@@ -127,7 +127,8 @@ def cmd_plan(args) -> int:
 
 
 def _plan(args, executor) -> int:
-    from ppnet.bench.run import available_planners, run_planner
+    from ppnet.bench.interpreters import available_planners
+    from ppnet.bench.run import run_planner
 
     if args.list_planners:
         for name, doc in available_planners().items():
@@ -136,7 +137,7 @@ def _plan(args, executor) -> int:
     planner = args.planner or DEFAULT_PLANNER
     cfg = _config(args, executor)
     if args.problems is not None or args.scen is not None:
-        from ppnet.bench.run import write_rows
+        from ppnet.bench.rows import write_rows
         from ppnet.problem import read_problems
         from ppnet.scenario import read_scenario
 
@@ -178,7 +179,7 @@ def cmd_bench(args) -> int:
 
 def _bench(args, executor) -> int:
     from ppnet.bench.report import run_bench
-    from ppnet.bench.run import bench_problems
+    from ppnet.bench.problems import bench_problems
 
     names = [n.strip() for n in args.planners.split(",") if n.strip()]
     if not names:

@@ -21,7 +21,7 @@ seeds its sampling per worker process), so paths are reproducible for a given wo
 count, while the recorded times (``solve_ms``, ``threshold_ms``, the manifest's timing) are
 measurements and differ from run to run.
 
-The planners run in isolated worker processes (:mod:`ppnet.bench.run`): this is
+The planners run in isolated worker processes (:mod:`ppnet.bench.workers`): this is
 the one module of ``ppnet.data`` that reaches up into the planner layer, and it does so only
 inside :func:`generate_planner_dataset`.
 """
@@ -56,13 +56,13 @@ def generate_planner_dataset(out_dir, count: int, clearance: float = 1.0, seed: 
     """Write a dataset of ``count`` planner-labelled samples to ``out_dir``; returns a summary.
 
     ``solve(method, problems, options, workers, timeout_s) -> result dicts`` runs the planner
-    (the data layer sits below the planners): ``ppnet.bench.run.label_solver`` runs it in
+    (the data layer sits below the planners): ``ppnet.bench.labels.label_solver`` runs it in
     isolated worker processes, as ``ppnet generate --method`` does. ``reference(problem) ->
     cost``: the cost the planner must come within ``ratio`` of (the paper's Table III: a
     PPNet solution's cost; a non-finite value falls back to the label's); default the
     EDaGe-PP label's cost. ``reference_name`` names it in the manifest."""
     if solve is None:
-        raise ValueError("generate_planner_dataset needs solve=, e.g. ppnet.bench.run.label_solver")
+        raise ValueError("generate_planner_dataset needs solve=, e.g. ppnet.bench.labels.label_solver")
     if method not in LABEL_PLANNERS:
         raise ValueError(f"unknown planner method {method!r}; valid: {', '.join(LABEL_PLANNERS)}")
     if not (isinstance(count, int) and count >= 1):

@@ -1,7 +1,7 @@
 """Where the chunks of a run go: this machine's worker processes (``local``, the default) or a
 Ray cluster (``ray``, :mod:`ppnet.distributed.ray_executor`, the optional extra ``ppnet[ray]``).
 
-The contract an executor keeps (what :mod:`ppnet.data.dataset` and :mod:`ppnet.bench.run` call)::
+The contract an executor keeps (what :mod:`ppnet.data.dataset` and :mod:`ppnet.bench.remote` call)::
 
     ex.map(fn, shared, chunks)  ->  iterator of (chunk, fn(shared, chunk)), in completion order
 

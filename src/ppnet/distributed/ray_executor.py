@@ -20,7 +20,7 @@ The one module of ppnet that imports ``ray`` (the optional extra ``ppnet[ray]``)
   not pile up in the object store while the driver writes them.
 * Workers run with one thread per BLAS / OpenMP / numba pool (a task has one CPU) and get the
   driver's ``PPNET_OMPL17_PYTHON`` when it is set (the ompl 1.7 interpreter, same path on
-  every node); otherwise each node finds its own (``ppnet.bench.run.ompl17_python``).
+  every node); otherwise each node finds its own (``ppnet.bench.interpreters.ompl17_python``).
 """
 
 from __future__ import annotations
@@ -150,7 +150,7 @@ _SHARED: dict = {}  # object id -> the shared object, per worker process (the la
 
 
 def _warm_worker() -> int:  # runs in a Ray worker process
-    import ppnet.bench.run  # noqa: F401  (the planning layers a chunk needs)
+    import ppnet.bench.remote  # noqa: F401  (the planning layers a chunk needs)
     import ppnet.geometry.gridpath  # noqa: F401
     from ppnet.geometry.search import search
 

@@ -163,7 +163,7 @@ def make_node():
         def _warm_up(self):
             """One untimed plan on a small world, so that compiled kernels (and a learned planner's
             model) are loaded before the service is offered."""
-            from ppnet.bench.run import warmup_problem
+            from ppnet.bench.inprocess import warmup_problem
 
             try:
                 self.core.planner.plan(warmup_problem())

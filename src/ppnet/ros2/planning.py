@@ -56,7 +56,7 @@ class NodeSettings:
 def build_planner(settings: NodeSettings):
     """The planner of ``settings``, with the options ``ppnet plan`` would give it (ValueError for an
     unknown planner, a bad model, or a planner that runs only in another venv)."""
-    from ppnet.bench.run import RunConfig, planner_options
+    from ppnet.bench.settings import RunConfig, planner_options
     from ppnet.planners import PPNET_PLANNERS, get_spec, make_planner_local
 
     name = settings.planner

@@ -283,7 +283,8 @@ def plan(body: dict, cfg: ServeConfig, pool) -> dict:
     out, crashed or raised: a failure with that reason). ``overlays``: a learned planner's predicted
     path space and waypoint probability map as PNG data URLs (:func:`ppnet.serve.pool.overlay_pngs`)."""
     from ppnet.bench.export import result_record
-    from ppnet.bench.run import HIDDEN_KEYS, BenchRow, failure
+    from ppnet.bench.rows import BenchRow, failure
+    from ppnet.bench.workers import HIDDEN_KEYS
     from ppnet.geometry.validity import check_path
 
     t0 = time.perf_counter()

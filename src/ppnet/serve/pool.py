@@ -70,15 +70,12 @@ def overlay_pngs(maps) -> dict:
 def _warm(name: str, planner, problem) -> None:
     """A planner of WARM_UP solves a copy of ``problem`` (numba kernels, first models: out of
     the timed run); its models for that kind of problem are loaded first."""
-    from ppnet.bench.run import warmup_problem
+    from ppnet.bench.inprocess import warm_up
 
     if name not in WARM_UP:
         return
     _load_models(planner, problem)
-    try:
-        planner.plan(warmup_problem(problem))
-    except Exception:  # noqa: BLE001 - a planner that cannot do the warm-up still gets the real problem
-        pass
+    warm_up(planner, problem)  # a planner that cannot do the warm-up still gets the real problem
 
 
 def _load_models(planner, problem) -> None:
@@ -90,7 +87,7 @@ def _load_models(planner, problem) -> None:
 
 
 def worker_main(conn, preload: tuple, options_for: dict) -> None:  # pragma: no cover - runs in the worker
-    from ppnet.bench.run import warmup_problem
+    from ppnet.bench.inprocess import warmup_problem
     from ppnet.planners import make_planner_local
     from ppnet.problem import problem_from_dict
 

@@ -35,7 +35,11 @@ import numpy as np
 from ppnet.bench import paper
 from ppnet.bench.report import results_figure, run_bench
 from ppnet.bench.experiments.names import CLI_SCALES, PART_NAMES
-from ppnet.bench.run import BenchRow, RunConfig, attach_targets, available_planners, read_rows, run_planner
+from ppnet.bench.interpreters import available_planners
+from ppnet.bench.problems import attach_targets
+from ppnet.bench.rows import BenchRow, read_rows
+from ppnet.bench.run import run_planner
+from ppnet.bench.settings import RunConfig
 from ppnet.io import atomic_write_text
 from ppnet.problem import Problem, read_problems
 
@@ -191,7 +195,7 @@ def train_sets(ctx: Context) -> dict[str, Path]:
     """The five training sets: the same ``train_count`` worlds (seed 300, c = 1, 96 px), labelled
     by EDaGe-PP and by RRT*, IRRT*, BIT*, ABIT* (until 1.05 x the EDaGe-PP label, or the
     budget): ``ppnet generate --count N --clearance 1 --seed 300 --image-size 96 [--method M]``."""
-    from ppnet.bench.run import label_solver, remote_label_solver
+    from ppnet.bench.labels import label_solver, remote_label_solver
     from ppnet.data.dataset import GenerateJob, generate_dataset
     from ppnet.data.edage import EdageConfig
     from ppnet.data.planned import generate_planner_dataset
@@ -370,7 +374,7 @@ def part_table3(ctx: Context) -> dict:
     on the same problem, as the paper did) and PPNet trained on each of the five sets."""
     import tempfile
 
-    from ppnet.bench.run import label_solver
+    from ppnet.bench.labels import label_solver
     from ppnet.data.edage import EdageConfig
     from ppnet.data.planned import generate_planner_dataset
     from ppnet.planners import make_planner_local
