@@ -30,7 +30,7 @@ def main() -> int:
     from ppnet.data.dataset import GenerateJob, generate_dataset
     from ppnet.data.edage import EdageConfig
     from ppnet.bench.labels import label_solver
-    from ppnet.data.planned import generate_planner_dataset
+    from ppnet.data.planned import PlannerJob, generate_planner_dataset
 
     rows = []
     with tempfile.TemporaryDirectory() as tmp:
@@ -41,9 +41,8 @@ def main() -> int:
         print(json.dumps({"method": "edage", "count": a.count, "total_s": edage_s,
                           "per_sample_ms": 1e3 * edage_s / a.count}))
         for m in [m.strip() for m in a.methods.split(",") if m.strip()]:
-            s = generate_planner_dataset(Path(tmp) / m, a.count, seed=a.seed, method=m, workers=a.workers,
-                                         time_limit=a.time_limit, progress=False,
-                                         solve=label_solver)
+            job = PlannerJob(Path(tmp) / m, a.count, seed=a.seed, method=m, time_limit=a.time_limit)
+            s = generate_planner_dataset(job, label_solver, workers=a.workers, progress=False)
             tm = s["timing"]
             row = {"method": m, "generated": s["generated"], "attempts": s["attempts"], "failures": s["failures"],
                    "solve_s": tm["solve_s"], "format_s": tm["format_s"], "planner_method_s": tm["planner_method_s"],

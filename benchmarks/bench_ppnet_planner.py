@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import json
 
-from ppnet.bench.evaluate import EVAL_SEED, evaluate
+from ppnet.bench.evaluate import EVAL_SEED, EvalConfig, evaluate
 
 
 def main() -> None:
@@ -23,7 +23,8 @@ def main() -> None:
     ap.add_argument("--onnx", action="store_true", help="also run the onnxruntime backend")
     args = ap.parse_args()
     for backend in ("torch", "onnx") if args.onnx else ("torch",):
-        figs = evaluate(args.model, args.count, args.seed, args.clearance, backend=backend, threads=args.threads)
+        figs = evaluate(args.model, EvalConfig(count=args.count, seed=args.seed, clearance=args.clearance,
+                                               backend=backend, threads=args.threads))
         print(json.dumps(figs))
         for d in ("greedy", "astar", "hybrid"):
             f = figs[d]

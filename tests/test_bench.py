@@ -187,13 +187,13 @@ def test_planner_dataset_has_the_edage_format_and_verifies(tmp_path):
     from ppnet.bench.interpreters import probe_ompl
     from ppnet.data.dataset import verify_dataset
     from ppnet.bench.labels import label_solver
-    from ppnet.data.planned import generate_planner_dataset
+    from ppnet.data.planned import PlannerJob, generate_planner_dataset
     import sys
 
     if "rrtstar" not in probe_ompl(sys.executable).get("planners", []):
         pytest.skip("ompl 2.0 not installed")
-    s = generate_planner_dataset(tmp_path / "ds", 2, seed=1, method="rrtstar", time_limit=2.0, progress=False,
-                                 solve=label_solver)
+    s = generate_planner_dataset(PlannerJob(tmp_path / "ds", 2, seed=1, method="rrtstar", time_limit=2.0),
+                                 label_solver, progress=False)
     assert s["generated"] == 2 and s["timing"]["solve_s"] > 0 and s["timing"]["format_s"] > 0
     n, errs = verify_dataset(tmp_path / "ds", progress=False)
     assert n == 2 and errs == []

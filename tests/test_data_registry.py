@@ -65,14 +65,15 @@ def test_a_planner_labelled_dataset_names_its_label_source_and_verifies(tmp_path
     """The manifest of a planner-labelled dataset says planner-labelled/1 (not edage-pp/1) and
     which planner made the labels; ``verify`` passes. A stand-in for the planner: grid A*."""
     from ppnet.data.dataset import read_manifest, verify_dataset
-    from ppnet.data.planned import generate_planner_dataset
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.planned import PlannerJob, generate_planner_dataset
     from ppnet.planners.astar import AStarPlanner
 
     def solve(method, problems, options, workers, timeout_s):
         return [{**AStarPlanner().plan(p).to_dict(), "threshold_reached": True} for p in problems]
 
-    s = generate_planner_dataset(tmp_path / "ds", 2, seed=1, method="bitstar", image_size=64, progress=False,
-                                 solve=solve)
+    job = PlannerJob(tmp_path / "ds", 2, seed=1, cfg=EdageConfig(image_size=64), method="bitstar")
+    s = generate_planner_dataset(job, solve, progress=False)
     man = read_manifest(tmp_path / "ds")
     assert s["generated"] == 2 and man["generator"] == "planner-labelled/1" and man["labels"]["method"] == "bitstar"
     assert verify_dataset(tmp_path / "ds", progress=False) == (2, [])

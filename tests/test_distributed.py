@@ -28,7 +28,7 @@ from ppnet.bench.rows import read_rows  # noqa: E402
 from ppnet.bench.settings import RunConfig  # noqa: E402
 from ppnet.data.dataset import GenerateJob, generate_dataset, verify_dataset  # noqa: E402
 from ppnet.data.edage import EdageConfig  # noqa: E402
-from ppnet.data.planned import generate_planner_dataset  # noqa: E402
+from ppnet.data.planned import PlannerJob, generate_planner_dataset  # noqa: E402
 from ppnet.distributed import ExecutorConfig  # noqa: E402
 from ppnet.distributed.ray_executor import LOOPBACK, WORKER_ENV, RayExecutor  # noqa: E402
 from ppnet.problem import read_problems  # noqa: E402
@@ -89,9 +89,9 @@ def test_planner_labelled_dataset_on_ray_equals_local(executor, tmp_path):
     """RRT* labels (seed 3, until 1.05 x the EDaGe-PP cost): the same samples, the same images
     and the same records but for the measured times (one chunk: one seeded OMPL process, as a
     local run with one worker)."""
-    kw = dict(count=3, clearance=1.0, seed=3, method="rrtstar", image_size=64, time_limit=5.0, progress=False)
-    a = generate_planner_dataset(tmp_path / "local", solve=label_solver, **kw)
-    b = generate_planner_dataset(tmp_path / "ray", solve=remote_label_solver(executor), **kw)
+    kw = dict(count=3, seed=3, cfg=EdageConfig(clearance=1.0, image_size=64), method="rrtstar", time_limit=5.0)
+    a = generate_planner_dataset(PlannerJob(tmp_path / "local", **kw), label_solver, progress=False)
+    b = generate_planner_dataset(PlannerJob(tmp_path / "ray", **kw), remote_label_solver(executor), progress=False)
     assert a["generated"] == b["generated"] == 3 and a["attempts"] == b["attempts"]
     fa, fb = files_of(tmp_path / "local"), files_of(tmp_path / "ray")
     assert sorted(fa) == sorted(fb)

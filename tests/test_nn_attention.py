@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 import torch
 
-from ppnet.nn.attention import Attention2d, attention_mask, neighborhood_1d, window_1d
+from ppnet.nn.attention import Attention2d, Pattern, attention_mask, neighborhood_1d, window_1d
 
 torch.manual_seed(0)
 
@@ -80,14 +80,14 @@ def loop_global(mod, x):
 @pytest.mark.parametrize("H,W,k,d", [(9, 11, 7, 1), (12, 12, 3, 1), (14, 13, 3, 2), (16, 16, 5, 3), (7, 7, 7, 1)])
 def test_neighborhood_matches_loop(H, W, k, d):
     pattern = "dilated" if d > 1 else "neighborhood"
-    mod = Attention2d(16, 2, pattern, kernel=k, dilation=d, backend="sdpa").double()
+    mod = Attention2d(16, 2, Pattern(pattern, kernel=k, dilation=d), backend="sdpa").double()
     x = torch.randn(2, H, W, 16, dtype=torch.float64)
     assert torch.allclose(mod(x), loop_neighborhood(mod, x, k, d), atol=1e-10)
 
 
 @pytest.mark.parametrize("n,w,s", [(8, 4, 0), (8, 4, 2), (14, 7, 3), (12, 4, 1)])
 def test_swin_matches_loop(n, w, s):
-    mod = Attention2d(16, 4, "window", window=w, shift=s, backend="sdpa").double()
+    mod = Attention2d(16, 4, Pattern("window", window=w, shift=s), backend="sdpa").double()
     x = torch.randn(2, n, n, 16, dtype=torch.float64)
     assert torch.allclose(mod(x), loop_swin(mod, x, w, s), atol=1e-10)
 
@@ -129,7 +129,7 @@ def test_bad_arguments_raise():
 
 
 def test_backward_runs_through_mask():
-    mod = Attention2d(16, 2, "neighborhood", kernel=3)
+    mod = Attention2d(16, 2, Pattern("neighborhood", kernel=3))
     x = torch.randn(2, 8, 8, 16, requires_grad=True)
     mod(x).sum().backward()
     assert x.grad is not None and torch.isfinite(x.grad).all() and x.grad.abs().sum() > 0
@@ -142,7 +142,7 @@ def test_natten_agrees_with_sdpa(d):
     if not torch.cuda.is_available():
         pytest.skip("needs CUDA")
     pattern = "dilated" if d > 1 else "neighborhood"
-    mod = Attention2d(64, 2, pattern, kernel=7, dilation=d).cuda()
+    mod = Attention2d(64, 2, Pattern(pattern, kernel=7, dilation=d)).cuda()
     x = torch.randn(2, 20, 18, 64, device="cuda")
     mod.backend = "natten"
     a = mod(x)

@@ -174,9 +174,9 @@ def test_onnx_backend_agrees_with_torch(model_dir):
 
 
 def test_evaluate_reports_every_decoder(model_dir):
-    from ppnet.bench.evaluate import evaluate
+    from ppnet.bench.evaluate import EvalConfig, evaluate
 
-    figs = evaluate(model_dir, count=2, seed=3, threads=1)
+    figs = evaluate(model_dir, EvalConfig(count=2, seed=3, threads=1))
     assert 0.0 <= figs["iou"] <= 1.0 and figs["model_size"] == 64
     for d in ("greedy", "astar", "hybrid"):
         assert 0.0 <= figs[d]["success"] <= 1.0

@@ -78,7 +78,8 @@ def _tiny_dataset(root, seed, count=4):
 def _planner_dataset(root, count=3):
     """A planner-labelled dataset the way ``ppnet generate --method`` writes one, with grid A*
     standing in (in-process) for OMPL's RRT*."""
-    from ppnet.data.planned import generate_planner_dataset
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.planned import PlannerJob, generate_planner_dataset
     from ppnet.planners.astar import AStarPlanner
 
     def solve(method, problems, options, workers, timeout_s):
@@ -89,7 +90,8 @@ def _planner_dataset(root, count=3):
                         "threshold_ms": r.time_ms})
         return out
 
-    generate_planner_dataset(root, count, seed=4, method="rrtstar", image_size=64, progress=False, solve=solve)
+    generate_planner_dataset(PlannerJob(root, count, seed=4, cfg=EdageConfig(image_size=64), method="rrtstar"), solve,
+                             progress=False)
     return root
 
 

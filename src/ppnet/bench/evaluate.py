@@ -16,7 +16,7 @@ state its own criterion; both are reported, never one for the other.
 from __future__ import annotations
 
 
-from dataclasses import replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 
@@ -27,18 +27,32 @@ EVAL_SEED = 777_000_001  # held-out test problems (training 0, validation 900001
 STAGES = ("seg_ms", "gen_ms", "extract_ms", "check_ms")
 
 
-def evaluate(model, count: int = 200, seed: int = EVAL_SEED, clearance: float = 1.0, world_size: float = 50.0,
-             backend: str = "torch", threads: int | None = None, progress: bool = False,
-             decoders=("greedy", "astar", "hybrid")) -> dict:
-    """Figures for both decoders on ``count`` fresh problems; ``model`` is a folder or name."""
+@dataclass(frozen=True)
+class EvalConfig:
+    """What :func:`evaluate` measures a model on, and with which runtime."""
+
+    count: int = 200  # fresh EDaGe-PP problems
+    seed: int = EVAL_SEED  # their seed (held out from training and validation)
+    clearance: float = 1.0  # required clearance c, world units
+    world_size: float = 50.0  # side S of the world
+    backend: str = "torch"  # the planner's runtime ("torch", "onnx")
+    threads: int | None = None  # intra-op threads of the runtime; None: its default
+    decoders: tuple = ("greedy", "astar", "hybrid")  # every decoder measured; IoU is the first one's
+
+
+def evaluate(model, cfg: EvalConfig = EvalConfig(), progress: bool = False) -> dict:
+    """Figures for every decoder of ``cfg`` on ``cfg.count`` fresh problems; ``model`` is a
+    folder or name."""
     from ppnet.data.edage import EdageConfig
     from ppnet.data.registry import generate_sample
 
-    planners = {d: PPNetPlanner(model, backend=backend, decoder=d, threads=threads)
+    count, seed, clearance, world_size, backend = cfg.count, cfg.seed, cfg.clearance, cfg.world_size, cfg.backend
+    decoders = cfg.decoders
+    planners = {d: PPNetPlanner(model, backend=backend, decoder=d, threads=cfg.threads)
                 for d in decoders}
     first = decoders[0]
     n = planners[first].size
-    cfg = EdageConfig(clearance=clearance, image_size=n, world_size=world_size)
+    data_cfg = EdageConfig(clearance=clearance, image_size=n, world_size=world_size)
     tol = world_size / n / 2  # half a pixel of the networks' image
     inter = union = 0
     rows = {d: [] for d in planners}
@@ -48,7 +62,7 @@ def evaluate(model, count: int = 200, seed: int = EVAL_SEED, clearance: float = 
 
         it = tqdm(it, desc="evaluate")
     for i in it:
-        s = generate_sample(seed, i, cfg)
+        s = generate_sample(seed, i, data_cfg)
         ref = float(s.problem.extra.get("cost", np.nan))
         coarse = replace(s.problem, clearance=clearance - tol)
         coarse_chk = None  # the image-resolution judge, made once per problem when a path needs it

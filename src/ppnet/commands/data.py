@@ -90,12 +90,13 @@ def _generate(args, executor) -> int:
         raise ValueError(f"--workers must be >= 1, got {args.workers}")
     if generator_for(args.method, args.obstacles).sample is None:  # planner-labelled: one whole dataset
         from ppnet.bench.labels import label_solver, remote_label_solver
-        from ppnet.data.planned import generate_planner_dataset
+        from ppnet.data.planned import PlannerJob, generate_planner_dataset
 
-        summary = generate_planner_dataset(
-            out_dir=args.out, count=args.count, clearance=args.clearance, seed=args.seed,
-            method=args.method, workers=args.workers, image_size=args.image_size,
-            world_size=args.world_size, solve=label_solver if executor is None else remote_label_solver(executor))
+        job = PlannerJob(out=args.out, count=args.count, seed=args.seed, method=args.method,
+                         cfg=EdageConfig(clearance=args.clearance, image_size=args.image_size,
+                                         world_size=args.world_size))
+        summary = generate_planner_dataset(job, label_solver if executor is None else remote_label_solver(executor),
+                                           workers=args.workers)
         print(summary)
         return 0
     cfg = EdageConfig(clearance=args.clearance, world_size=args.world_size,

@@ -156,11 +156,12 @@ def cmd_info(args) -> int:
 
 
 def cmd_eval(args) -> int:
-    from ppnet.bench.evaluate import EVAL_SEED, evaluate
+    from ppnet.bench.evaluate import EVAL_SEED, EvalConfig, evaluate
 
     seed = EVAL_SEED if args.seed is None else args.seed
-    figs = evaluate(args.model, args.count, seed, args.clearance, backend=args.backend, threads=args.threads,
-                    progress=True, decoders=tuple(args.decoders))
+    cfg = EvalConfig(count=args.count, seed=seed, clearance=args.clearance, backend=args.backend,
+                     threads=args.threads, decoders=tuple(args.decoders))
+    figs = evaluate(args.model, cfg, progress=True)
     text = json.dumps(figs, indent=2)
     print(text)
     if args.json:

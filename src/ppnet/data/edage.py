@@ -472,5 +472,5 @@ def edage_sample(seed: int, index: int, cfg: EdageConfig | None = None) -> Sampl
         grid |= polygons_grid(polys, S, N)
     stats = {"restarts": restart, "path_group": group, "pocket_circles": n_pocket, "random_circles": len(R),
              "polygons": len(polys), "smooth_cost": float(np.sum(np.hypot(*np.diff(P, axis=0).T)))}
-    return labelled_sample(index, path, grid, c, S, cfg.marker, circles=None if mixed else circles, stats=stats)
+    return labelled_sample(index, path, grid, cfg, circles=None if mixed else circles, stats=stats)
 

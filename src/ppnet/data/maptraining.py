@@ -163,6 +163,6 @@ def map_sample(seed: int, index: int, cfg) -> Sample:
             break
     else:  # pragma: no cover - would mean impossible settings
         raise RuntimeError(f"maps: no solvable problem after {cfg.max_restarts} draws ({cfg})")
-    return labelled_sample(index, label, grid, c, S, cfg.marker,
-                           extra={"map_kind": kind}, stats={"restarts": attempt, "kind": kind})
+    return labelled_sample(index, label, grid, cfg, extra={"map_kind": kind},
+                           stats={"restarts": attempt, "kind": kind})
 

@@ -30,6 +30,7 @@ from __future__ import annotations
 
 import json
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -42,25 +43,40 @@ from ppnet.problem import Problem, dumps_record
 from ppnet.render import circles_grid
 
 
+@dataclass(frozen=True)
+class PlannerJob:
+    """A planner-labelled dataset: which problems, which planner, and how long it may try."""
+
+    out: Path  # the dataset folder: new, or empty
+    count: int  # samples wanted
+    seed: int = 0  # EDaGe-PP seed of the problems
+    cfg: EdageConfig = field(default_factory=EdageConfig)  # the problems' world: clearance, world and image size
+    method: str = "rrtstar"  # the labelling planner (LABEL_PLANNERS)
+    ratio: float = 1.05  # the planner stops once its cost <= ratio x the reference cost (the paper's 1.05) ...
+    time_limit: float = 5.0  # ... or after this many seconds per problem
+    max_rounds: int = 5  # rounds of fresh problems that fill the places of unsolved ones
+
+
 def format_sample(index: int, problem: Problem, path: np.ndarray, cfg: EdageConfig, extra: dict) -> Sample:
     """The Sample of a solved circle problem (label = ``path``)."""
     grid = circles_grid(problem.circles, problem.world_size, cfg.image_size)
-    return labelled_sample(index, path, grid, problem.clearance, problem.world_size, cfg.marker,
-                           circles=problem.circles, start=problem.start, goal=problem.goal, extra=extra)
+    return labelled_sample(index, path, grid, cfg, circles=problem.circles, ends=(problem.start, problem.goal),
+                           extra=extra)
 
 
-def generate_planner_dataset(out_dir, count: int, clearance: float = 1.0, seed: int = 0, method: str = "rrtstar",
-                             workers: int = 1, image_size: int = 224, world_size: float = 50.0,
-                             ratio: float = 1.05, time_limit: float = 5.0, max_rounds: int = 5,
-                             progress: bool = True, solve=None, reference=None, reference_name: str = "") -> dict:
-    """Write a dataset of ``count`` planner-labelled samples to ``out_dir``; returns a summary.
+def generate_planner_dataset(job: PlannerJob, solve, workers: int = 1, progress: bool = True, reference=None,
+                             reference_name: str = "") -> dict:
+    """Write the dataset of ``job`` (``job.count`` planner-labelled samples into ``job.out``);
+    returns a summary.
 
     ``solve(method, problems, options, workers, timeout_s) -> result dicts`` runs the planner
     (the data layer sits below the planners): ``ppnet.bench.labels.label_solver`` runs it in
-    isolated worker processes, as ``ppnet generate --method`` does. ``reference(problem) ->
+    ``workers`` isolated worker processes, as ``ppnet generate --method`` does. ``reference(problem) ->
     cost``: the cost the planner must come within ``ratio`` of (the paper's Table III: a
     PPNet solution's cost; a non-finite value falls back to the label's); default the
     EDaGe-PP label's cost. ``reference_name`` names it in the manifest."""
+    out_dir, count, seed, method = job.out, job.count, job.seed, job.method
+    ratio, time_limit, max_rounds = job.ratio, job.time_limit, job.max_rounds
     if solve is None:
         raise ValueError("generate_planner_dataset needs solve=, e.g. ppnet.bench.labels.label_solver")
     if method not in LABEL_PLANNERS:
@@ -72,7 +88,7 @@ def generate_planner_dataset(out_dir, count: int, clearance: float = 1.0, seed: 
     out = Path(out_dir)
     if out.exists() and any(out.iterdir()):
         raise ValueError(f"{out} is not empty; planner datasets are written into a new folder")
-    cfg = EdageConfig(clearance=clearance, image_size=image_size, world_size=world_size)
+    cfg = job.cfg
     opts = {"time_limit": float(time_limit), "until": float(ratio), "reference": "target_cost", "seed": int(seed)}
 
     bar = None

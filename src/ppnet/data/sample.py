@@ -38,17 +38,17 @@ class Sample:
     stats: dict = field(default_factory=dict)  # generation diagnostics
 
 
-def labelled_sample(index: int, path: np.ndarray, grid: np.ndarray, clearance: float, world_size: float,
-                    marker: int, circles: np.ndarray | None = None, start=None, goal=None,
-                    extra: dict | None = None, stats: dict | None = None) -> Sample:
+def labelled_sample(index: int, path: np.ndarray, grid: np.ndarray, cfg, circles: np.ndarray | None = None,
+                    ends: tuple | None = None, extra: dict | None = None, stats: dict | None = None) -> Sample:
     """The Sample of a labelled problem: ``grid`` (N x N, True = blocked) is the obstacle raster
-    at the image resolution, ``path`` the label. I_S is the label's clearance tube, I_P its
-    pixel line, I_Prob the obstacles outside the tube with start / goal markers (start / goal
-    default to the path's ends). Circle worlds keep ``circles``; otherwise the problem is a
-    map whose grid is the raster outside the tube. extra = {"path", "cost", **extra}."""
-    S, c, N = world_size, clearance, grid.shape[0]
-    start = path[0] if start is None else start
-    goal = path[-1] if goal is None else goal
+    at the image resolution, ``path`` the label, ``cfg`` the generator's settings (an
+    :class:`~ppnet.data.edage.EdageConfig`: its clearance, world size and marker). I_S is the
+    label's clearance tube, I_P its pixel line, I_Prob the obstacles outside the tube with
+    start / goal markers (``ends`` = (start, goal), default the path's ends). Circle worlds keep
+    ``circles``; otherwise the problem is a map whose grid is the raster outside the tube.
+    extra = {"path", "cost", **extra}."""
+    S, c, N, marker = cfg.world_size, cfg.clearance, grid.shape[0], cfg.marker
+    start, goal = (path[0], path[-1]) if ends is None else ends
     space = tube_mask(path, c, S, N)
     image = problem_image(grid & ~space, start, goal, S, marker)
     wp = waypoint_mask(path, S, N)

@@ -20,6 +20,7 @@ only import of a third-party attention kernel in ppnet.
 from __future__ import annotations
 
 import functools
+from dataclasses import dataclass
 
 import numpy as np
 import torch
@@ -136,25 +137,38 @@ def _natten_na2d():
 # ----------------------------------------------------------------------------- the module
 
 
+@dataclass(frozen=True)
+class Pattern:
+    """Which tokens a query may attend to: one of :data:`PATTERNS` and its sizes."""
+
+    name: str = "neighborhood"  # one of PATTERNS
+    kernel: int = 7  # neighborhood / dilated: side k of the k x k neighbourhood
+    dilation: int = 1  # dilated: d (DiNAT), fitted to small maps (fit_dilation)
+    window: int = 7  # window: side w of Swin's windows
+    shift: int = 0  # window: Swin's shift s (0: plain windows)
+
+
 class Attention2d(nn.Module):
-    """Multi-head self-attention over (B, H, W, C) with one of :data:`PATTERNS`.
+    """Multi-head self-attention over (B, H, W, C) with a :class:`Pattern` (or the name of one,
+    with its default sizes).
 
     ``backend``: "auto" (NATTEN for neighbourhood patterns on CUDA when installed, else masked
     SDPA), "sdpa" (always the mask), "natten" (require it).
     """
 
-    def __init__(self, dim: int, num_heads: int, pattern: str = "neighborhood", kernel: int = 7,
-                 dilation: int = 1, window: int = 7, shift: int = 0, qkv_bias: bool = True,
+    def __init__(self, dim: int, num_heads: int, pattern: Pattern | str = Pattern(), qkv_bias: bool = True,
                  attn_drop: float = 0.0, proj_drop: float = 0.0, backend: str = "auto"):
         super().__init__()
+        pattern = Pattern(pattern) if isinstance(pattern, str) else pattern
         if dim % num_heads:
             raise ValueError(f"dim must be divisible by num_heads, got {dim=}, {num_heads=}")
-        if pattern not in PATTERNS:
-            raise ValueError(f"unknown attention pattern {pattern!r}; valid: {', '.join(PATTERNS)}")
+        if pattern.name not in PATTERNS:
+            raise ValueError(f"unknown attention pattern {pattern.name!r}; valid: {', '.join(PATTERNS)}")
         if backend not in ("auto", "sdpa", "natten"):
             raise ValueError(f"unknown attention backend {backend!r}; valid: auto, sdpa, natten")
-        self.dim, self.num_heads, self.pattern = dim, num_heads, pattern
-        self.kernel, self.dilation, self.window, self.shift = kernel, dilation, window, shift
+        self.dim, self.num_heads, self.pattern = dim, num_heads, pattern.name
+        self.kernel, self.dilation = pattern.kernel, pattern.dilation
+        self.window, self.shift = pattern.window, pattern.shift
         self.backend = backend
         self.attn_drop = attn_drop
         self.qkv = nn.Linear(dim, 3 * dim, bias=qkv_bias)

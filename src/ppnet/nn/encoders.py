@@ -20,7 +20,7 @@ from dataclasses import dataclass
 import torch
 import torch.nn as nn
 
-from ppnet.nn.attention import Attention2d
+from ppnet.nn.attention import Attention2d, Pattern
 from ppnet.nn.layers import ConvBNReLU, ConvTokenizer, DropPath, Downsampler, DSConv, Mlp, PatchEmbed
 
 MIXERS = ("nat", "dinat", "swin", "global", "conv")
@@ -89,14 +89,14 @@ def make_mixer(cfg: EncoderConfig, dim: int, heads: int, stage: int, index: int)
     if cfg.kind == "conv":
         return ConvMixer(dim, cfg.kernel)
     if cfg.kind == "nat":
-        return Attention2d(dim, heads, "neighborhood", kernel=cfg.kernel, backend=cfg.attn_backend)
+        return Attention2d(dim, heads, Pattern("neighborhood", kernel=cfg.kernel), backend=cfg.attn_backend)
     if cfg.kind == "dinat":  # DiNAT alternates plain and dilated neighbourhoods
         d = cfg.dilations[stage] if index % 2 else 1
-        return Attention2d(dim, heads, "dilated" if d > 1 else "neighborhood", kernel=cfg.kernel,
-                           dilation=d, backend=cfg.attn_backend)
+        return Attention2d(dim, heads, Pattern("dilated" if d > 1 else "neighborhood", kernel=cfg.kernel, dilation=d),
+                           backend=cfg.attn_backend)
     if cfg.kind == "swin":  # Swin alternates plain and shifted windows
-        return Attention2d(dim, heads, "window", window=cfg.window,
-                           shift=cfg.window // 2 if index % 2 else 0, backend=cfg.attn_backend)
+        return Attention2d(dim, heads, Pattern("window", window=cfg.window, shift=cfg.window // 2 if index % 2 else 0),
+                           backend=cfg.attn_backend)
     return Attention2d(dim, heads, "global", backend=cfg.attn_backend)
 
 

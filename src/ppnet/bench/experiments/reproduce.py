@@ -198,7 +198,7 @@ def train_sets(ctx: Context) -> dict[str, Path]:
     from ppnet.bench.labels import label_solver, remote_label_solver
     from ppnet.data.dataset import GenerateJob, generate_dataset
     from ppnet.data.edage import EdageConfig
-    from ppnet.data.planned import generate_planner_dataset
+    from ppnet.data.planned import PlannerJob, generate_planner_dataset
 
     s = ctx.scale
     ctx.seeds["training sets"] = TRAIN_SEED
@@ -223,10 +223,10 @@ def train_sets(ctx: Context) -> dict[str, Path]:
         else:  # written whole into a new folder: a killed run leaves only the .partial folder
             part = folder.with_name(folder.name + ".partial")
             shutil.rmtree(part, ignore_errors=True)
-            generate_planner_dataset(part, s.train_count, clearance=1.0, seed=TRAIN_SEED, method=m,
-                                     workers=s.workers, image_size=IMAGE, time_limit=s.label_time_limit,
-                                     progress=ctx.progress,
-                                     solve=label_solver if ctx.executor is None else remote_label_solver(ctx.executor))
+            job = PlannerJob(part, s.train_count, seed=TRAIN_SEED, cfg=EdageConfig(clearance=1.0, image_size=IMAGE),
+                             method=m, time_limit=s.label_time_limit)
+            generate_planner_dataset(job, label_solver if ctx.executor is None else remote_label_solver(ctx.executor),
+                                     workers=s.workers, progress=ctx.progress)
             part.rename(folder)
         sets[m] = folder
     return sets
@@ -376,7 +376,7 @@ def part_table3(ctx: Context) -> dict:
 
     from ppnet.bench.labels import label_solver
     from ppnet.data.edage import EdageConfig
-    from ppnet.data.planned import generate_planner_dataset
+    from ppnet.data.planned import PlannerJob, generate_planner_dataset
     from ppnet.planners import make_planner_local
 
     s = ctx.scale
@@ -404,9 +404,9 @@ def part_table3(ctx: Context) -> dict:
                     timing[m] = {"skipped": f"planner {m} is not installed here"}
                     continue
                 ppnet_ok.clear()
-                out = generate_planner_dataset(Path(tmp) / m, s.datagen_count, clearance=1.0, seed=TIME_SEED, method=m,
-                                               workers=1, image_size=IMAGE, time_limit=s.datagen_time_limit,
-                                               progress=ctx.progress, solve=label_solver, reference=reference,
+                job = PlannerJob(Path(tmp) / m, s.datagen_count, seed=TIME_SEED, cfg=cfg, method=m,
+                                 time_limit=s.datagen_time_limit)
+                out = generate_planner_dataset(job, label_solver, progress=ctx.progress, reference=reference,
                                                reference_name="ppnet")
                 tm = out["timing"]
                 timing[m] = {"samples": out["generated"], "solve_s": tm["solve_s"], "format_s": tm["format_s"],
