@@ -1,6 +1,7 @@
 """Map makers: the kinds of maps users bring (mazes, bug traps, rooms with doors, rectangles, walls,
 narrow doorways, forests, doorway rooms at any side), each a seeded function of an rng, and the
-grid-A* label every map-kind problem gets (:func:`astar_label`).
+grid-A* label every map-kind problem gets (:func:`astar_label`), and how a problem's start and
+goal are drawn on a map (:func:`draw_ends`).
 
 Used by the held-out suites (:mod:`ppnet.data.mapsuites`) and the map-kind training data
 (:mod:`ppnet.data.maptraining`). All are pure functions of their rng.
@@ -9,6 +10,7 @@ Used by the held-out suites (:mod:`ppnet.data.mapsuites`) and the map-kind train
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numpy as np
 
@@ -73,9 +75,7 @@ def bugtrap(rng, n: int) -> tuple[np.ndarray, tuple | None]:
             inside = (cx, cy)
         for s in sides:
             _rect(g, *s)
-    for _ in range(int(rng.integers(0, 4))):
-        x, y = rng.uniform(0, 0.9, 2)
-        _rect(g, x, y, x + rng.uniform(0.03, 0.1), y + rng.uniform(0.03, 0.1))
+    _blocks(g, rng, int(rng.integers(0, 4)), 0.9, (0.03, 0.1))
     return g, inside
 
 
@@ -105,11 +105,17 @@ def _walls_with_doors(g, rng, k: int, shift, door, t: float = 0.02) -> None:
                     _rect(g, a, p - t / 2, b, p + t / 2)
 
 
+def _blocks(g: np.ndarray, rng, count: int, corner: float, side: tuple[float, float]) -> None:
+    """``count`` axis-aligned blocks: the top-left corner uniform in [0, corner)^2, each side
+    uniform in ``side`` (fractions of the map's side)."""
+    for _ in range(count):
+        x, y = rng.uniform(0, corner, 2)
+        _rect(g, x, y, x + rng.uniform(*side), y + rng.uniform(*side))
+
+
 def rectangles(rng, n: int) -> tuple[np.ndarray, None]:
     g = np.zeros((n, n), dtype=bool)
-    for _ in range(int(rng.integers(8, 25))):
-        x, y = rng.uniform(0, 0.95, 2)
-        _rect(g, x, y, x + rng.uniform(0.03, 0.2), y + rng.uniform(0.03, 0.2))
+    _blocks(g, rng, int(rng.integers(8, 25)), 0.95, (0.03, 0.2))
     return g, None
 
 
@@ -215,3 +221,36 @@ def astar_label(problem, cfg=None) -> np.ndarray | None:
         return None
     return np.asarray(path, dtype=np.float64)
 
+
+
+@dataclass(frozen=True)
+class EndsRule:
+    """How :func:`draw_ends` puts a problem's start and goal on a map."""
+
+    points: int = 400  # uniform points drawn over the world; the free ones (at the clearance) are kept
+    far: float = 0.4  # the goal is at least far x the world's side from the start
+    hint_p: float = 1.0  # probability that a hint picks the start (below 1: one rng.random() decides)
+    random_goal: bool = False  # the goal drawn among the far points (one rng.integers); else the first
+
+
+def draw_ends(rng, grid: np.ndarray, world_size: float, clearance: float, rule: EndsRule = EndsRule(),
+              hint: tuple | None = None) -> tuple[np.ndarray, np.ndarray] | None:
+    """(start, goal) xy on ``grid`` (True = blocked) over [0, world_size]^2, both clear by
+    ``clearance``, or None when ``rule`` finds no such pair. The start is the first free point,
+    or (``hint``: x, y fractions of the side, e.g. a bug trap's inside) the free point nearest
+    the hint; the goal a free point at least ``rule.far`` x the side away. The rng's draws, in
+    order: the points, the hint's chance (``hint_p`` < 1), the goal (``random_goal``)."""
+    from ppnet.geometry.validity import GridChecker
+
+    S = world_size
+    pts = rng.uniform(0, S, (rule.points, 2))
+    pts = pts[GridChecker(grid, S, clearance).points_valid(pts)]
+    if len(pts) < 2:
+        return None
+    s = pts[0]
+    if hint is not None and (rule.hint_p >= 1.0 or rng.random() < rule.hint_p):
+        s = pts[int(np.argmin(np.hypot(*(pts / S - np.asarray(hint)).T)))]
+    far = np.nonzero(np.hypot(*(pts - s).T) >= rule.far * S)[0]
+    if len(far) == 0:
+        return None
+    return s, pts[far[int(rng.integers(len(far)))]] if rule.random_goal else pts[far[0]]

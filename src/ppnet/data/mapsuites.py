@@ -15,7 +15,8 @@ from pathlib import Path
 
 import numpy as np
 
-from ppnet.data.mapmakers import KINDS, MAKERS, SCALING_DOOR, astar_label, doorway_rooms, forest, maze, narrow  # noqa: F401
+from ppnet.data.mapmakers import (KINDS, MAKERS, SCALING_DOOR, EndsRule, astar_label, doorway_rooms,  # noqa: F401
+                                  draw_ends, forest, maze, narrow)
 
 # the map suite's further families (issue 12): doorways only slightly wider than 2c, forests of
 # discs, and large maps (1024 px, 200 world units: the 256 px suite's scale, 16 times the area)
@@ -87,7 +88,6 @@ def scaled_problem(kind: str, side: int, index: int, clearance: float = 1.0, see
     of its arguments; id ``<kind>_<side>_<index:03d>``, map ``maps/<id>.png``, extras
     ``map_kind`` and ``side``. Raises ValueError when ``draws`` maps give no such problem."""
     from ppnet.geometry.gridpath import AStarConfig
-    from ppnet.geometry.validity import GridChecker
     from ppnet.problem import Problem
 
     if kind not in SCALING_KINDS:
@@ -96,15 +96,10 @@ def scaled_problem(kind: str, side: int, index: int, clearance: float = 1.0, see
     pid = f"{kind}_{side}_{index:03d}"
     for _ in range(draws):
         grid, S = scaled_map(kind, rng, side, clearance)
-        pts = rng.uniform(0, S, (400, 2))
-        pts = pts[GridChecker(grid, S, clearance).points_valid(pts)]
-        if len(pts) < 2:
+        ends = draw_ends(rng, grid, S, clearance, EndsRule(far=far))
+        if ends is None:
             continue
-        s = pts[0]
-        apart = np.nonzero(np.hypot(*(pts - s).T) >= far * S)[0]
-        if len(apart) == 0:
-            continue
-        g = pts[apart[0]]
+        s, g = ends
         p = Problem(pid, S, tuple(map(float, s)), tuple(map(float, g)), float(clearance), grid=grid,
                     map_path=f"maps/{pid}.png", extra={"map_kind": kind, "side": int(side)})
         # no shortcut: the cell path is the proof, and shortcutting a long maze path on a
@@ -154,7 +149,6 @@ def map_suite(out: str | os.PathLike, per_kind: int = 20, clearance: float = 1.0
     from ppnet.geometry.gridpath import AStarConfig
     from ppnet.maps import save_map_png
     from ppnet.problem import Problem, write_problems
-    from ppnet.geometry.validity import GridChecker
 
     out = Path(out)
     recs = []
@@ -165,19 +159,10 @@ def map_suite(out: str | os.PathLike, per_kind: int = 20, clearance: float = 1.0
             rng = np.random.default_rng([seed, SUITE_KINDS.index(kind), i])
             for _ in range(50):
                 grid, hint, side, S = suite_map(kind, rng, n, clearance, world_size)
-                chk = GridChecker(grid, S, clearance)
-                pts = rng.uniform(0, S, (400, 2))
-                pts = pts[chk.points_valid(pts)]
-                if len(pts) < 2:
+                ends = draw_ends(rng, grid, S, clearance, EndsRule(), hint)  # hint: e.g. start inside the bug trap
+                if ends is None:
                     continue
-                s = pts[0]
-                if hint is not None:  # e.g. start inside the bug trap
-                    inner = np.hypot(*(pts / S - np.array(hint)).T)
-                    s = pts[int(np.argmin(inner))]
-                far = np.hypot(*(pts - s).T) >= 0.4 * S
-                if not far.any():
-                    continue
-                g = pts[np.nonzero(far)[0][0]]
+                s, g = ends
                 pid = f"{kind}_{i:03d}"
                 p = Problem(pid, S, tuple(map(float, s)), tuple(map(float, g)), clearance,
                             grid=grid, map_path=f"maps/{pid}.png", extra={"map_kind": kind})

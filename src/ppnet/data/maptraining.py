@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from ppnet.data.mapmakers import MAKERS, astar_label, doorway_rooms, forest, maze, narrow
+from ppnet.data.mapmakers import MAKERS, EndsRule, astar_label, doorway_rooms, draw_ends, forest, maze, narrow
 from ppnet.data.sample import Sample, labelled_sample
 
 # ---------------------------------------------------------------- clearance-view training data ("cspace")
@@ -67,7 +67,6 @@ def cspace_sample(seed: int, index: int, cfg) -> Sample:
     (:func:`cspace_arrays`), what ``ppnet.planners.ppnet.planner.PPNetPlanner`` shows a model trained on
     this family. Pure function of (seed, index, cfg)."""
     from ppnet.geometry.gridpath import AStarConfig
-    from ppnet.geometry.validity import GridChecker
     from ppnet.problem import Problem
 
     rng = np.random.default_rng([int(seed), int(index), 11])
@@ -76,15 +75,10 @@ def cspace_sample(seed: int, index: int, cfg) -> Sample:
     for attempt in range(cfg.max_restarts):
         kind, grid = cspace_map(rng, m, c, S)
         grid = np.ascontiguousarray(grid)
-        pts = rng.uniform(0, S, (400, 2))
-        pts = pts[GridChecker(grid, S, c).points_valid(pts)]
-        if len(pts) < 2:
+        ends = draw_ends(rng, grid, S, c, EndsRule(far=0.35, random_goal=True))
+        if ends is None:
             continue
-        s = pts[0]
-        far = np.nonzero(np.hypot(*(pts - s).T) >= 0.35 * S)[0]
-        if len(far) == 0:
-            continue
-        g = pts[far[int(rng.integers(len(far)))]]
+        s, g = ends
         problem = Problem(int(index), S, tuple(map(float, s)), tuple(map(float, g)), c, grid=grid)
         label = astar_label(problem, AStarConfig(resolution=0))
         if label is not None:
@@ -138,24 +132,16 @@ def map_sample(seed: int, index: int, cfg) -> Sample:
     Pure function of (seed, index, cfg)."""
     from ppnet.geometry.gridpath import AStarConfig
     from ppnet.problem import Problem
-    from ppnet.geometry.validity import GridChecker
 
     rng = np.random.default_rng([int(seed), int(index), 7])
     S, c, N = cfg.world_size, cfg.clearance, cfg.image_size
     astar = AStarConfig(resolution=2 * N)
     for attempt in range(cfg.max_restarts):
         kind, grid, hint = training_map(rng, N, c, S)
-        pts = rng.uniform(0, S, (300, 2))
-        pts = pts[GridChecker(grid, S, c).points_valid(pts)]
-        if len(pts) < 2:
+        ends = draw_ends(rng, grid, S, c, EndsRule(points=300, far=0.35, hint_p=0.8, random_goal=True), hint)
+        if ends is None:
             continue
-        s = pts[0]
-        if hint is not None and rng.random() < 0.8:
-            s = pts[int(np.argmin(np.hypot(*(pts / S - np.asarray(hint)).T)))]
-        far = np.nonzero(np.hypot(*(pts - s).T) >= 0.35 * S)[0]
-        if len(far) == 0:
-            continue
-        g = pts[far[int(rng.integers(len(far)))]]
+        s, g = ends
         if rng.random() < 0.5:
             s, g = g, s
         label = astar_label(Problem(int(index), S, tuple(map(float, s)), tuple(map(float, g)), c, grid=grid), astar)

@@ -138,8 +138,8 @@ def family_world(body: dict, cfg: ServeConfig) -> dict:
     (:func:`ppnet.data.mapsuites.suite_map`; 256 px over 50 units, the large ones 1024 px over 200)
     with a start and a goal at least 0.4 x the side apart, both clear by the clearance (not
     checked for a path: the page is where one finds out)."""
+    from ppnet.data.mapmakers import draw_ends
     from ppnet.data.mapsuites import SUITE_KINDS, suite_map
-    from ppnet.geometry.validity import GridChecker
 
     body = _object(body, "the request")
     kind = body.get("family")
@@ -150,17 +150,10 @@ def family_world(body: dict, cfg: ServeConfig) -> dict:
     rng = np.random.default_rng([seed, SUITE_KINDS.index(kind)])
     for _ in range(50):
         grid, hint, side, S = suite_map(kind, rng, 256, c, 50.0)
-        pts = rng.uniform(0, S, (400, 2))
-        pts = pts[GridChecker(grid, S, c).points_valid(pts)]
-        if len(pts) < 2:
+        ends = draw_ends(rng, grid, S, c, hint=hint)  # hint: the bug trap's inside
+        if ends is None:
             continue
-        s = pts[0]
-        if hint is not None:  # the bug trap's inside
-            s = pts[int(np.argmin(np.hypot(*(pts / S - np.array(hint)).T)))]
-        far = np.nonzero(np.hypot(*(pts - s).T) >= 0.4 * S)[0]
-        if len(far) == 0:
-            continue
-        g = pts[far[0]]
+        s, g = ends
         p = Problem(f"{kind}_s{seed}", S, (float(s[0]), float(s[1])), (float(g[0]), float(g[1])), c, grid=grid,
                     map_path=f"{kind}_s{seed}.png", extra={"map_kind": kind, "source": f"map suite {kind} seed {seed}"})
         return {"problem": _page_record(p)}
