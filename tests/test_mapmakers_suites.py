@@ -131,3 +131,27 @@ def test_scaling_suite_is_reachable_far_apart_and_reloads(tmp_path):
         assert AStarPlanner().plan(q).success
     same = scaling_suite(None, sides=(128,), per_kind=1, clearance=1.0, seed=2, progress=False)
     assert all(np.array_equal(p.grid, q.grid) and p.start == q.start for p, q in zip(probs, same))
+
+
+def test_draw_ends_keeps_its_clearance_distance_and_rng_order():
+    """Both ends are clear by the clearance and far enough apart; the rng is drawn as documented:
+    the points, then the hint's chance only below 1, then the goal only when it is random."""
+    from ppnet.data.mapmakers import EndsRule, draw_ends
+    from ppnet.geometry.validity import GridChecker
+
+    grid = np.zeros((64, 64), dtype=bool)
+    grid[20:44, 30:34] = True
+    S, c = 50.0, 1.0
+    for rule, draws in ((EndsRule(), 0), (EndsRule(hint_p=0.5), 1), (EndsRule(far=0.35, random_goal=True), 1),
+                        (EndsRule(points=300, hint_p=0.8, random_goal=True), 2)):
+        rng = np.random.default_rng(3)
+        s, g = draw_ends(rng, grid, S, c, rule, hint=(0.1, 0.1))
+        assert GridChecker(grid, S, c).points_valid(np.array([s, g])).all()
+        assert np.hypot(*(g - s)) >= rule.far * S
+        ref = np.random.default_rng(3)
+        ref.uniform(0, S, (rule.points, 2))
+        for _ in range(draws):  # the hint's chance (a float), the goal (a small integer): one 64-bit draw each
+            ref.random()
+        assert rng.random() == ref.random(), rule  # the same stream position afterwards
+    full = np.ones((64, 64), dtype=bool)
+    assert draw_ends(np.random.default_rng(0), full, S, c) is None  # no free point: None, not an IndexError

@@ -149,3 +149,15 @@ def test_natten_agrees_with_sdpa(d):
     mod.backend = "sdpa"
     b = mod(x)
     assert torch.allclose(a, b, atol=1e-4), (a - b).abs().max()
+
+
+def test_a_pattern_by_name_is_that_pattern_with_its_default_sizes():
+    """``Attention2d(dim, heads, "window")`` is ``Pattern("window")``: same sizes, same output."""
+    a = Attention2d(16, 2, "window").double()
+    b = Attention2d(16, 2, Pattern("window", kernel=7, dilation=1, window=7, shift=0)).double()
+    b.load_state_dict(a.state_dict())
+    assert (a.kernel, a.dilation, a.window, a.shift) == (b.kernel, b.dilation, b.window, b.shift) == (7, 1, 7, 0)
+    x = torch.randn(1, 9, 9, 16, dtype=torch.float64)
+    assert torch.equal(a(x), b(x))
+    with pytest.raises(ValueError, match="valid"):
+        Attention2d(16, 2, Pattern("sparse"))

@@ -164,3 +164,16 @@ def test_batches_hold_no_checker_of_a_large_map(cascade, monkeypatch):
     assert r[0].extras.get("solved_by") != STRAIGHT and r[0].extras["models_tried"]  # the networks planned it
     assert r[0].success and check_path(open_map, r[0].path).valid
     assert r[1].extras["solved_by"] == STRAIGHT  # circle worlds keep the check
+
+
+def test_the_worker_module_starts_light():
+    """``python -m ppnet.bench.workers`` (what every isolated worker runs, in both interpreters)
+    imports neither torch nor the bench's driver: the ompl 1.7.0 venv has no torch."""
+    import subprocess
+    import sys
+
+    probe = ("import sys; import ppnet.bench.workers; "
+             "print(sorted(m for m in ('torch', 'ray', 'ppnet.bench.run', 'ppnet.bench.remote') if m in sys.modules))")
+    out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120)
+    assert out.returncode == 0, out.stderr
+    assert out.stdout.strip() == "[]"

@@ -9,7 +9,7 @@ import math
 from dataclasses import dataclass, field
 from typing import Any
 
-from ppnet.bench.polish import POST_OPTIONS, PostProcess  # noqa: F401  (POST_OPTIONS: named in the docs)
+from ppnet.bench.polish import PostProcess
 from ppnet.planners import PLANNERS, check_options, get_spec
 
 
@@ -53,7 +53,7 @@ def _merged_options(label: str, cfg: RunConfig) -> tuple[str, dict]:
     """(planner name, every option of a ``--planners`` entry): the run settings its planner
     takes, ``cfg.options``, ``cfg.options_for`` of the planner, and for a variant label of
     ``cfg.variants`` those of the label and the variant's fixed options (later ones win);
-    the bench's own options (:data:`POST_OPTIONS`) included."""
+    the bench's own options (:data:`~ppnet.bench.polish.POST_OPTIONS`) included."""
     name, fixed = cfg.variants.get(label, (label, {}))
     spec = get_spec(name) if ":" not in name else None
     common = {"time_limit": cfg.time_limit, "until": cfg.until, "seed": cfg.seed}
@@ -72,7 +72,7 @@ def _merged_options(label: str, cfg: RunConfig) -> tuple[str, dict]:
 
 def planner_options(name: str, cfg: RunConfig) -> dict:
     """The run settings a planner takes, plus its own options (unknown ones raise; the
-    bench's own, :data:`POST_OPTIONS`, are known to every planner and left out)."""
+    bench's own, :data:`~ppnet.bench.polish.POST_OPTIONS`, are known to every planner and left out)."""
     return resolve_planner(name, cfg)[1]
 
 
