@@ -41,7 +41,7 @@ def test_grid_search_matches_dijkstra(conn):
         h = np.hypot(dr, dc) if conn == 16 else np.maximum(dr, dc) + (np.sqrt(2) - 1) * np.minimum(dr, dc)
         gc = h + rng.random(len(goals))
         want = reference_search(free, seeds, sc, goals, gc, pen, conn)
-        got = search(free, seeds, sc, goals, gc, aim, pen, conn, stats=(st := {}))
+        got = search(free, (seeds, sc), (goals, gc), aim, pen, conn, stats=(st := {}))
         if not np.isfinite(want):
             assert got is None
             continue

@@ -11,7 +11,7 @@ import pytest
 
 from ppnet.geometry.fields import los_field_many, move_margin
 from ppnet.geometry.paths import FINE_WINDOW, SHORTCUT_WINDOW, shortcut_cells, shortcut_field
-from ppnet.geometry.search import seeded_search
+from ppnet.geometry.search import Window, seeded_search, window_search
 from ppnet.geometry.validity import GridChecker, path_length
 from ppnet.problem import Problem
 
@@ -153,7 +153,7 @@ def test_windowed_seeded_search_matches_dijkstra_on_the_window():
             continue
         radius = 2.5
         want = _dijkstra_window(free, (r0, c0), s, g, chk, radius)
-        path = seeded_search(free, s, g, S, 8, chk, radius, (st := {}), origin=(r0, c0), px=PX)
+        path = window_search(free, s, g, Window(PX, (r0, c0)), chk, seed_radius=radius, stats=(st := {}))
         if not math.isfinite(want):
             assert path is None
             missing += 1
@@ -180,7 +180,7 @@ def test_the_window_confines_the_search():
     full = chk.centre_clearance(N) >= C + move_margin(PX, 8, C)
     s, t = np.array([20.0, 25.0]), np.array([30.0, 25.0])
     r0, c0 = 16, 16  # a 30 x 30 window: rows 16..45 lie inside the wall's span
-    assert seeded_search(full[r0:r0 + 30, c0:c0 + 30], s, t, S, 8, chk, origin=(r0, c0), px=PX) is None
+    assert window_search(full[r0:r0 + 30, c0:c0 + 30], s, t, Window(PX, (r0, c0)), chk) is None
     assert math.isinf(_dijkstra_window(full[r0:r0 + 30, c0:c0 + 30], (r0, c0), s, t, chk, 2.5))
     path = seeded_search(full, s, t, S, 8, chk)
     assert path is not None and chk.check_path(path, s, t).valid

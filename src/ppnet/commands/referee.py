@@ -42,6 +42,9 @@ def register(sub) -> None:
                                    "(prints the result as JSON; --out R.json, --csv R.csv, --png R.png write it). "
                                    "Exit code: 0 solved, 1 not solved, 2 bad input.")
     p.add_argument("--list-planners", action="store_true", help="print the planners that can run here and exit")
+    p.add_argument("--verbose", action="store_true",
+                   help="with --list-planners: each planner's options too (name, type, default, doc; set one "
+                        "with --option KEY=VALUE)")
     p.add_argument("--planner", default=None,
                    help=f"planner name (see --list-planners; default {DEFAULT_PLANNER}: PPNet, then grid A* with "
                         f"its no-path proof)")
@@ -131,8 +134,15 @@ def _plan(args, executor) -> int:
     from ppnet.bench.run import run_planner
 
     if args.list_planners:
+        from ppnet.planners.registry import planner_knobs
+
         for name, doc in available_planners().items():
             print(f"{name:18s} {doc}{'  [default]' if name == DEFAULT_PLANNER else ''}")
+            if args.verbose:
+                for k in planner_knobs(name):
+                    print(f"    {k.name:20s} {k.type:16s} default {_shown(k.default):14s} {k.doc}")
+                if not planner_knobs(name):
+                    print("    (no options)")
         return 0
     planner = args.planner or DEFAULT_PLANNER
     cfg = _config(args, executor)
@@ -171,6 +181,14 @@ def _plan(args, executor) -> int:
     json.dump(record, sys.stdout)
     sys.stdout.write("\n")
     return 0 if row.success else 1
+
+
+def _shown(value) -> str:
+    """A knob's default as ``--option`` would take it (JSON: true, null, [[0.1, 2]])."""
+    try:
+        return json.dumps(value)
+    except TypeError:
+        return str(value)
 
 
 def cmd_bench(args) -> int:

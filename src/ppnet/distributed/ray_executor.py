@@ -156,7 +156,7 @@ def _warm_worker() -> int:  # runs in a Ray worker process
 
     import numpy as np
 
-    search(np.ones((4, 4), bool), [0], [0.0], [15], [0.0], (3, 3))  # load the compiled search from its cache
+    search(np.ones((4, 4), bool), ([0], [0.0]), ([15], [0.0]), (3, 3))  # load the compiled search from its cache
     return os.getpid()
 
 

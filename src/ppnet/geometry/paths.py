@@ -3,13 +3,16 @@
 Each step takes a polyline (k, 2) in world xy and a checker (:mod:`ppnet.geometry.validity`).
 Shortcut and pull-taut never lengthen a path and never make a valid path invalid (pull-taut
 on maps judges sight on the conservative centre field, so the exact re-check has the last
-word); repair pushes vertices off the obstacles. :func:`simplify` is shortcut + pull-taut,
-the post-processing a benchmark applies to every planner alike.
+word); repair pushes vertices off the obstacles. :func:`simplify_checked` is the one checked
+sequence of them (shortcut, check, repair where needed, pull-taut, check): PPNet's extraction
+ends with it, and :func:`simplify` (its form without repair) is the post-processing a benchmark
+applies to every planner alike (``polish=true``).
 """
 
 from __future__ import annotations
 
 import math
+from dataclasses import dataclass
 
 import numba
 import numpy as np
@@ -30,8 +33,7 @@ def shortcut_exact(path: np.ndarray, checker) -> np.ndarray:
     P = np.ascontiguousarray(path, dtype=np.float64).reshape(-1, 2)
     circles = getattr(checker, "circles", None)
     if circles is not None:
-        keep = _shortcut(P, 0, np.ascontiguousarray(circles, dtype=np.float64), checker.clearance,
-                         checker.world_size, np.zeros((1, 1)), 1.0, 0.0)
+        keep = _shortcut(P, circle_obstacles(circles, checker.clearance, checker.world_size), SHORTCUT_WINDOW)
         return P[keep]
     out = [0]
     i = 0
@@ -46,19 +48,34 @@ def shortcut_exact(path: np.ndarray, checker) -> np.ndarray:
     return P[out]
 
 
+def circle_obstacles(circles, clearance: float, world_size: float) -> tuple:
+    """The obstacle description the compiled kernels take (:func:`_segment_ok`), for a circle
+    world: (mode 0, circles (k, 3), clearance, world side, unused field, 1.0, 0.0)."""
+    return (0, np.ascontiguousarray(circles, dtype=np.float64).reshape(-1, 3), float(clearance), float(world_size),
+            np.zeros((1, 1)), 1.0, 0.0)
+
+
+def field_obstacles(D: np.ndarray, clearance: float, world_size: float) -> tuple:
+    """The same for a clearance field ``D`` over the world square (mode 1: sight by ``los_field``
+    at ``field_need``)."""
+    D = np.ascontiguousarray(D, dtype=np.float64)
+    return (1, np.zeros((0, 3)), float(clearance), float(world_size), D, world_size / D.shape[0],
+            field_need(world_size, D.shape[0], clearance))
+
+
 @numba.njit(cache=True)
-def _shortcut(P, mode, circles, clearance, world, D, px, need, window=SHORTCUT_WINDOW):  # pragma: no cover
-    """Kept vertex indices of the greedy shortcut; sight by :func:`_segment_ok` (mode 0: circles,
-    1: the clearance field), scanning back from the last vertex, or from ``SHORTCUT_WINDOW``
-    vertices ahead on longer paths (a 2048 px maze's 6,000-cell path otherwise costs seconds)."""
+def _shortcut(P, obs, window):  # pragma: no cover
+    """Kept vertex indices of the greedy shortcut; sight by :func:`_segment_ok` on ``obs``
+    (:func:`circle_obstacles` or :func:`field_obstacles`), scanning back from the last vertex, or
+    from ``window`` vertices ahead on longer paths (a 2048 px maze's 6,000-cell path otherwise
+    costs seconds)."""
     keep = np.zeros(P.shape[0], dtype=np.int64)
     m = 1
     i = 0
     last = P.shape[0] - 1
     while i < last:
         j = min(last, i + window)
-        while j > i + 1 and not _segment_ok(P[i, 0], P[i, 1], P[j, 0], P[j, 1], mode, circles, clearance, world,
-                                             D, px, need):
+        while j > i + 1 and not _segment_ok(P[i, 0], P[i, 1], P[j, 0], P[j, 1], obs):
             j -= 1
         keep[m] = j
         m += 1
@@ -71,9 +88,7 @@ def shortcut_field(path: np.ndarray, D: np.ndarray, world_size: float, clearance
     """Greedy shortcut with line of sight judged on a clearance field (fast on maps; the
     exact re-check still has the last word), looking ``window`` vertices ahead."""
     P = np.ascontiguousarray(path, dtype=np.float64)
-    need = field_need(world_size, D.shape[0], clearance)
-    keep = _shortcut(P, 1, np.zeros((0, 3)), clearance, world_size, np.ascontiguousarray(D, dtype=np.float64),
-                     world_size / D.shape[0], need, int(window))
+    keep = _shortcut(P, field_obstacles(D, clearance, world_size), int(window))
     return P[keep]
 
 
@@ -122,14 +137,16 @@ def repair(path: np.ndarray, checker, step: float, margin: float = 0.05, iters: 
         return P
     circles = np.zeros((0, 3)) if grid else np.ascontiguousarray(checker.circles, dtype=np.float64)
     feat = checker._feat if grid else np.zeros((2, 1, 1), np.int32)
-    _repair(P, c, h, iters, checker.world_size, int(grid), circles, feat, checker.n if grid else 1,
-            checker.px if grid else 1.0)
+    obs = (int(grid), circles, feat, checker.n if grid else 1, checker.px if grid else 1.0)
+    _repair(P, (c, h, iters), float(checker.world_size), obs)
     return P
 
 
 @numba.njit(cache=True)
-def _clearance_at(x, y, mode, circles, feat, n, px):  # pragma: no cover - compiled
-    """``point_clearance`` of one point: circles (mode 0) or the grid checker's features (1)."""
+def _clearance_at(x, y, obs):  # pragma: no cover - compiled
+    """``point_clearance`` of one point; ``obs`` = (mode, circles, feat, n, px): circles (mode 0)
+    or the grid checker's features (1)."""
+    mode, circles, feat, n, px = obs
     if mode == 1:
         return _grid_point(x, y, feat, n, px)
     best = np.inf
@@ -142,16 +159,18 @@ def _clearance_at(x, y, mode, circles, feat, n, px):  # pragma: no cover - compi
 
 
 @numba.njit(cache=True)
-def _repair(P, c, h, iters, world, mode, circles, feat, n, px):  # pragma: no cover - compiled
-    """In place: the numpy loop of :func:`repair`, vertex by vertex (inner vertices only)."""
+def _repair(P, rule, world, obs):  # pragma: no cover - compiled
+    """In place: the numpy loop of :func:`repair`, vertex by vertex (inner vertices only);
+    ``rule`` = (clearance + margin, gradient step, iterations), ``obs`` as :func:`_clearance_at`."""
+    c, h, iters = rule
     for i in range(1, P.shape[0] - 1):
         for _ in range(iters):
             x, y = P[i, 0], P[i, 1]
-            d = _clearance_at(x, y, mode, circles, feat, n, px)
+            d = _clearance_at(x, y, obs)
             if not d < c:
                 break
-            gx = _clearance_at(x + h, y, mode, circles, feat, n, px) - _clearance_at(x - h, y, mode, circles, feat, n, px)
-            gy = _clearance_at(x, y + h, mode, circles, feat, n, px) - _clearance_at(x, y - h, mode, circles, feat, n, px)
+            gx = _clearance_at(x + h, y, obs) - _clearance_at(x - h, y, obs)
+            gy = _clearance_at(x, y + h, obs) - _clearance_at(x, y - h, obs)
             norm = math.sqrt(gx * gx + gy * gy)
             if norm > 1e-12:
                 gx, gy = gx / max(norm, 1e-12), gy / max(norm, 1e-12)
@@ -181,17 +200,18 @@ def pull_taut(path: np.ndarray, checker, passes: int = 4, tol: float = 1e-3) -> 
     steps = np.asarray(PULL_STEPS, dtype=np.float64)
     D = centre_clearance(checker)
     if D is None:  # circle world (or an empty map): the exact segment test
-        circles = getattr(checker, "circles", np.zeros((0, 3)))
-        return _pull_taut(P, passes, tol, steps, 0, np.ascontiguousarray(circles, dtype=np.float64),
-                          checker.clearance, checker.world_size, np.zeros((1, 1)), 1.0, 0.0)
-    need = field_need(checker.world_size, D.shape[0], checker.clearance)
-    return _pull_taut(P, passes, tol, steps, 1, np.zeros((0, 3)), checker.clearance, checker.world_size,
-                      D, checker.world_size / D.shape[0], need)
+        obs = circle_obstacles(getattr(checker, "circles", np.zeros((0, 3))), checker.clearance, checker.world_size)
+    else:
+        obs = field_obstacles(D, checker.clearance, checker.world_size)
+    return _pull_taut(P, (int(passes), float(tol)), steps, obs)
 
 
 @numba.njit(cache=True)
-def _segment_ok(ax, ay, bx, by, mode, circles, clearance, world, D, px, need):  # pragma: no cover
-    """mode 0: ``CircleChecker.segments_valid`` for one segment; mode 1: ``los_field``."""
+def _segment_ok(ax, ay, bx, by, obs):  # pragma: no cover
+    """Segment a-b in sight on ``obs`` = (mode, circles, clearance, world, D, px, need)
+    (:func:`circle_obstacles`, :func:`field_obstacles`): mode 0: ``CircleChecker.segments_valid``
+    for one segment; mode 1: ``los_field``."""
+    mode, circles, clearance, world, D, px, need = obs
     if mode == 1:
         return los_field(D, px, ax, ay, bx, by, need)
     if not (ax >= 0.0 and ay >= 0.0 and bx >= 0.0 and by >= 0.0 and ax <= world and ay <= world and bx <= world
@@ -204,7 +224,9 @@ def _segment_ok(ax, ay, bx, by, mode, circles, clearance, world, D, px, need):  
 
 
 @numba.njit(cache=True)
-def _pull_taut(P0, passes, tol, steps, mode, circles, clearance, world, D, px, need):  # pragma: no cover
+def _pull_taut(P0, stop, steps, obs):  # pragma: no cover
+    """:func:`pull_taut`'s sweeps; ``stop`` = (passes, tol), sight by :func:`_segment_ok` on ``obs``."""
+    passes, tol = stop
     P = P0.copy()
     m = P.shape[0]
     ns = steps.shape[0]
@@ -217,7 +239,7 @@ def _pull_taut(P0, passes, tol, steps, mode, circles, clearance, world, D, px, n
             L2 = abx * abx + aby * aby
             t = 0.0 if L2 == 0 else min(max(((vx - ax) * abx + (vy - ay) * aby) / L2, 0.0), 1.0)
             old = math.hypot(vx - ax, vy - ay) + math.hypot(bx - vx, by - vy)
-            if _segment_ok(ax, ay, bx, by, mode, circles, clearance, world, D, px, need):
+            if _segment_ok(ax, ay, bx, by, obs):
                 P[i:m - 1] = P[i + 1:m].copy()  # drop the vertex: its chord is valid
                 m -= 1
                 gain += old - math.sqrt(L2)
@@ -231,8 +253,7 @@ def _pull_taut(P0, passes, tol, steps, mode, circles, clearance, world, D, px, n
                     cy = vy + steps[s] * (ty - vy)
                     new = math.hypot(cx - ax, cy - ay) + math.hypot(bx - cx, by - cy)
                     if new < old - 1e-9 and new < best \
-                            and _segment_ok(ax, ay, cx, cy, mode, circles, clearance, world, D, px, need) \
-                            and _segment_ok(cx, cy, bx, by, mode, circles, clearance, world, D, px, need):
+                            and _segment_ok(ax, ay, cx, cy, obs) and _segment_ok(cx, cy, bx, by, obs):
                         best, bx_, by_ = new, cx, cy
             if best < np.inf:
                 P[i, 0], P[i, 1] = bx_, by_
@@ -246,7 +267,47 @@ def _pull_taut(P0, passes, tol, steps, mode, circles, clearance, world, D, px, n
     return P[:m].copy()
 
 
+@dataclass(frozen=True)
+class Simplified:
+    """What :func:`simplify_checked` gives: the path, whether the exact checker passed it, and
+    whether it needed a repair."""
+
+    path: np.ndarray  # (k, 2) xy
+    valid: bool
+    repaired: bool
+
+
+def simplify_checked(path: np.ndarray, checker, shortcut_first: bool = True, taut: bool = True,
+                     repair_step: float | None = None) -> Simplified:
+    """The one checked simplification: PPNet's extraction ends with it (on each decoder's raw
+    path), and the bench's ``polish=true`` applies it (:func:`simplify`) to any planner's path.
+
+    1. shortcut (``shortcut_first``), then the exact check;
+    2. only when that fails and ``repair_step`` is given: repair the *input* (densified to
+       ``repair_step``, :func:`repair`) and shortcut it again; still invalid (and shortcutting):
+       repair that result and shortcut once more; then the exact check;
+    3. ``taut``, more than two vertices and valid: pull-taut, then the exact check again (on maps
+       pull-taut judges sight on the centre field; the check has the last word).
+
+    A path that stays invalid is returned as it is (``valid`` False)."""
+    raw = np.asarray(path, dtype=np.float64).reshape(-1, 2)
+    P = shortcut(raw, checker) if shortcut_first else raw
+    valid = checker.check_path(P).valid
+    repaired = False
+    if repair_step is not None and not valid:  # repair only what needs it
+        repaired = True
+        fixed = repair(raw, checker, repair_step)
+        P = shortcut(fixed, checker) if shortcut_first else fixed
+        if shortcut_first and not checker.check_path(P).valid:
+            P = shortcut(repair(P, checker, repair_step), checker)  # once more on the result
+        valid = checker.check_path(P).valid
+    if taut and len(P) > 2 and valid:
+        P = pull_taut(P, checker)
+        valid = checker.check_path(P).valid
+    return Simplified(P, bool(valid), repaired)
+
+
 def simplify(path: np.ndarray, checker) -> np.ndarray:
-    """Shortcut, then pull-taut (when more than two vertices remain)."""
-    P = shortcut(path, checker)
-    return pull_taut(P, checker) if len(P) > 2 else P
+    """Shortcut, then pull-taut when valid (:func:`simplify_checked` without repair): the
+    simplification PPNet's extraction ends with, for any planner's path."""
+    return simplify_checked(path, checker).path

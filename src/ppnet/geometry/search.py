@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import heapq
 import math
+from dataclasses import dataclass
 
 import numba
 import numpy as np
@@ -33,10 +34,14 @@ MOVES = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), 
 
 
 @numba.njit(cache=True)
-def _search(free, pen, seed_idx, seed_g, goal_idx, goal_g, goal_r, goal_c, conn16):  # pragma: no cover
-    """(pred, cost, expanded). pred has n0 * n1 + 1 entries, the last one the virtual goal node
+def _search(free, pen, seeds, goals, aim, conn16):  # pragma: no cover
+    """(pred, cost, expanded); ``seeds`` / ``goals`` = (flat indices, costs), ``aim`` = the
+    heuristic's (row, col). pred has n0 * n1 + 1 entries, the last one the virtual goal node
     (pred = the goal cell it was reached from); a seed's pred is -2; cost is inf when no goal
     cell is reachable."""
+    seed_idx, seed_g = seeds
+    goal_idx, goal_g = goals
+    goal_r, goal_c = aim
     n0, n1 = free.shape
     N = n0 * n1
     VIRTUAL = N
@@ -127,11 +132,11 @@ def _unit_pen(shape) -> np.ndarray:
     return _ONES[shape]
 
 
-def search(free: np.ndarray, seeds, seed_costs, goals, goal_costs, goal_rc, pen: np.ndarray | None = None,
+def search(free: np.ndarray, seeds, goals, goal_rc, pen: np.ndarray | None = None,
            connectivity: int = 8, stats: dict | None = None) -> np.ndarray | None:
-    """Cheapest path over ``free`` cells from any seed to any goal cell (flat indices into
-    the mask, with their entry / exit costs in cells); ``goal_rc`` is the cell the heuristic
-    aims at. Returns the flat indices seed ... goal, or None. ``stats`` gets "expanded" and
+    """Cheapest path over ``free`` cells from any seed to any goal cell: ``seeds`` and
+    ``goals`` are (flat indices into the mask, their entry / exit costs in cells) pairs;
+    ``goal_rc`` is the cell the heuristic aims at. Returns the flat indices seed ... goal, or None. ``stats`` gets "expanded" and
     "cost" (including the seed and goal costs). The result is the cheapest when every goal
     cost is at least that goal cell's heuristic distance to ``goal_rc`` (always so for one goal
     cell); grid A*'s goal joins (distances to the goal point) can fall short of it by under a
@@ -140,9 +145,9 @@ def search(free: np.ndarray, seeds, seed_costs, goals, goal_costs, goal_rc, pen:
     pen = _unit_pen(free.shape) if pen is None else np.ascontiguousarray(pen, dtype=np.float64)
     if connectivity not in (8, 16):
         raise ValueError(f"connectivity must be 8 or 16, got {connectivity!r}")
-    pred, cost, expanded = _search(free, pen, np.asarray(seeds, np.int64), np.asarray(seed_costs, np.float64),
-                                   np.asarray(goals, np.int64), np.asarray(goal_costs, np.float64),
-                                   int(goal_rc[0]), int(goal_rc[1]), connectivity == 16)
+    pred, cost, expanded = _search(free, pen, (np.asarray(seeds[0], np.int64), np.asarray(seeds[1], np.float64)),
+                                   (np.asarray(goals[0], np.int64), np.asarray(goals[1], np.float64)),
+                                   (int(goal_rc[0]), int(goal_rc[1])), connectivity == 16)
     if stats is not None:
         stats["expanded"] = int(expanded)
         stats["cost"] = float(cost)
@@ -159,7 +164,7 @@ def corridor_search(mask: np.ndarray, start_rc, goal_rc, pen: np.ndarray | None 
     s = (int(start_rc[0]), int(start_rc[1]))
     g = (int(goal_rc[0]), int(goal_rc[1]))
     mask[s] = mask[g] = True
-    flat = search(mask, [s[0] * n1 + s[1]], [0.0], [g[0] * n1 + g[1]], [0.0], g, pen)
+    flat = search(mask, ([s[0] * n1 + s[1]], [0.0]), ([g[0] * n1 + g[1]], [0.0]), g, pen)
     if flat is None:
         return None
     return np.stack([flat // n1, flat % n1], 1).astype(np.int64)
@@ -187,26 +192,48 @@ def _seeds(point, free, px, radius_cells, checker, origin=(0, 0)):
     return (rows * n1 + cols).astype(np.int64), d / px
 
 
+@dataclass(frozen=True)
+class Window:
+    """Which cells a mask covers: cell (r, c) of the mask is cell (r + origin[0], c + origin[1])
+    of a grid of ``px``-wide cells over the world square."""
+
+    px: float  # world units per cell
+    origin: tuple[int, int] = (0, 0)  # (row, col) of the mask's cell (0, 0) in that grid
+
+
 def seeded_search(free: np.ndarray, start, goal, world_size: float, connectivity: int = 8,
-                  checker=None, seed_radius: float = 2.5, stats: dict | None = None,
-                  pen: np.ndarray | None = None, origin: tuple[int, int] | None = None,
-                  px: float | None = None) -> np.ndarray | None:
+                  checker=None, seed_radius: float = 2.5, stats: dict | None = None) -> np.ndarray | None:
     """Search over free cell centres from the point ``start`` to the point ``goal`` (xy): both
     join the grid through the free centres within ``seed_radius`` cells that they see
-    (``checker.segments_valid``; None: all); ``pen``: a step's cost multiplier per cell (None: 1).
-    ``free`` covers the world square (cells of world_size / side), or, with ``origin`` (row,
-    col) and ``px``, a window of a grid of ``px`` cells whose cell (0, 0) is that grid's
-    ``origin``. Returns the (k, 2) xy path start, centres..., goal, or None."""
-    px = world_size / free.shape[0] if px is None else float(px)
-    o = (0, 0) if origin is None else (int(origin[0]), int(origin[1]))
+    (``checker.segments_valid``; None: all). ``free`` covers the world square (cells of
+    world_size / side). Returns the (k, 2) xy path start, centres..., goal, or None."""
+    return _seeded(free, (start, goal), Window(world_size / free.shape[0]), checker, None,
+                   (seed_radius, connectivity), stats)
+
+
+def window_search(free: np.ndarray, start, goal, window: Window, checker=None, pen: np.ndarray | None = None,
+                  seed_radius: float = 2.5, stats: dict | None = None) -> np.ndarray | None:
+    """:func:`seeded_search` (8-connected) over a window of a grid (:class:`Window`: ``free``'s
+    cell (0, 0) is the grid's ``window.origin``), each step costing its length times ``pen``
+    of the cell entered (None: 1); ``stats`` as :func:`search`'s. Returns the (k, 2) xy path
+    start, centres..., goal, or None."""
+    return _seeded(free, (start, goal), window, checker, pen, (seed_radius, 8), stats)
+
+
+def _seeded(free, ends, window: Window, checker, pen, settings, stats):
+    """The search of :func:`seeded_search` / :func:`window_search`; ``ends`` = (start, goal) xy,
+    ``settings`` = (seed radius in cells, connectivity)."""
+    px = float(window.px)
+    o = (int(window.origin[0]), int(window.origin[1]))
+    seed_radius, connectivity = settings
     n1 = free.shape[1]
-    start = np.asarray(start, dtype=np.float64)
-    goal = np.asarray(goal, dtype=np.float64)
+    start = np.asarray(ends[0], dtype=np.float64)
+    goal = np.asarray(ends[1], dtype=np.float64)
     s_idx, s_g = _seeds(start, free, px, seed_radius, checker, o)
     t_idx, t_g = _seeds(goal, free, px, seed_radius, checker, o)
     if len(s_idx) == 0 or len(t_idx) == 0:
         return None
-    seq = search(free, s_idx, s_g, t_idx, t_g, (int(goal[1] // px) - o[0], int(goal[0] // px) - o[1]), pen,
+    seq = search(free, (s_idx, s_g), (t_idx, t_g), (int(goal[1] // px) - o[0], int(goal[0] // px) - o[1]), pen,
                  connectivity=connectivity, stats=stats)
     if seq is None:
         return None

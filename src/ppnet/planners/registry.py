@@ -16,10 +16,18 @@ from this dict, not written again elsewhere.
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import ast
+import importlib.util
+from dataclasses import dataclass, replace
 from typing import Callable
 
+from ppnet.planners.ppnet.config import Knob, knob_names, knobs
+
 OMPL_OPTIONS = ("time_limit", "until", "reference", "seed", "range")
+OMPL_SETTINGS = "ppnet.planners.ompl_planners:OmplConfig"
+ASTAR_SETTINGS = "ppnet.geometry.gridpath:AStarConfig"
+PPNET_ASTAR_DEFAULTS = {"fallback": "astar"}  # ppnet_astar is ppnet with these knobs set
+OPTION_DOCS = {"model": "model folder or shipped name (default: the shipped model nearest the clearance)"}
 
 
 @dataclass(frozen=True)
@@ -30,6 +38,9 @@ class PlannerSpec:
     doc: str  # one line for --list-planners
     ompl_class: str | None = None  # our OMPL name (ompl_planners.OMPL_CLASSES) for OMPL planners
     learned: bool = False  # a learned planner: takes a model (--model), draws its predicted maps (--png)
+    # where its options are documented (--list-planners --verbose): "module:Class" (a dataclass: its fields
+    # and their comments) or "module:Class.__init__" (the arguments), read from the source, not imported
+    settings: tuple[str, ...] = ()
 
 
 def _astar(**kw):
@@ -90,30 +101,40 @@ PLANNERS: dict[str, PlannerSpec] = {
     "astar": PlannerSpec(_astar, "main", ("resolution", "connectivity", "shortcut", "seed_radius", "retry_unpadded",
                                           "prove_no_path", "engine"),
                          "8-connected grid A* on the map's own grid (circle worlds: 224^2) + line-of-sight shortcut "
-                         "(numba); proves 'no path exists'"),
+                         "(numba); proves 'no path exists'", settings=(ASTAR_SETTINGS,)),
     "astar_cpp": PlannerSpec(_astar_cpp, "main", ("resolution", "seed_radius", "retry_unpadded", "prove_no_path"),
                              "astar with the outside C++ search pyastar2d (optional: pip install 'ppnet[cpp]'): the "
-                             "same inflation, shortcut, re-check and no-path proof, timed the same way"),
+                             "same inflation, shortcut, re-check and no-path proof, timed the same way",
+                             settings=(ASTAR_SETTINGS,)),
     "optimum": PlannerSpec(_optimum, "main", (), "reference optimum: exact tangent graph (circles), fine grid (maps)"),
-    "rrtstar": PlannerSpec(_ompl("rrtstar"), "main", OMPL_OPTIONS, "OMPL 2.0 RRT*", "rrtstar"),
-    "informed_rrtstar": PlannerSpec(_ompl("informed_rrtstar"), "main", OMPL_OPTIONS, "OMPL 2.0 Informed RRT*", "informed_rrtstar"),
-    "bitstar": PlannerSpec(_ompl("bitstar"), "main", OMPL_OPTIONS, "OMPL 2.0 BIT*", "bitstar"),
-    "aorrtc": PlannerSpec(_ompl("aorrtc"), "main", OMPL_OPTIONS, "OMPL 2.0 AORRTC (ignores cost thresholds)", "aorrtc"),
-    "abitstar": PlannerSpec(_ompl("abitstar"), "ompl17", OMPL_OPTIONS, "OMPL 1.7 ABIT* (isolated worker venv)", "abitstar"),
-    "aitstar": PlannerSpec(_ompl("aitstar"), "ompl17", OMPL_OPTIONS, "OMPL 1.7 AIT* (isolated worker venv)", "aitstar"),
-    "eitstar": PlannerSpec(_ompl("eitstar"), "ompl17", OMPL_OPTIONS, "OMPL 1.7 EIT* (isolated worker venv)", "eitstar"),
+    "rrtstar": PlannerSpec(_ompl("rrtstar"), "main", OMPL_OPTIONS, "OMPL 2.0 RRT*", "rrtstar",
+                        settings=(OMPL_SETTINGS,)),
+    "informed_rrtstar": PlannerSpec(_ompl("informed_rrtstar"), "main", OMPL_OPTIONS, "OMPL 2.0 Informed RRT*", "informed_rrtstar",
+                        settings=(OMPL_SETTINGS,)),
+    "bitstar": PlannerSpec(_ompl("bitstar"), "main", OMPL_OPTIONS, "OMPL 2.0 BIT*", "bitstar",
+                        settings=(OMPL_SETTINGS,)),
+    "aorrtc": PlannerSpec(_ompl("aorrtc"), "main", OMPL_OPTIONS, "OMPL 2.0 AORRTC (ignores cost thresholds)", "aorrtc",
+                        settings=(OMPL_SETTINGS,)),
+    "abitstar": PlannerSpec(_ompl("abitstar"), "ompl17", OMPL_OPTIONS, "OMPL 1.7 ABIT* (isolated worker venv)", "abitstar",
+                        settings=(OMPL_SETTINGS,)),
+    "aitstar": PlannerSpec(_ompl("aitstar"), "ompl17", OMPL_OPTIONS, "OMPL 1.7 AIT* (isolated worker venv)", "aitstar",
+                        settings=(OMPL_SETTINGS,)),
+    "eitstar": PlannerSpec(_ompl("eitstar"), "ompl17", OMPL_OPTIONS, "OMPL 1.7 EIT* (isolated worker venv)", "eitstar",
+                        settings=(OMPL_SETTINGS,)),
     "bitstar_ompl17": PlannerSpec(_ompl("bitstar_ompl17", "bitstar"), "ompl17", OMPL_OPTIONS,
-                                  "OMPL 1.7 BIT*: calibrates the 1.7 binding overhead against bitstar", "bitstar"),
-    "ppnet": PlannerSpec(_ppnet, "main", None,
+                                  "OMPL 1.7 BIT*: calibrates the 1.7 binding overhead against bitstar", "bitstar",
+                        settings=(OMPL_SETTINGS,)),
+    "ppnet": PlannerSpec(_ppnet, "main", knob_names(),
                          "PPNet (learned): shipped model of the nearest clearance, or --option model=DIR; "
                          "--option decoder=paper: the paper's extraction rule alone",
                          learned=True),
-    "ppnet_astar": PlannerSpec(lambda **kw: _ppnet(**{"fallback": "astar", **kw}), "main", None,
+    "ppnet_astar": PlannerSpec(lambda **kw: _ppnet(**{**PPNET_ASTAR_DEFAULTS, **kw}), "main", knob_names(),
                                "PPNet, then grid A* with its no-path proof when PPNet's path fails (extras: "
                                "fallback_used, no_path); the default of ppnet plan", learned=True),
     "mpnet": PlannerSpec(_mpnet, "main", ("model", "seed", "plan_steps", "replan_steps"),
                          "MPNetPath:NP(B), neural planning + neural replanning (learned baseline; "
-                         "--option model=DIR, default the shipped MPNet)"),
+                         "--option model=DIR, default the shipped MPNet)",
+                         settings=("ppnet.planners.mpnet:MPNetPlanner.__init__", "ppnet.planners.mpnet:MPNetPlanConfig")),
 }
 
 DEFAULT_PLANNER = "ppnet_astar"  # what `ppnet plan` runs without --planner: an answer for every problem
@@ -157,3 +178,62 @@ def make_planner_local(name: str, **options):
     spec = get_spec(name)
     check_options(name, options)
     return spec.factory(**options)
+
+
+def planner_knobs(name: str) -> list[Knob]:
+    """The options planner ``name`` takes, each with its type, default and one-line doc: PPNet's
+    from :class:`ppnet.planners.ppnet.config.PPNetConfig`, the others from the dataclasses and
+    arguments their spec names (``settings``), read from the source files (nothing is imported:
+    OMPL need not be installed to list them), in the order of ``options``."""
+    spec = get_spec(name)
+    if spec.options == knob_names():
+        fixed = PPNET_ASTAR_DEFAULTS if name == "ppnet_astar" else {}
+        return [replace(k, default=fixed[k.name]) if k.name in fixed else k for k in knobs()]
+    found: dict[str, Knob] = {}
+    for where in spec.settings:
+        for k in _source_knobs(where):
+            if k.name not in found or not found[k.name].doc:
+                found[k.name] = k
+    names = spec.options if spec.options is not None else tuple(found)
+    return [found.get(n, Knob(n, "?", None, OPTION_DOCS.get(n, ""))) for n in names]
+
+
+def _source_knobs(where: str) -> list[Knob]:
+    """The fields of dataclass ``module:Class`` (type, default, trailing comment) or the
+    arguments of ``module:Class.__init__`` (self left out), read from the module's source."""
+    mod, _, qual = where.partition(":")
+    origin = importlib.util.find_spec(mod).origin
+    src = open(origin, encoding="utf-8").read()
+    lines = src.splitlines()
+    cls_name, _, func = qual.partition(".")
+    cls = next(n for n in ast.walk(ast.parse(src)) if isinstance(n, ast.ClassDef) and n.name == cls_name)
+
+    def comment(lineno: int) -> str:
+        text = lines[lineno - 1].partition("  # ")[2].strip()
+        k = lineno
+        while k < len(lines) and lines[k].strip().startswith("#") and text:  # continued on the next lines
+            text += " " + lines[k].strip().lstrip("#").strip()
+            k += 1
+        return text
+
+    def value(node):
+        if node is None:
+            return None
+        try:
+            return ast.literal_eval(node)
+        except ValueError:
+            return ast.unparse(node)
+
+    out = []
+    if func:
+        fn = next(n for n in cls.body if isinstance(n, ast.FunctionDef) and n.name == func)
+        args = fn.args.args[1:]
+        defaults = [None] * (len(args) - len(fn.args.defaults)) + list(fn.args.defaults)
+        for a, d in zip(args, defaults):
+            out.append(Knob(a.arg, ast.unparse(a.annotation) if a.annotation else "?", value(d),
+                            OPTION_DOCS.get(a.arg, "")))
+        return out
+    for n in cls.body:
+        if isinstance(n, ast.AnnAssign) and isinstance(n.target, ast.Name):
+            out.append(Knob(n.target.id, ast.unparse(n.annotation), value(n.value), comment(n.lineno)))
+    return out

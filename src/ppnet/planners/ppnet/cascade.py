@@ -6,7 +6,7 @@ The card's ``"clearance"`` says which problems a model was trained for;
 cards' ``"cascade"`` (:class:`ppnet.planners.ppnet.planner.AutoPPNetPlanner` plans with them: the
 first on every problem, the next on what the one before it did not solve). Large-map models
 (card ``"render": "cspace"``, :func:`large_map_models`) are chosen by the map's size instead and
-run first on maps of at least LARGE_MAP_SIDE cells per side.
+run first on maps of at least ``large_map_side`` cells per side (:class:`ppnet.planners.ppnet.config.PPNetConfig`).
 """
 
 from __future__ import annotations
@@ -47,10 +47,9 @@ def _nearest(cards: dict[str, dict], clearance: float, world_size: float) -> tup
     return name, float(cards[name]["clearance"])
 
 
-# maps of at least this many cells per side go to the large-map models first: on the 256 px map
-# suite ppnet-large alone solves 199/200 (c = 1 and 3) against the cascade's 97.0 / 95.5 %, on
-# 128 px maps 90 / 73 % against the cascade's 99 % (README, "Any map")
-LARGE_MAP_SIDE = 256
+# the knob large_map_side (PPNetConfig, default 256): maps of at least that many cells per side go to
+# the large-map models first: on the 256 px map suite ppnet-large alone solves 199/200 (c = 1 and 3)
+# against the cascade's 97.0 / 95.5 %, on 128 px maps 90 / 73 % against the cascade's 99 % (README, "Any map")
 
 
 def is_large_map_model(card: dict) -> bool:
@@ -63,7 +62,7 @@ def is_large_map_model(card: dict) -> bool:
 def large_map_models() -> list[str]:
     """The shipped large-map models (:func:`is_large_map_model`) that are defaults, in the
     order of their cards' ``"cascade"``: ``ppnet.planners.ppnet.planner.AutoPPNetPlanner`` runs them first
-    on maps of at least LARGE_MAP_SIDE cells per side, before the clearance's cascade."""
+    on maps of at least ``large_map_side`` cells per side, before the clearance's cascade."""
     cards = shipped_cards()
     names = [n for n, c in cards.items() if is_large_map_model(c) and c.get("default", True) is not False]
     return sorted(names, key=lambda n: (int(cards[n].get("cascade", 0)), n))

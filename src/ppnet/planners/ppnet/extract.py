@@ -1,6 +1,7 @@
 """From PPNet's maps to a world path: the decoders (the paper's greedy walk on M, the corridor
 search in the path space, the bridge over the safe cells) as configurations of one
-:class:`ExtractConfig`, then simplification (:mod:`ppnet.geometry.paths`). Decoder "paper"
+:class:`ExtractConfig` (its home: :mod:`ppnet.planners.ppnet.config`), then the one checked
+simplification (:func:`ppnet.geometry.paths.simplify_checked`, which ``polish=true`` applies too). Decoder "paper"
 (:func:`paper_path`) is the paper's rule alone: the walk on M, pixel centres to world xy,
 nothing else.
 
@@ -12,25 +13,28 @@ search; safe cells and line of sight come from :mod:`ppnet.geometry.fields`.
 
 from __future__ import annotations
 
-from dataclasses import asdict, dataclass
-
 import numba
 import numpy as np
 
 from ppnet.geometry.fields import clearance_view, move_margin, safe_cells
-from ppnet.geometry.paths import pull_taut, repair, shortcut, shortcut_cells
-from ppnet.geometry.search import corridor_search, seeded_search
+from ppnet.geometry.paths import pull_taut, shortcut_cells, simplify_checked
+from ppnet.geometry.search import Window, corridor_search, window_search
 from ppnet.geometry.validity import make_checker, path_length
+from ppnet.planners.ppnet.config import DECODERS, ExtractConfig
 from ppnet.render import pixel_rc, rc_to_xy
 
-# 8-neighbourhood offsets (dr, dc) and their lengths
+__all__ = ["DECODERS", "ExtractConfig", "extract_path", "fine_search", "greedy_walk", "paper_path"]
+
+# a fact, not a knob: the 8-neighbourhood offsets (dr, dc)
 NBRS = np.array([(-1, -1), (-1, 0), (-1, 1), (0, -1), (0, 1), (1, -1), (1, 0), (1, 1)], dtype=np.int64)
 
 
 @numba.njit(cache=True)
-def _walk(vals, w, cur, gr, gc, r2, max_steps, exclude_trail, offs):  # pragma: no cover - compiled
+def _walk(vals, w, cur, goal, max_steps, exclude_trail, offs):  # pragma: no cover - compiled
     """The greedy walk on the padded flat map ``vals`` (visited / border = -inf, edited in
-    place): flat indices of the path, or an empty array when it fails."""
+    place) from flat index ``cur`` to ``goal`` = (row, col, squared radius): flat indices of the
+    path, or an empty array when it fails."""
+    gr, gc, r2 = goal
     path = np.empty(max_steps + 1, dtype=np.int64)
     path[0] = cur
     k_path = 1
@@ -120,7 +124,7 @@ def greedy_walk(prob: np.ndarray, start_rc, goal_rc, goal_radius: float = 1.5,
     offs = (NBRS[:, 0] * w + NBRS[:, 1]).astype(np.int64)
     gr, gc = int(goal_rc[0]), int(goal_rc[1])
     cur = (int(start_rc[0]) + 1) * w + int(start_rc[1]) + 1
-    flat = _walk(P.ravel(), w, cur, gr, gc, float(goal_radius) ** 2, int(max_steps), bool(exclude_trail), offs)
+    flat = _walk(P.ravel(), w, cur, (gr, gc, float(goal_radius) ** 2), int(max_steps), bool(exclude_trail), offs)
     if len(flat) == 0:
         return None
     out = np.stack([flat // w, flat % w], axis=1) - 1
@@ -165,39 +169,6 @@ def start_goal_rc(problem, n: int) -> tuple[np.ndarray, np.ndarray]:
     """Pixels of the start and goal on an n x n map of the problem's world (``xy_to_rc``'s, by ``pixel_rc``)."""
     return (np.array(pixel_rc(problem.start, problem.world_size, n)),
             np.array(pixel_rc(problem.goal, problem.world_size, n)))
-
-
-DECODERS = ("greedy", "astar", "hybrid", "bridge", "paper")
-# fine corridor search: (P(space) threshold, corridor dilation in model pixels), tried in order,
-# each only when its view pixels join start and goal; the last two are what a large map's long
-# route needs where the prediction has gaps (README, "Large maps": which corridor solved each)
-FINE_CORRIDORS = ((0.1, 2), (0.02, 6), (0.005, 12), (0.001, 24))
-BRIDGE_WEIGHT = 10.0  # bridge decoder: a step outside the predicted space costs 11x one inside
-BRIDGE_MIN_INSIDE = 0.5  # ... and its path must have at least this fraction of cells inside it
-
-
-@dataclass(frozen=True)
-class ExtractConfig:
-    decoder: str = "hybrid"  # greedy (the paper's walk on M, with the stages below) | astar (corridor search in
-    #                          the space) | hybrid (see extract_path) | bridge | paper (the paper's rule alone,
-    #                          paper_path: every field below but goal_radius is ignored)
-    repair: bool = True  # push vertices of an invalid raw path off the obstacles (undoes pixel snapping)
-    shortcut: bool = True  # line-of-sight shortcut of the raw path
-    taut: bool = True  # pull-taut after the shortcut (beyond the paper; needs shortcut)
-    goal_radius: float = 1.5  # pixels: the walk stops this close to the goal pixel
-    centre_weight: float = 4.0  # corridor search: extra cost of a step at the corridor's edge
-    safe: bool = True  # decoders step only on safe cells first (beyond the paper; see safe_cells)
-    smooth_px: float = 1.0  # the walk runs on M blurred by a Gaussian of this sigma (0 = off; beyond the paper)
-    bridge: bool = True  # hybrid: the bridge decoder as the last stage (needs P(space); beyond the paper)
-    fine: int = 2048  # hybrid, maps finer than the model: the corridor search again on the map's own grid
-    #                   (at most this side; 0 = off), inside the upsampled predicted space (beyond the paper)
-
-    def __post_init__(self):
-        if self.decoder not in DECODERS:
-            raise ValueError(f"unknown decoder {self.decoder!r}; valid: {', '.join(DECODERS)}")
-
-    def to_dict(self) -> dict:
-        return asdict(self)
 
 
 def extract_path(problem, space: np.ndarray | None, prob,
@@ -313,7 +284,7 @@ def fine_search(problem, space_prob: np.ndarray, chk, cfg: ExtractConfig,
     only when m exceeds the model's n): 8-connected, over the cells whose centres keep the
     clearance plus the move margin (every move between them is then valid, as in grid A*),
     inside P(space) > t dilated by k model pixels and upsampled to m, each step costing
-    1 + centre_weight x (1 - P(space)). The corridors of ``FINE_CORRIDORS`` are tried in order,
+    1 + centre_weight x (1 - P(space)). The corridors of ``cfg.fine_corridors`` are tried in order,
     each in the window of fine cells under its bounding box, and only when its view pixels join
     start and goal on the map's clearance view (``clearance_view``: a necessary condition, so
     nothing is lost by the skip). On the map's own grid the centre clearances come from the
@@ -347,7 +318,7 @@ def fine_search(problem, space_prob: np.ndarray, chk, cfg: ExtractConfig,
     if view_free is None:  # ``view_free``: the caller's, when its networks were shown it
         view_free = ~clearance_view(problem.grid, S, c, n)
     figs = {"decoder_used": "fine", "fine_grid": m, "safe": True, "repaired": False}
-    for k, (thr, dil) in enumerate(FINE_CORRIDORS):
+    for k, (thr, dil) in enumerate(cfg.fine_corridors):
         cv = binary_dilation(space_prob > thr, iterations=dil)
         cv[tuple(ends[0])] = cv[tuple(ends[1])] = True
         if not _joined(cv & view_free, ends):
@@ -367,8 +338,8 @@ def fine_search(problem, space_prob: np.ndarray, chk, cfg: ExtractConfig,
         rr, cc = np.nonzero(new)
         Dw[rr, cc] = chk.point_clearance(np.stack([(cc + c0 + 0.5) * px, (rr + r0 + 0.5) * px], axis=1))
         kw |= corridor
-        path = seeded_search(corridor & (Dw >= need), problem.start, problem.goal, S, 8, chk, 2.5, None,
-                             pen_view[np.ix_(ur, uc)], origin=(r0, c0), px=px)
+        path = window_search(corridor & (Dw >= need), problem.start, problem.goal, Window(px, (r0, c0)), chk,
+                             pen=pen_view[np.ix_(ur, uc)], seed_radius=cfg.fine_seed_radius)
         if path is None:
             continue
         figs.update(cost_raw=path_length(path), waypoints_raw=len(path), fine_corridor=k)
@@ -429,10 +400,10 @@ def _decode(problem, maps, decoder, cfg, free):
     if space_prob is None:
         raise ValueError("the bridge decoder needs P(space)")
     rc = corridor_astar(np.ones((n, n), dtype=bool) if free is None else free, s_rc, g_rc, prob=space_prob,
-                        centre_weight=BRIDGE_WEIGHT)
+                        centre_weight=cfg.bridge_weight)
     if rc is not None:
         inside = float(np.mean(space_prob[rc[:, 0], rc[:, 1]] > 0.5))
-        if inside < BRIDGE_MIN_INSIDE:  # mostly outside the prediction: that is A*, not PPNet
+        if inside < cfg.bridge_min_inside:  # mostly outside the prediction: that is A*, not PPNet
             return None, {"bridge_inside": inside}
     return rc, {}
 
@@ -443,20 +414,9 @@ def _extract_one(problem, maps, decoder, cfg, chk, free=None):
         return None, {"decoder_used": decoder, **refusal}, False
     n = (maps[0] if maps[0] is not None else maps[1]).shape[0]
     path = rc_path_to_xy(rc, problem.start, problem.goal, problem.world_size, n)
-    figs = {"cost_raw": path_length(path), "waypoints_raw": len(path), "decoder_used": decoder, "repaired": False}
-    raw = path
-    if cfg.shortcut:
-        path = shortcut(raw, chk)
-    valid = chk.check_path(path).valid
-    if cfg.repair and not valid:  # repair only what needs it
-        step = 0.5 * problem.world_size / n
-        fixed = repair(raw, chk, step)
-        figs["repaired"] = True
-        path = shortcut(fixed, chk) if cfg.shortcut else fixed
-        if not chk.check_path(path).valid and cfg.shortcut:
-            path = shortcut(repair(path, chk, step), chk)  # once more on the result
-        valid = chk.check_path(path).valid
-    if cfg.shortcut and cfg.taut and len(path) > 2 and valid:
-        path = pull_taut(path, chk)
-        valid = chk.check_path(path).valid  # maps: pull_taut judges sight on the centre field
-    return path, figs, valid
+    figs = {"cost_raw": path_length(path), "waypoints_raw": len(path), "decoder_used": decoder}
+    # the one checked simplification (ppnet.geometry.paths.simplify_checked; polish=true applies it too)
+    out = simplify_checked(path, chk, cfg.shortcut, cfg.shortcut and cfg.taut,
+                           cfg.repair_step * problem.world_size / n if cfg.repair else None)
+    figs["repaired"] = out.repaired
+    return out.path, figs, out.valid

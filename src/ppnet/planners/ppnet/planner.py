@@ -22,7 +22,9 @@ Pipeline, in the order it runs (each stage timed in ``extras``):
    too, it tries to prove that no path exists (:mod:`ppnet.geometry.reach`: reason "no path
    exists", ``extras["no_path"]``, no path).
 
-``time_ms`` is all of it, after a warm-up at construction. ``plan_with_maps`` also returns the
+Every knob is a field of one :class:`ppnet.planners.ppnet.config.PPNetConfig` (``--option
+key=value``; ``ppnet plan --list-planners --verbose`` lists them). ``time_ms`` is all of it,
+after a warm-up at construction. ``plan_with_maps`` also returns the
 intermediate maps (:class:`PPNetMaps`); ``plan_batch`` runs the networks on batches and, with
 ``workers`` > 1, spreads the problems over worker processes (one inference thread each).
 """
@@ -31,7 +33,7 @@ from __future__ import annotations
 
 import sys
 import time
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import numpy as np
@@ -40,26 +42,20 @@ from scipy.special import expit
 from ppnet.geometry.fields import clearance_view
 from ppnet.geometry.paths import pull_taut
 from ppnet.geometry.validity import make_checker
-from ppnet.planners.ppnet.extract import DECODERS, ExtractConfig, extract_path
+from ppnet.planners.ppnet.config import VIEW_STEP, PPNetConfig
+from ppnet.planners.ppnet.extract import extract_path
 from ppnet.nn.runtime import make_net, resolve_backend
 from ppnet.nn.zoo import TRAIN_WORLD, resolve_model
-from ppnet.planners.ppnet.cascade import LARGE_MAP_SIDE, cascade_for_clearance, large_map_models
+from ppnet.planners.ppnet.cascade import cascade_for_clearance, large_map_models
 from ppnet.planners.base import PlanResult, finish
 from ppnet.render import problem_tensor
 
-
-VIEW_STEP = 32  # network input sides are multiples of this (the U-Nets halve the side five times)
-
-
-NET_CHUNK = 4  # problems per network call (README, batched throughput)
-BATCH_CHECKER_CELLS = 512 * 512  # plan_batch holds the exact checkers of a batch's maps up to this size (the
-#                                  straight-line check first); larger maps skip it there (a 2048 px map's is 10s of MB)
-CSPACE_VIEW_CELLS = 8  # a clearance-view model sees a map at its own side, or finer: at most this many cells
-#                        per view pixel (a 2048 px map at 256 px); its walls must span a view pixel to stay closed
-CSPACE_SMALL_VIEW = 3 / 8  # ... and a map smaller than 8/3 of its side at 3/8 of the map's side (a 256 px map
-#                            at 96 px: on the 256 px suite 4.9 / 5.8 ms against 6.9 / 7.3 at 128, the same success)
-CSPACE_RETRY_VIEW = 3 / 16  # AutoPPNetPlanner retries a large-map model where it failed at 3/16 of the map's
-#                             side when that is finer (a 2048 px maze: 0/4 at 256 px, 4/4 at 384)
+# Measured reasons for the defaults of the knobs (PPNetConfig) used here:
+# net_chunk 4: throughput must not fall as the batch grows (README, batched throughput);
+# batch_checker_cells 512^2: a 2048 px map's exact checker is 10s of MB, not held for a whole batch;
+# cspace_view_cells 8: a clearance-view model's walls must span a view pixel to stay closed (a 2048 px map
+#   at 256 px); cspace_small_view 3/8: a 256 px map at 96 px (on the 256 px suite 4.9 / 5.8 ms against
+#   6.9 / 7.3 at 128, the same success); cspace_retry_view 3/16: a 2048 px maze solved 0/4 at 256 px, 4/4 at 384.
 
 
 def _round_view(want: float) -> int:
@@ -67,11 +63,24 @@ def _round_view(want: float) -> int:
     return -(-int(np.ceil(want - 1e-9)) // VIEW_STEP) * VIEW_STEP
 
 
-def _chunked(net, x: np.ndarray) -> np.ndarray:
-    """``net(x)`` in calls of at most NET_CHUNK problems (throughput must not fall as the batch grows)."""
-    if len(x) <= NET_CHUNK:
+def _chunked(net, x: np.ndarray, chunk: int) -> np.ndarray:
+    """``net(x)`` in calls of at most ``chunk`` problems (``net_chunk``)."""
+    if len(x) <= chunk:
         return net(x)
-    return np.concatenate([net(x[a:a + NET_CHUNK]) for a in range(0, len(x), NET_CHUNK)])
+    return np.concatenate([net(x[a:a + chunk]) for a in range(0, len(x), chunk)])
+
+
+@dataclass(frozen=True)
+class ModelView:
+    """A model of the cascade: a shipped name (or folder), at a fixed view side (a retry of a
+    large-map model at a finer view, :meth:`AutoPPNetPlanner._retries`) or at its own rule
+    (``view`` None). ``str()`` is its label in extras: ``NAME``, or ``NAME@VIEW`` for a retry."""
+
+    name: str
+    view: int | None = None
+
+    def __str__(self) -> str:
+        return self.name if self.view is None else f"{self.name}@{self.view}"
 
 
 @dataclass
@@ -89,32 +98,28 @@ class PPNetMaps:
 class PPNetPlanner:
     name = "ppnet"
 
-    def __init__(self, model: str | Path | None = None, seg: str | Path | None = None,
-                 gen: str | Path | None = None, device: str = "cpu", backend: str = "auto",
-                 decoder: str = "hybrid", shortcut: bool = True, repair: bool = True, threads: int | None = None,
-                 goal_radius: float = 1.5, corridor_threshold: float = 0.3,
-                 fallback: str | None = None, bridge: bool = True, view: str | int = "model",
-                 view_max: int = 512, fine: int = 2048, overlap: bool = False,
-                 straight: bool = True):
-        self.options = dict(model=model, seg=seg, gen=gen, device=device, backend=backend, decoder=decoder,
-                            shortcut=shortcut, repair=repair, threads=threads, goal_radius=goal_radius,
-                            corridor_threshold=corridor_threshold, fallback=fallback, bridge=bridge, view=view,
-                            view_max=view_max, fine=fine, overlap=overlap, straight=straight)
-        auto = backend == "auto"  # onnxruntime when installed (faster here, see the README), else torch
-        backend = resolve_backend(backend, device)
-        if decoder not in DECODERS:
-            raise ValueError(f"unknown decoder {decoder!r}; valid: {', '.join(DECODERS)}")
-        self.fallback = make_fallback(fallback)
-        if not 0.0 < corridor_threshold < 1.0:
-            raise ValueError(f"corridor_threshold must be in (0, 1), got {corridor_threshold}")
-        if model is not None:
-            d = resolve_model(model)
+    def __init__(self, config: PPNetConfig | str | Path | None = None, **options):
+        """``config``: a :class:`PPNetConfig` (or, for short, a model folder / shipped name);
+        ``options``: knobs set on top of it (:meth:`PPNetConfig.from_options`: flat names,
+        checked; unknown ones raise)."""
+        if isinstance(config, (str, Path)):
+            config, options = None, {"model": config, **options}
+        cfg = PPNetConfig.from_options(options, config)
+        self.config = cfg
+        auto = cfg.backend == "auto"  # onnxruntime when installed (faster here, see the README), else torch
+        backend = resolve_backend(cfg.backend, cfg.device)
+        self.fallback = make_fallback(cfg.fallback)
+        decoder = cfg.extract.decoder
+        seg, gen = cfg.seg, cfg.gen
+        if cfg.model is not None:
+            d = resolve_model(cfg.model)
             seg = seg or d / "seg.pt"
             gen = gen or (d / "gen.pt" if (d / "gen.pt").exists() else None)
         if seg is None:
             raise ValueError("PPNetPlanner needs model=FOLDER_OR_NAME or seg=FILE")
         if gen is None and decoder != "astar":
             raise ValueError("the greedy decoder needs a WaypointGenNet (gen.pt); use decoder='astar'")
+        threads, device = cfg.threads, cfg.device
         if threads and backend == "torch":
             import torch
 
@@ -134,24 +139,21 @@ class PPNetPlanner:
         if self.gen is not None and self.gen.size != self.size:
             raise ValueError(f"seg and gen resolutions differ: {self.size} vs {self.gen.size}")
         self.backend = backend
-        if not (view in ("auto", "model") or (isinstance(view, int) and view >= 32 and view % VIEW_STEP == 0)):
-            raise ValueError(f"view must be 'auto', 'model' or a multiple of {VIEW_STEP}, got {view!r}")
-        self.view, self.view_max = view, int(view_max)
+        self.view, self.view_max = cfg.view, int(cfg.view_max)
         data = self.seg.meta.get("data", {})  # the training problems' scale: the model's clearance in pixels
         self.clearance_px = float(data.get("clearance", 1.0)) * self.size / float(data.get("world_size", TRAIN_WORLD))
         # what the networks are shown: the obstacles ("grid"), or the map's clearance view
         # ("cspace": a model trained on the data family of that name, ppnet.geometry.fields.clearance_view)
         self.render = "cspace" if "cspace" in str(data.get("obstacles", "")).split(",") else "grid"
-        self.extract = ExtractConfig(decoder=decoder, repair=repair, shortcut=shortcut, goal_radius=goal_radius,
-                                     bridge=bridge, fine=int(fine))
-        self.corridor_logit = float(np.log(corridor_threshold / (1.0 - corridor_threshold)))
+        self.extract = cfg.extract
+        self.corridor_logit = float(np.log(cfg.corridor_threshold / (1.0 - cfg.corridor_threshold)))
         self._pool = None
         # plan(): the networks in a second thread while this one does the CPU work that does not
         # wait for them (the checker and safe cells during SpaceSegNet, the corridor search during
         # WaypointGenNet); the same result; off by default: slower on this loaded VM (docs/speed.md)
-        self.overlap = bool(overlap) and self.gen is not None and decoder == "hybrid"
+        self.overlap = bool(cfg.overlap) and self.gen is not None and decoder == "hybrid"
         # plan / plan_batch: the straight segment first (straight_line); not for the paper's rule alone
-        self.straight = bool(straight) and decoder != "paper"
+        self.straight = bool(cfg.straight) and decoder != "paper"
         self._thread = None
         z = np.zeros((1, 3, self.size, self.size), np.float32)  # warm-up: allocations, kernels
         for _ in range(2):
@@ -185,8 +187,8 @@ class PPNetPlanner:
     def view_size(self, problem) -> int:
         """The networks' input side for ``problem``. ``view="model"`` (the default): the model's
         own side; for a clearance-view model (``render == "cspace"``) on a map, the model's side or
-        side / CSPACE_VIEW_CELLS, whichever is larger, and 3/8 of the side of a map smaller than
-        that (CSPACE_SMALL_VIEW). ``view="auto"``: the side at which the problem's clearance spans as many pixels
+        side / ``cspace_view_cells``, whichever is larger, and ``cspace_small_view`` (3/8) of the
+        side of a map smaller than that. ``view="auto"``: the side at which the problem's clearance spans as many pixels
         as the model's training clearance did (a map of a 200-unit world at c = 1 is seen at
         384 px by a model trained at 96 px on 50-unit worlds), in steps of 32, at least the
         model's own side, at most ``view_max`` and the map's own side (rounded up). An int: that
@@ -195,7 +197,7 @@ class PPNetPlanner:
         if self.view == "model":
             if self.render == "cspace" and problem.grid is not None:  # a wall must span a view pixel
                 side = max(problem.grid.shape)
-                want = max(side / CSPACE_VIEW_CELLS, min(self.size, side * CSPACE_SMALL_VIEW))
+                want = max(side / self.config.cspace_view_cells, min(self.size, side * self.config.cspace_small_view))
                 return int(min(max(2 * VIEW_STEP, _round_view(want)), self.view_max))
             return self.size
         if isinstance(self.view, int):
@@ -254,13 +256,13 @@ class PPNetPlanner:
         for k, p in enumerate(problems):
             problem_tensor(views[k], p.start, p.goal, p.world_size, out=x[k])
         t = time.perf_counter()
-        logits = _chunked(self.seg, x)  # (B, 2, N, N)
+        logits = _chunked(self.seg, x, self.config.net_chunk)  # (B, 2, N, N)
         diff = logits[:, 1] - logits[:, 0]  # (B, N, N): logit of P(space)
         space, corridor = diff > 0, diff > self.corridor_logit
         t1 = time.perf_counter()
         prob = None
         if self.gen is not None:
-            m = _chunked(self.gen, space[:, None].astype(np.float32))  # (B, N, N) logits
+            m = _chunked(self.gen, space[:, None].astype(np.float32), self.config.net_chunk)  # (B, N, N) logits
             prob = expit(m)
         t2 = time.perf_counter()
         space_prob = expit(diff)
@@ -364,7 +366,7 @@ class PPNetPlanner:
         out: list = [None] * len(problems)
         todo, chks = [], {}  # the problems the networks plan; their checkers and the milliseconds spent so far
         for i, p in enumerate(problems):
-            if p.grid is not None and p.grid.size > BATCH_CHECKER_CELLS:
+            if p.grid is not None and p.grid.size > self.config.batch_checker_cells:
                 todo.append(i)  # a large map: its checker is made at its extraction, not held meanwhile
                 chks[i] = (None, 0.0)
                 continue
@@ -396,9 +398,9 @@ class PPNetPlanner:
 
         if self._pool is None or self._pool[1] != workers:
             self.close()
-            opts = {**self.options, "threads": 1}
+            cfg = replace(self.config, threads=1)  # one inference thread per worker
             self._pool = (ProcessPoolExecutor(workers, mp_context=mp.get_context("spawn"), initializer=_init_worker,
-                                              initargs=(opts,)), workers)
+                                              initargs=(cfg,)), workers)
             list(self._pool[0].map(_worker_ready, range(workers)))  # every worker loaded and warm
         k = -(-len(problems) // workers)
         parts = [problems[i:i + k] for i in range(0, len(problems), k)]
@@ -479,8 +481,8 @@ def with_fallback(problem, res: PlanResult, fallback) -> PlanResult:
 _WORKER: dict = {}
 
 
-def _init_worker(options: dict) -> None:  # pragma: no cover - runs in the worker process
-    _WORKER["planner"] = PPNetPlanner(**options)
+def _init_worker(config: PPNetConfig) -> None:  # pragma: no cover - runs in the worker process
+    _WORKER["planner"] = PPNetPlanner(config)
 
 
 def _worker_ready(_) -> bool:  # pragma: no cover - runs in the worker process
@@ -499,16 +501,25 @@ class AutoPPNetPlanner:
     problem fail on different problems). ``extras["model"]`` names the model whose result is
     returned, ``extras["models_tried"]`` every model that ran; a success of a later model is
     counted as ``solved_by`` "STAGE (MODEL)". ``time_ms`` is the sum of every model's time.
-    On maps of at least LARGE_MAP_SIDE cells per side the large-map models run first, and on
-    very large maps again at a finer view where they failed ("NAME@VIEW", :meth:`problem_models`). ``fallback="astar"`` (planner ``ppnet_astar``): grid A* after the
-    last model (:func:`with_fallback`)."""
+    On maps of at least ``large_map_side`` cells per side the large-map models run first, and on
+    very large maps again at a finer view where they failed (a :class:`ModelView` with its view;
+    labelled "NAME@VIEW" in extras; :meth:`problem_models`). ``fallback="astar"`` (planner
+    ``ppnet_astar``): grid A* after the last model (:func:`with_fallback`). Its knobs are
+    :class:`PPNetConfig`'s, checked as :class:`PPNetPlanner`'s (every model's planner gets them)."""
 
     name = "ppnet"
 
-    def __init__(self, fallback: str | None = None, **options):
-        self.fallback = make_fallback(fallback)
-        self.options = options  # passed to every PPNetPlanner (backend, decoder, ...)
-        self._planners: dict[str, PPNetPlanner] = {}
+    def __init__(self, config: PPNetConfig | None = None, **options):
+        cfg = PPNetConfig.from_options(options, config)
+        for key in ("model", "seg", "gen"):
+            if getattr(cfg, key) is not None:
+                raise ValueError(f"AutoPPNetPlanner chooses the shipped models itself; with {key}=... use PPNetPlanner")
+        self.config = cfg
+        self.fallback = make_fallback(cfg.fallback)
+        self._model_config = replace(cfg, fallback=None)  # each model's planner: the fallback runs after the last
+        # the caller fixed the view: no retries at a finer one (_retries)
+        self._view_fixed = "view" in options or cfg.view != PPNetConfig().view
+        self._planners: dict[ModelView, PPNetPlanner] = {}
         self._chosen: dict[tuple[float, float], list[str]] = {}  # (clearance, world size) -> model names
         self._large: list[str] | None = None  # the large-map models, read once
 
@@ -524,51 +535,51 @@ class AutoPPNetPlanner:
             if abs(c - rel) > 1e-9:
                 print(f"ppnet: warning: no shipped model for clearance {clearance:g} in a {world_size:g}-unit world "
                       f"(= {rel:.3g} in the {TRAIN_WORLD:g}-unit training worlds); using {', '.join(names)} "
-                      f"(trained for {c:g}; on maps of at least {LARGE_MAP_SIDE} px per side after the large-map models)",
+                      f"(trained for {c:g}; on maps of at least {self.config.large_map_side} px per side after the "
+                      f"large-map models)",
                       file=sys.stderr)
             self._chosen[key] = names
         return self._chosen[key]
 
-    def problem_models(self, problem) -> list[str]:
-        """The models that plan ``problem``, in order: on a map of at least LARGE_MAP_SIDE cells
-        per side the shipped large-map models first (:func:`ppnet.planners.ppnet.cascade.large_map_models`),
-        then, on very large maps, the same at a finer view (:meth:`_retries`), then the
-        clearance's cascade (:meth:`model_names`)."""
-        names = self.model_names(problem.clearance, problem.world_size)
-        if problem.grid is not None and max(problem.grid.shape) >= LARGE_MAP_SIDE:
+    def problem_models(self, problem) -> list[ModelView]:
+        """The models that plan ``problem``, in order: on a map of at least ``large_map_side``
+        cells per side the shipped large-map models first
+        (:func:`ppnet.planners.ppnet.cascade.large_map_models`), then, on very large maps, the
+        same at a finer view (:meth:`_retries`), then the clearance's cascade (:meth:`model_names`)."""
+        names = [ModelView(n) for n in self.model_names(problem.clearance, problem.world_size)]
+        if problem.grid is not None and max(problem.grid.shape) >= self.config.large_map_side:
             if self._large is None:
                 self._large = large_map_models()
-            names = self._large + self._retries(problem) + names
+            names = [ModelView(n) for n in self._large] + self._retries(problem) + names
         return names
 
-    def _retries(self, problem) -> list[str]:
-        """"NAME@VIEW": each large-map model again at CSPACE_RETRY_VIEW of the map's side where
-        that is finer than its first view (a 2048 px map: 384 px after 256), unless the caller
-        fixed the view."""
-        if "view" in self.options:
+    def _retries(self, problem) -> list[ModelView]:
+        """Each large-map model again at ``cspace_retry_view`` of the map's side where that is
+        finer than its first view (a 2048 px map: 384 px after 256), unless the caller fixed the
+        view."""
+        if self._view_fixed:
             return []
         side = max(problem.grid.shape)
         out = []
         for name in self._large:
             pl = self.planner(name)
-            v = min(max(2 * VIEW_STEP, _round_view(side * CSPACE_RETRY_VIEW)), pl.view_max)
+            v = min(max(2 * VIEW_STEP, _round_view(side * self.config.cspace_retry_view)), pl.view_max)
             if v > pl.view_size(problem):
-                out.append(f"{name}@{v}")
+                out.append(ModelView(name, v))
         return out
 
     def model_name(self, clearance: float, world_size: float = TRAIN_WORLD) -> str:
         """The first model of :meth:`model_names`."""
         return self.model_names(clearance, world_size)[0]
 
-    def planner(self, name: str) -> PPNetPlanner:
-        """The planner of shipped model ``name`` (made once); "NAME@VIEW": that model at view side VIEW."""
-        if name not in self._planners:
-            base, _, view = name.rpartition("@")
-            if base and view.isdigit():  # "NAME@VIEW" (:meth:`_retries`): the model at that view side
-                self._planners[name] = PPNetPlanner(model=base, **{**self.options, "view": int(view)})
-            else:
-                self._planners[name] = PPNetPlanner(model=name, **self.options)
-        return self._planners[name]
+    def planner(self, model: ModelView | str) -> PPNetPlanner:
+        """The planner of ``model`` (a :class:`ModelView`, or a shipped name / folder at its own
+        view rule), made once."""
+        mv = model if isinstance(model, ModelView) else ModelView(str(model))
+        if mv not in self._planners:
+            cfg = replace(self._model_config, model=mv.name)
+            self._planners[mv] = PPNetPlanner(cfg if mv.view is None else replace(cfg, view=mv.view))
+        return self._planners[mv]
 
     def planner_for(self, clearance: float, world_size: float = TRAIN_WORLD) -> PPNetPlanner:
         """The planner of the cascade's first model."""
@@ -577,7 +588,8 @@ class AutoPPNetPlanner:
     def for_problem(self, problem) -> PPNetPlanner:
         return self.planner_for(problem.clearance, problem.world_size)
 
-    def _finish(self, problem, res: PlanResult, tried: list[str], total_ms: float) -> PlanResult:
+    def _finish(self, problem, res: PlanResult, tried: list[ModelView], total_ms: float) -> PlanResult:
+        tried = [str(m) for m in tried]  # labels: NAME, or NAME@VIEW for a retry at a finer view
         res.extras["model"], res.extras["models_tried"] = tried[-1], list(tried)
         if res.extras.get("solved_by") == STRAIGHT:  # no network ran (straight_line)
             res.extras["models_tried"] = []
@@ -598,7 +610,7 @@ class AutoPPNetPlanner:
         chk = make_checker(problem)
         hit = straight_line(problem, chk, t0)
         if hit is not None:
-            hit.extras.update(model=names[0], models_tried=[])
+            hit.extras.update(model=str(names[0]), models_tried=[])
             return hit if self.fallback is None else with_fallback(problem, hit, self.fallback)
         return self.plan_with_maps(problem, chk, t0)[0]
 
@@ -621,7 +633,7 @@ class AutoPPNetPlanner:
         """:meth:`plan` for many: each model of a cascade runs on the problems still unsolved, in
         batches (``workers`` processes for the first model; the few left over run here)."""
         out = [None] * len(problems)
-        groups: dict[tuple[str, ...], list[int]] = {}
+        groups: dict[tuple[ModelView, ...], list[int]] = {}
         for i, p in enumerate(problems):
             groups.setdefault(tuple(self.problem_models(p)), []).append(i)
         for names, idx in groups.items():
