@@ -123,13 +123,8 @@ def test_batch_plans_match_single(model_dir):
     batch = pl.plan_batch(probs, batch=2)
     assert [r.path for r in single] == [r.path for r in batch]
     assert all(r.extras["batch"] == 2 for r in batch)
-    from ppnet.planners.ppnet import planner as planner_mod
-
-    old, planner_mod.NET_CHUNK = planner_mod.NET_CHUNK, 1  # a batch larger than a network call
-    try:
-        assert [r.path for r in pl.plan_batch(probs, batch=2)] == [r.path for r in single]
-    finally:
-        planner_mod.NET_CHUNK = old
+    one = PPNetPlanner(model=model_dir, decoder="greedy", threads=1, straight=False, net_chunk=1)
+    assert [r.path for r in one.plan_batch(probs, batch=2)] == [r.path for r in single]  # a batch > a network call
 
 
 def test_bad_model_names_raise(model_dir):
@@ -239,7 +234,7 @@ def test_view_side_follows_the_clearance_when_asked(model_dir):
 
 def test_clearance_view_model_sees_the_maps_clearance_view(tmp_path):
     """A model trained on the "cspace" family is shown the map's clearance view, at a side
-    that keeps at most CSPACE_VIEW_CELLS map cells per view pixel."""
+    that keeps at most ``cspace_view_cells`` map cells per view pixel."""
     from ppnet.geometry.fields import clearance_view
 
     torch.manual_seed(0)
@@ -258,9 +253,9 @@ def test_clearance_view_model_sees_the_maps_clearance_view(tmp_path):
     small, big = (Problem("m", 50.0, (1.0, 1.0), (49.0, 1.0), 1.0, grid=np.zeros((s, s), bool)) for s in (256, 1024))
     assert pl.view_size(small) == 96 and pl.view_size(big) == 128
     pl.size = 64
-    from ppnet.planners.ppnet.planner import AutoPPNetPlanner
+    from ppnet.planners.ppnet.planner import AutoPPNetPlanner, ModelView
 
-    again = AutoPPNetPlanner(threads=1, backend="torch").planner(f"{tmp_path}@128")  # a retry at a finer view
+    again = AutoPPNetPlanner(threads=1, backend="torch").planner(ModelView(str(tmp_path), 128))  # a finer retry
     assert again.view == 128 and again.view_size(p) == 128 and again.render == "cspace"
     view = pl.view_grid(p, 64)
     assert np.array_equal(view, clearance_view(g, 200.0, 1.0, 64)) and not np.array_equal(view, p.occupancy(64))

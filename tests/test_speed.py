@@ -154,12 +154,10 @@ def test_scaling_growth_rates_are_log_log_slopes():
                                             "planners": {"quad": table["quad"]}})
 
 
-def test_batches_hold_no_checker_of_a_large_map(cascade, monkeypatch):
-    from ppnet.planners.ppnet import planner as planner_mod
-
+def test_batches_hold_no_checker_of_a_large_map():
     grid = np.zeros((64, 64), bool)
     open_map = Problem("open", 50.0, (5.0, 5.0), (45.0, 5.0), 1.0, grid=grid)
-    monkeypatch.setattr(planner_mod, "BATCH_CHECKER_CELLS", 63 * 63)  # this map counts as large
+    cascade = AutoPPNetPlanner(batch_checker_cells=63 * 63)  # this map counts as large
     r = cascade.plan_batch([open_map, FREE], batch=2)
     assert r[0].extras.get("solved_by") != STRAIGHT and r[0].extras["models_tried"]  # the networks planned it
     assert r[0].success and check_path(open_map, r[0].path).valid

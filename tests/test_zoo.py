@@ -3,7 +3,7 @@
 import numpy as np
 import pytest
 
-from ppnet.planners.ppnet.planner import AutoPPNetPlanner
+from ppnet.planners.ppnet.planner import AutoPPNetPlanner, ModelView
 from ppnet.nn.zoo import shipped_cards
 from ppnet.planners.ppnet.cascade import cascade_for_clearance, model_for_clearance
 from ppnet.problem import problem_from_dict
@@ -105,18 +105,18 @@ def test_cascade_runs_the_next_model_only_where_the_first_failed():
     p, q = _problem(1.0), _problem(1.0)
     auto = AutoPPNetPlanner()
     auto._chosen[(1.0, 50.0)] = ["fast", "slow"]
-    auto._planners = {"fast": _Fixed(False, 2.0), "slow": _Fixed(True, 5.0, "fine")}
+    auto._planners = {ModelView("fast"): _Fixed(False, 2.0), ModelView("slow"): _Fixed(True, 5.0, "fine")}
     r = auto.plan(p)
     assert r.success and r.extras["models_tried"] == ["fast", "slow"] and r.extras["model"] == "slow"
     assert r.extras["solved_by"] == "fine (slow)" and r.time_ms == pytest.approx(7.0)
-    auto._planners["fast"] = _Fixed(True, 2.0)
+    auto._planners[ModelView("fast")] = _Fixed(True, 2.0)
     rs = auto.plan_batch([p, q], batch=2)
     assert all(x.success and x.extras["models_tried"] == ["fast"] for x in rs)
-    assert rs[0].extras["solved_by"] == "greedy" and auto._planners["slow"].calls == 1  # not run again
+    assert rs[0].extras["solved_by"] == "greedy" and auto._planners[ModelView("slow")].calls == 1  # not run again
     # ppnet_astar: grid A* only after the last model failed, and its time is added
     fb = AutoPPNetPlanner(fallback="astar")
     fb._chosen[(1.0, 50.0)] = ["fast", "slow"]
-    fb._planners = {"fast": _Fixed(False, 2.0), "slow": _Fixed(False, 5.0)}
+    fb._planners = {ModelView("fast"): _Fixed(False, 2.0), ModelView("slow"): _Fixed(False, 5.0)}
     r = fb.plan(p)
     assert r.success and r.extras["fallback_used"] and r.extras["solved_by"] == "fallback astar"
     assert r.extras["models_tried"] == ["fast", "slow"] and r.time_ms > 7.0
@@ -136,22 +136,26 @@ def test_large_maps_go_to_the_large_map_models_first():
     auto = AutoPPNetPlanner()
     auto._chosen[(1.0, 200.0)] = ["fast", "slow"]
     auto._large = ["large"]
-    auto._planners = {"large": _Fixed(False, 9.0), "large@192": _Fixed(False, 20.0), "fast": _Fixed(True, 2.0),
-                      "slow": _Fixed(True, 5.0)}
+    auto._planners = {ModelView("large"): _Fixed(False, 9.0), ModelView("large", 192): _Fixed(False, 20.0),
+                      ModelView("fast"): _Fixed(True, 2.0), ModelView("slow"): _Fixed(True, 5.0)}
+
+    def models(problem):  # the labels of the models that plan it (NAME@VIEW: a retry at that view)
+        return [str(m) for m in auto.problem_models(problem)]
 
     def on_map(side):
         from ppnet.problem import Problem
 
         return Problem("m", 200.0, (5.0, 5.0), (195.0, 195.0), 1.0, grid=np.zeros((side, side), bool))
 
-    assert auto.problem_models(on_map(128)) == ["fast", "slow"]
-    assert auto.problem_models(on_map(256)) == ["large", "fast", "slow"]
-    assert auto.problem_models(on_map(512)) == ["large", "fast", "slow"]  # 3/16 of 512 = 96: not finer than 128
-    assert auto.problem_models(on_map(1024)) == ["large", "large@192", "fast", "slow"]  # again at 192 px
+    assert models(on_map(128)) == ["fast", "slow"]
+    assert models(on_map(256)) == ["large", "fast", "slow"]
+    assert models(on_map(512)) == ["large", "fast", "slow"]  # 3/16 of 512 = 96: not finer than 128
+    assert auto.problem_models(on_map(1024)) == [ModelView("large"), ModelView("large", 192), ModelView("fast"),
+                                                 ModelView("slow")]  # again at 192 px
     r = auto.plan(on_map(1024))
     assert r.success and r.extras["models_tried"] == ["large", "large@192", "fast"]
     assert r.extras["solved_by"] == "greedy (fast)" and r.time_ms == pytest.approx(31.0)
     fixed = AutoPPNetPlanner(view=128)
     fixed._large, fixed._chosen = ["large"], auto._chosen
     fixed._planners = auto._planners
-    assert fixed.problem_models(on_map(1024)) == ["large", "fast", "slow"]  # the caller's view: no retry
+    assert [str(m) for m in fixed.problem_models(on_map(1024))] == ["large", "fast", "slow"]  # the caller's view

@@ -251,3 +251,11 @@ def _as(kind, value):
             return _NO
         return pairs if all(float(b) == int(b) for _, b in value) else _NO
     return _NO
+
+
+def knobs_markdown() -> str:
+    """The knobs as a Markdown table (docs/usage.md holds it; a test keeps the two equal)."""
+    rows = ["| knob | type | default | what it does |", "|---|---|---|---|"]
+    for k in knobs():
+        rows.append(f"| `{k.name}` | {k.type} | `{json.dumps(k.default)}` | {k.doc.replace('|', '/')} |")
+    return "\n".join(rows) + "\n"
