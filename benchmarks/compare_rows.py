@@ -58,8 +58,8 @@ def timing(path: Path) -> str:
     rows = list(read_rows(path).values())
     t = statistics.median(r["time_ms"] for r in rows)
     ex = [r["extract_ms"] for r in rows if "extract_ms" in r]
-    return f"{path}: time_ms median {t:.3f}" + (f", extract_ms median {statistics.median(ex):.3f} "
-                                                 f"(mean {statistics.fmean(ex):.3f}, {len(ex)} rows)" if ex else "")
+    more = f", extract_ms median {statistics.median(ex):.3f} (mean {statistics.fmean(ex):.3f}, {len(ex)} rows)"
+    return f"{path}: time_ms median {t:.3f}" + (more if ex else "")
 
 
 def main(argv=None) -> int:

@@ -241,3 +241,20 @@ def test_extraction_ends_with_simplify_checked(monkeypatch):
             assert any(c.path is path for c in calls)  # the returned path is simplify_checked's own
             solved += 1
     assert solved >= 5
+
+
+def test_worker_processes_get_the_config():
+    """plan_batch(workers=2): each worker builds its planner from this planner's PPNetConfig
+    (one inference thread), and plans as this one does."""
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.registry import generate_sample
+    from ppnet.planners.ppnet.planner import PPNetPlanner
+
+    probs = [generate_sample(7, i, EdageConfig(image_size=64)).problem for i in range(4)]
+    pl = PPNetPlanner(model="ppnet-c1-64", straight=False, bridge_weight=10.0)
+    try:
+        single = [pl.plan(p) for p in probs]
+        pooled = pl.plan_batch(probs, batch=2, workers=2)
+        assert [r.path for r in pooled] == [r.path for r in single] and all(r.success for r in single)
+    finally:
+        pl.close()

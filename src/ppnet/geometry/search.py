@@ -9,6 +9,8 @@ Every grid search of ppnet is a configuration of :func:`search`:
 
 - grid A* (:mod:`ppnet.planners.astar`): pen = 1, seeds / goals = the free centres the start
   and goal see (:func:`seeded_search`);
+- PPNet's fine corridor search: the same over a window of the map's grid, pen from P(space)
+  (:func:`window_search`);
 - PPNet's corridor decoder: mask = predicted path space, pen rising towards its edge, one seed
   and one goal cell (:func:`corridor_search`);
 - PPNet's bridge decoder: mask = safe cells, pen = 1 + w (1 - P(space)) (:func:`corridor_search`).
@@ -136,8 +138,8 @@ def search(free: np.ndarray, seeds, goals, goal_rc, pen: np.ndarray | None = Non
            connectivity: int = 8, stats: dict | None = None) -> np.ndarray | None:
     """Cheapest path over ``free`` cells from any seed to any goal cell: ``seeds`` and
     ``goals`` are (flat indices into the mask, their entry / exit costs in cells) pairs;
-    ``goal_rc`` is the cell the heuristic aims at. Returns the flat indices seed ... goal, or None. ``stats`` gets "expanded" and
-    "cost" (including the seed and goal costs). The result is the cheapest when every goal
+    ``goal_rc`` is the cell the heuristic aims at. Returns the flat indices seed ... goal, or
+    None. ``stats`` gets "expanded" and "cost" (including the seed and goal costs). The result is the cheapest when every goal
     cost is at least that goal cell's heuristic distance to ``goal_rc`` (always so for one goal
     cell); grid A*'s goal joins (distances to the goal point) can fall short of it by under a
     cell, so its paths are within a cell of the cheapest."""

@@ -134,7 +134,8 @@ PLANNERS: dict[str, PlannerSpec] = {
     "mpnet": PlannerSpec(_mpnet, "main", ("model", "seed", "plan_steps", "replan_steps"),
                          "MPNetPath:NP(B), neural planning + neural replanning (learned baseline; "
                          "--option model=DIR, default the shipped MPNet)",
-                         settings=("ppnet.planners.mpnet:MPNetPlanner.__init__", "ppnet.planners.mpnet:MPNetPlanConfig")),
+                         settings=("ppnet.planners.mpnet:MPNetPlanner.__init__",
+                                   "ppnet.planners.mpnet:MPNetPlanConfig")),
 }
 
 DEFAULT_PLANNER = "ppnet_astar"  # what `ppnet plan` runs without --planner: an answer for every problem
