@@ -23,9 +23,10 @@ ARENA = ROOT / "tests" / "data" / "movingai" / "arena.map"
 # cascade.py, PPNetPlanner's keyword defaults, ExtractConfig's defaults)
 OLD = {"model": None, "seg": None, "gen": None, "device": "cpu", "backend": "auto", "threads": None,
        "fallback": None, "corridor_threshold": 0.3, "view": "model", "view_max": 512, "overlap": False,
-       "straight": True, "net_chunk": 4, "batch_checker_cells": 512 * 512, "cspace_view_cells": 8,
+       "straight": True, "net_chunk": 4, "frozen_views": 8, "batch_checker_cells": 512 * 512,
+       "cspace_view_cells": 8,
        "cspace_small_view": 3 / 8, "cspace_retry_view": 3 / 16, "large_map_side": 256,
-       "decoder": "hybrid", "repair": True, "shortcut": True, "taut": True, "goal_radius": 1.5,
+       "decoder": "hybrid", "repair": True, "shortcut": True, "taut": True, "goal_radius": 1.5, "walk_steps": 4,
        "centre_weight": 4.0, "safe": True, "smooth_px": 1.0, "bridge": True, "fine": 2048,
        "fine_corridors": ((0.1, 2), (0.02, 6), (0.005, 12), (0.001, 24)), "fine_seed_radius": 2.5,
        "bridge_weight": 10.0, "bridge_min_inside": 0.5, "repair_step": 0.5}
@@ -33,9 +34,10 @@ OLD = {"model": None, "seg": None, "gen": None, "device": "cpu", "backend": "aut
 # a valid value other than the default, for every knob, as --option would give it (JSON-parsed)
 OTHER = {"model": "ppnet-c1", "seg": "a/seg.pt", "gen": "a/gen.pt", "device": "cuda", "backend": "torch",
          "threads": 2, "fallback": "astar", "corridor_threshold": 0.25, "view": 128, "view_max": 256,
-         "overlap": True, "straight": False, "net_chunk": 1, "batch_checker_cells": 4096, "cspace_view_cells": 4,
+         "overlap": True, "straight": False, "net_chunk": 1, "frozen_views": 2, "batch_checker_cells": 4096,
+         "cspace_view_cells": 4,
          "cspace_small_view": 0.5, "cspace_retry_view": 0.25, "large_map_side": 512, "decoder": "astar",
-         "repair": False, "shortcut": False, "taut": False, "goal_radius": 2.0, "centre_weight": 2.0,
+         "repair": False, "shortcut": False, "taut": False, "goal_radius": 2.0, "walk_steps": 8, "centre_weight": 2.0,
          "safe": False, "smooth_px": 0.0, "bridge": False, "fine": 0, "fine_corridors": [[0.2, 3]],
          "fine_seed_radius": 3.5, "bridge_weight": 5.0, "bridge_min_inside": 0.25, "repair_step": 0.25}
 

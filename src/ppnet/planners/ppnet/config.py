@@ -42,6 +42,7 @@ class ExtractConfig:
     shortcut: bool = _doc("line-of-sight shortcut of the raw path", True)
     taut: bool = _doc("pull-taut after the shortcut (beyond the paper; needs shortcut)", True)
     goal_radius: float = _doc("pixels: the walk stops this close to the goal pixel", 1.5)
+    walk_steps: int = _doc("the walk fails after this many x N steps (N: the view side)", 4)
     centre_weight: float = _doc("corridor search: extra cost of a step at the corridor's edge", 4.0)
     safe: bool = _doc("decoders step only on safe cells first (beyond the paper; see safe_cells)", True)
     smooth_px: float = _doc("the walk runs on M blurred by a Gaussian of this sigma, px (0 = off; beyond the paper)",
@@ -72,6 +73,8 @@ class ExtractConfig:
         for name in ("goal_radius", "centre_weight", "smooth_px", "bridge_weight", "fine_seed_radius", "repair_step"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+        if not self.walk_steps >= 1:
+            raise ValueError(f"walk_steps must be >= 1, got {self.walk_steps!r}")
         if not self.repair_step > 0:
             raise ValueError(f"repair_step must be > 0, got {self.repair_step!r}")
 
@@ -98,6 +101,8 @@ class PPNetConfig:
     overlap: bool = _doc("run the networks in a second thread beside the CPU work (same result)", False)
     straight: bool = _doc("try the straight segment start -> goal before the networks", True)
     net_chunk: int = _doc("problems per network call in plan_batch", 4)
+    frozen_views: int = _doc("views of frozen (read-only) map grids kept, the latest (a map planned on again and "
+                             "again is pooled once per view side)", 8)
     batch_checker_cells: int = _doc("plan_batch holds the exact checkers of maps up to this many cells", 512 * 512)
     cspace_view_cells: int = _doc("clearance-view model on a map: at most this many map cells per view pixel", 8)
     cspace_small_view: float = _doc("... and a map smaller than its side / this at this fraction of the map's side",
@@ -118,7 +123,8 @@ class PPNetConfig:
         if not (v in VIEWS or (isinstance(v, int) and not isinstance(v, bool) and v >= VIEW_STEP
                                and v % VIEW_STEP == 0)):
             raise ValueError(f"view must be 'auto', 'model' or a multiple of {VIEW_STEP}, got {v!r}")
-        for name in ("view_max", "net_chunk", "batch_checker_cells", "cspace_view_cells", "large_map_side"):
+        for name in ("view_max", "net_chunk", "frozen_views", "batch_checker_cells", "cspace_view_cells",
+                     "large_map_side"):
             if not getattr(self, name) >= 1:
                 raise ValueError(f"{name} must be >= 1, got {getattr(self, name)!r}")
         for name in ("cspace_small_view", "cspace_retry_view"):

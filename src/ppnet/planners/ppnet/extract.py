@@ -207,7 +207,7 @@ def extract_path(problem, space: np.ndarray | None, prob,
         return got[0]
 
     if cfg.decoder == "paper":
-        return paper_path(problem, prob() if callable(prob) else prob, cfg.goal_radius)
+        return paper_path(problem, prob() if callable(prob) else prob, cfg.goal_radius, cfg.walk_steps)
     chk = checker or make_checker(problem)
     if cfg.safe and free is None:
         m = space if space is not None else ready()
@@ -252,7 +252,8 @@ def extract_path(problem, space: np.ndarray | None, prob,
     return first if first is not None else (None, figs)
 
 
-def paper_path(problem, prob: np.ndarray | None, goal_radius: float = 1.5) -> tuple[np.ndarray | None, dict]:
+def paper_path(problem, prob: np.ndarray | None, goal_radius: float = 1.5,
+               walk_steps: int = 4) -> tuple[np.ndarray | None, dict]:
     """The paper's extraction rule and nothing more: x_next = arg max of M over the 8
     neighbours of the current pixel, from the start pixel (:func:`greedy_walk` with
     ``exclude_trail=False``), on M as WaypointGenNet gave it, then pixel centres to world xy
@@ -262,7 +263,7 @@ def paper_path(problem, prob: np.ndarray | None, goal_radius: float = 1.5) -> tu
     Where the paper is silent: a pixel once visited is not entered again (without that, the
     arg max steps back and forth between two pixels), ties go to the neighbour nearer the
     goal, the walk ends within ``goal_radius`` pixels of the goal pixel (1.5: in its 8
-    neighbourhood; the goal is appended) and fails after 4 N steps or when boxed in. The path
+    neighbourhood; the goal is appended) and fails after ``walk_steps`` x N steps (4) or when boxed in. The path
     is returned as walked, valid or not: the planner's exact re-check judges it (an invalid
     one is a failure, "path invalid: ..."). Returns (xy path or None, figures)."""
     if prob is None:
@@ -270,7 +271,7 @@ def paper_path(problem, prob: np.ndarray | None, goal_radius: float = 1.5) -> tu
     n = prob.shape[0]
     s_rc, g_rc = start_goal_rc(problem, n)
     figs = {"decoder_used": "paper", "safe": False, "repaired": False}
-    rc = greedy_walk(prob, s_rc, g_rc, goal_radius=goal_radius, exclude_trail=False)
+    rc = greedy_walk(prob, s_rc, g_rc, goal_radius=goal_radius, max_steps=walk_steps * n, exclude_trail=False)
     if rc is None:
         return None, figs
     path = rc_path_to_xy(rc, problem.start, problem.goal, problem.world_size, n)
@@ -390,7 +391,7 @@ def _decode(problem, maps, decoder, cfg, free):
         if prob is None:
             raise ValueError("the greedy decoder needs a probability map")
         return greedy_walk(prob if free is None else np.where(free, prob, -np.inf), s_rc, g_rc,
-                           goal_radius=cfg.goal_radius), {}
+                           goal_radius=cfg.goal_radius, max_steps=cfg.walk_steps * n), {}
     if decoder == "astar":  # keep to the corridor's middle: by P(space) when given, else by the edge distance
         mask = space if free is None else space & free
         if space_prob is not None:

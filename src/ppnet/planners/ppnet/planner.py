@@ -230,7 +230,7 @@ class PPNetPlanner:
             grid = problem.grid if problem.grid is not None else problem.occupancy(4 * n)
             view = clearance_view(grid, problem.world_size, problem.clearance, n)
         if key is not None:
-            while len(views) >= 8:
+            while len(views) >= self.config.frozen_views:
                 views.pop(next(iter(views)))
             view = np.array(view, dtype=bool)
             view.flags.writeable = False
