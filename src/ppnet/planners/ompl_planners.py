@@ -7,7 +7,7 @@ the names used here):
 * ``ompl`` 2.0.x (nanobind): RRTstar, InformedRRTstar, BITstar, AORRTC;
 * ``ompl`` 1.7.0 (Py++/boost.python): the above but AORRTC, plus ABITstar, AITstar,
   EITstar. Its interpreter aborts at exit (double free), so it only ever runs inside the
-  worker processes of :mod:`ppnet.bench.run`, in its own venv.
+  worker processes of :mod:`ppnet.bench.workers`, in its own venv.
 
 The setting (OMPL's vocabulary): a 2D real-vector state space with bounds [0, S]^2; a
 state is valid when its distance to every obstacle is >= c; motions are checked exactly on
@@ -15,7 +15,7 @@ circle worlds (closed-form segment-to-centre distance against ``r + c``) and wit
 problem's grid checker on maps (EIT* ignores motion validators and checks states along
 its edges: it gets states every ``edge_step`` and a clearance raised by the margin that
 makes those checks exact); the objective is path length. No path simplification: the
-reported path is the planner's own (a benchmark's ``polish=true``, :mod:`ppnet.bench.run`,
+reported path is the planner's own (a benchmark's ``polish=true``, :mod:`ppnet.bench.polish`,
 polishes every planner's path alike).
 
 Modes (:class:`OmplConfig`): a fixed time budget (``until=None``); or run until the cost is

@@ -7,8 +7,8 @@ Python environment runs it:
 * ``"main"``: this interpreter (in-process, or in worker processes for isolation);
 * ``"ompl17"``: the separate venv holding ``ompl==1.7.0`` (ABIT*, AIT*, EIT* are bound
   only there; its interpreter aborts at exit, so it always runs in worker processes).
-  Finding that interpreter and running planners in worker processes is
-  :mod:`ppnet.bench.run`'s job; this module only names the planners.
+  Finding that interpreter (:mod:`ppnet.bench.interpreters`) and running planners in worker
+  processes (:mod:`ppnet.bench.workers`) is the bench's job; this module only names the planners.
 
 The lists of planners that other modules need (learned ones, OMPL algorithms) are read
 from this dict, not written again elsewhere.
