@@ -2,7 +2,7 @@
 
     .venv/bin/python benchmarks/bench_generate.py [--count 10000] [--workers 2]
 
-Target (issue 2): 10,000 samples in <= 60 s on the 2-core dev machine, stretch <= 33 s.
+Target: 10,000 samples in <= 60 s on the 2-core dev machine, stretch <= 33 s.
 Prints samples/s and writes nothing outside a temporary folder.
 """
 

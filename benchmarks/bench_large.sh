@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Any map (issue 12), on an otherwise idle machine (uptime load is printed first and last):
+# Any map, on an otherwise idle machine (uptime load is printed first and last):
 #   extra    the map suite's issue-12 families, seeds 5 (c = 1) / 7 (c = 3): narrow doorways and
 #            forests at 256 px, large rooms / mazes / forests at 1024 px over 200 units:
 #            ppnet, ppnet_astar, astar                         -> out/large/extra_c{1,3}

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The paper's Table IV (issue 10): PPNet against MPNetPath:NP(B) trained on each of the five
+# The paper's Table IV: PPNet against MPNetPath:NP(B) trained on each of the five
 # training sets, with grid A* and BIT* (until 1.05 x the exact optimum, 1 s limit), in ONE
 # `ppnet bench` run on the same 1,000 held-out problems (c = 1, seed 20261216: disjoint from the
 # MPNet training problems, seed 300, and their validation, seed 900002); then the map suite.

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The real-time tables (issue 9), on an otherwise idle machine (uptime load is printed first):
+# The real-time tables, on an otherwise idle machine (uptime load is printed first):
 #   test        1,000 held-out EDaGe-PP problems per clearance (seed 20261216, disjoint from every
 #               training and validation seed): ppnet (the learned pipeline, no fallback: the shipped
 #               cascade, 64 px then 96 px where the first failed) beside grid

@@ -1,4 +1,4 @@
-"""Scaling benchmark (issue 12, part 1): median time and verified success vs map side.
+"""Scaling benchmark: median time and verified success vs map side.
 
     PYTHONPATH=src .venv/bin/python benchmarks/bench_scaling.py [--sides 128,256,512,1024,2048]
         [--kinds rooms,maze,forest] [--per-kind 20] [--clearance 1] [--seed 0]

@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The shipped models' tables (issue 5), on an otherwise idle machine (timings are wall times
+# The shipped models' tables, on an otherwise idle machine (timings are wall times
 # per problem, --workers 1, PPNet in-process):
 #   speed   PPNet's inference variants (torch / onnxruntime x 1 / 2 threads) on the first 300
 #           held-out problems per clearance             -> out/shipped/speed_c{1,3}_{backend}_{threads}

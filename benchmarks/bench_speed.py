@@ -9,7 +9,7 @@ Stages:
   circles     ``ppnet bench`` of ppnet (the shipped cascade, no fallback), astar, astar_cpp on the 1,000
               held-out EDaGe-PP problems of c = 1 and c = 3 (data/test_c{1,3}, seed 20261216; made
               when missing), one process, one problem at a time; cost ratio to the exact optimum.
-  levers      the speed levers of issue 23 interleaved problem by problem with grid A* (the same
+  levers      the speed levers interleaved problem by problem with grid A* (the same
               problems, the same moments of load): the shipped cascade; the networks in a second
               thread (``overlap=True``); the first model at a 32 px view; the two networks as one
               fused onnxruntime graph (the networks alone, against two sessions); with
@@ -20,7 +20,7 @@ Stages:
   throughput  ``ppnet plan --problems P`` wall time over 2,000 fresh c = 1 problems (data/tp_c1, seed
               20261217) less that of their first 64 (start-up cancelled): ppnet at batch 1, 16, 64
               with 1 and 2 workers, astar with 1 and 2 workers; against grid A*'s throughput as its own
-              time_ms gives it (2 x 1000 / median on two cores, as issue 23 states it, and 2 x 1000 /
+              time_ms gives it (2 x 1000 / median on two cores, the target's yardstick, and 2 x 1000 /
               mean, what the sum of its times allows).
 """
 
@@ -271,7 +271,7 @@ def stage_throughput(out: Path, md: list[str], res: dict) -> None:
     res["throughput"] = {"runs": figs, "astar_median_ms": astar_med, "astar_mean_ms": astar_mean}
     md += [f"\n### Throughput (`ppnet plan`, {n} problems: 2,000 less the first 64)\n",
            f"Grid A*'s own time_ms in its one-worker run: median {astar_med:.2f} ms, mean {astar_mean:.2f} ms: "
-           f"on two cores {two_med:.0f} problems/s by the median (issue 23's yardstick), {two_mean:.0f}/s by the mean.\n",
+           f"on two cores {two_med:.0f} problems/s by the median (the target's yardstick), {two_mean:.0f}/s by the mean.\n",
            "| planner | batch | workers | problems/s | verified | its median / mean ms | / A* 2-core (median) | "
            "/ A* 2-core (mean) |", "|---|---|---|---|---|---|---|---|"]
     for planner, b, w, tps, ok, total, med, mean in rows:

@@ -1,4 +1,4 @@
-"""The scaling benchmark (issue 12): time and success of planners against the map's side.
+"""The scaling benchmark: time and success of planners against the map's side.
 
 Problems come from :func:`ppnet.data.mapsuites.scaling_suite` (rooms, mazes, forests at 128 ..
 2048 px, 50/256 world units per pixel); every planner runs through :func:`ppnet.bench.run.run_planner`

@@ -18,7 +18,7 @@ import numpy as np
 from ppnet.data.mapmakers import (KINDS, MAKERS, SCALING_DOOR, EndsRule, astar_label, doorway_rooms,  # noqa: F401
                                   draw_ends, forest, maze, narrow)
 
-# the map suite's further families (issue 12): doorways only slightly wider than 2c, forests of
+# the map suite's further families: doorways only slightly wider than 2c, forests of
 # discs, and large maps (1024 px, 200 world units: the 256 px suite's scale, 16 times the area)
 SUITE_EXTRA = ("narrow", "forest", "large_rooms", "large_maze", "large_forest")
 SUITE_KINDS = KINDS + SUITE_EXTRA

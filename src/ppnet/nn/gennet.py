@@ -130,7 +130,7 @@ class WaypointGenNet(nn.Module):
 PRESETS: dict[str, GenConfig] = {
     "paper": GenConfig(),  # the reference WaypointGenNet at 224 px
     "gen-mini": GenConfig(stem=16, widths=(32, 64, 96), image_size=128),  # CPU size at 128 px
-    # real-time presets (issue 9): depthwise-separable downsampling, one attention block at 1/8
+    # real-time presets: depthwise-separable downsampling, one attention block at 1/8
     "gen-rt": GenConfig(stem=16, widths=(32, 64, 128), depth=1, num_heads=2, mlp_ratio=2.0, image_size=96,
                         block="dsconv", stem_stride=2),
     "gen-micro": GenConfig(stem=8, widths=(16, 16, 24), depth=1, image_size=64),  # tests

@@ -133,7 +133,7 @@ class OnnxNet:
 
         so = ort.SessionOptions()
         # default 1 thread: on this 2-core machine 2 intra-op threads made these small nets slower
-        # (c = 1: 31.6 against 20.9 ms median per problem; README, benchmarks/bench_shipped.sh)
+        # (c = 1: 31.6 against 20.9 ms median per problem; docs/benchmarks.md, benchmarks/bench_shipped.sh)
         so.intra_op_num_threads = self.threads or 1
         so.inter_op_num_threads = 1
         sess = ort.InferenceSession(str(onnx_path), so, providers=["CPUExecutionProvider"])

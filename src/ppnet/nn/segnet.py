@@ -125,7 +125,7 @@ PRESETS: dict[str, SegConfig] = {
     # CPU presets (~3 M params at 128 px): NAT and a conv encoder of the same shape
     "nat-mini": _NAT_MINI_UPER,
     "conv-mini": SegConfig(_CONV_MINI, "uper", 64, aux_channels=64, dice_weight=1.0, image_size=128),
-    # Table I at CPU scale (issue 13): four encoders with PUP-64 + FCN-64 aux, ~2.7 M each at 128 px
+    # Table I at CPU scale: four encoders with PUP-64 + FCN-64 aux, ~2.7 M each at 128 px
     "vit-mini-pup": SegConfig(_VIT_MINI, "pup", 64, aux_stage=2, aux_channels=64, dice_weight=1.0, image_size=128),
     "swin-mini-pup": SegConfig(_SWIN_MINI, "pup", 64, aux_channels=64, dice_weight=1.0, image_size=128),
     "nat-mini-pup": SegConfig(_NAT_MINI, "pup", 64, aux_channels=64, dice_weight=1.0, image_size=128),
@@ -142,7 +142,7 @@ PRESETS: dict[str, SegConfig] = {
     "nat-mini-uper16": replace(_NAT_MINI_UPER, decoder_channels=16),
     "nat-mini-uper32": replace(_NAT_MINI_UPER, decoder_channels=32),
     "nat-mini-pup128": replace(_NAT_MINI_UPER, decoder="pup", decoder_channels=128),
-    # real-time presets (issue 9): depthwise-separable U-Net, 96 px (fully convolutional: runs at any size)
+    # real-time presets: depthwise-separable U-Net, 96 px (fully convolutional: runs at any size)
     "ds-rt": SegConfig(_DS_RT, "unet", 256, aux_stage=-1, dice_weight=1.0, image_size=96),
     "ds-rt-s": SegConfig(_DS_RT_S, "unet", 160, aux_stage=-1, dice_weight=1.0, image_size=96),
     "ds-xs": SegConfig(_DS_XS, "unet", 128, aux_stage=-1, dice_weight=1.0, image_size=96),  # distilled from ds-rt

@@ -1,4 +1,4 @@
-"""Equal-budget studies of the learned planner (issue 13): the paper's Tables I and II
+"""Equal-budget studies of the learned planner: the paper's Tables I and II
 (SpaceSegNet encoders and decoders) and the learning half of its Table III (PPNet trained on
 datasets labelled by different methods).
 
