@@ -78,6 +78,11 @@ def _ompl(name: str, cls_name: str | None = None):
     return make
 
 
+def _ompl_spec(name: str, env: str, doc: str, cls_name: str | None = None) -> "PlannerSpec":
+    """The spec of OMPL planner ``name`` (``cls_name``: the OMPL algorithm when the name differs)."""
+    return PlannerSpec(_ompl(name, cls_name), env, OMPL_OPTIONS, doc, cls_name or name, settings=(OMPL_SETTINGS,))
+
+
 def _ppnet(**kw):
     """PPNet with ``model=FOLDER_OR_NAME`` (or seg=/gen= files); without one, the shipped
     model of the nearest clearance, chosen per problem (``ppnet.nn.zoo``)."""
@@ -107,23 +112,16 @@ PLANNERS: dict[str, PlannerSpec] = {
                              "same inflation, shortcut, re-check and no-path proof, timed the same way",
                              settings=(ASTAR_SETTINGS,)),
     "optimum": PlannerSpec(_optimum, "main", (), "reference optimum: exact tangent graph (circles), fine grid (maps)"),
-    "rrtstar": PlannerSpec(_ompl("rrtstar"), "main", OMPL_OPTIONS, "OMPL 2.0 RRT*", "rrtstar",
-                        settings=(OMPL_SETTINGS,)),
-    "informed_rrtstar": PlannerSpec(_ompl("informed_rrtstar"), "main", OMPL_OPTIONS, "OMPL 2.0 Informed RRT*", "informed_rrtstar",
-                        settings=(OMPL_SETTINGS,)),
-    "bitstar": PlannerSpec(_ompl("bitstar"), "main", OMPL_OPTIONS, "OMPL 2.0 BIT*", "bitstar",
-                        settings=(OMPL_SETTINGS,)),
-    "aorrtc": PlannerSpec(_ompl("aorrtc"), "main", OMPL_OPTIONS, "OMPL 2.0 AORRTC (ignores cost thresholds)", "aorrtc",
-                        settings=(OMPL_SETTINGS,)),
-    "abitstar": PlannerSpec(_ompl("abitstar"), "ompl17", OMPL_OPTIONS, "OMPL 1.7 ABIT* (isolated worker venv)", "abitstar",
-                        settings=(OMPL_SETTINGS,)),
-    "aitstar": PlannerSpec(_ompl("aitstar"), "ompl17", OMPL_OPTIONS, "OMPL 1.7 AIT* (isolated worker venv)", "aitstar",
-                        settings=(OMPL_SETTINGS,)),
-    "eitstar": PlannerSpec(_ompl("eitstar"), "ompl17", OMPL_OPTIONS, "OMPL 1.7 EIT* (isolated worker venv)", "eitstar",
-                        settings=(OMPL_SETTINGS,)),
-    "bitstar_ompl17": PlannerSpec(_ompl("bitstar_ompl17", "bitstar"), "ompl17", OMPL_OPTIONS,
-                                  "OMPL 1.7 BIT*: calibrates the 1.7 binding overhead against bitstar", "bitstar",
-                        settings=(OMPL_SETTINGS,)),
+    **{name: _ompl_spec(name, env, doc, cls) for name, env, doc, cls in (
+        ("rrtstar", "main", "OMPL 2.0 RRT*", None),
+        ("informed_rrtstar", "main", "OMPL 2.0 Informed RRT*", None),
+        ("bitstar", "main", "OMPL 2.0 BIT*", None),
+        ("aorrtc", "main", "OMPL 2.0 AORRTC (ignores cost thresholds)", None),
+        ("abitstar", "ompl17", "OMPL 1.7 ABIT* (isolated worker venv)", None),
+        ("aitstar", "ompl17", "OMPL 1.7 AIT* (isolated worker venv)", None),
+        ("eitstar", "ompl17", "OMPL 1.7 EIT* (isolated worker venv)", None),
+        ("bitstar_ompl17", "ompl17", "OMPL 1.7 BIT*: calibrates the 1.7 binding overhead against bitstar", "bitstar"),
+    )},
     "ppnet": PlannerSpec(_ppnet, "main", knob_names(),
                          "PPNet (learned): shipped model of the nearest clearance, or --option model=DIR; "
                          "--option decoder=paper: the paper's extraction rule alone",
