@@ -172,3 +172,33 @@ def _any_at_least(dist, need, edges):  # pragma: no cover - compiled
                         out[i, j] = True
                         break
     return out
+
+
+def sure_view(D: np.ndarray, need: float, n: int) -> np.ndarray:
+    """(n, n) bool, True = every cell of the map grid ``D`` pools into the view pixel keeps
+    ``need`` (D: a lower bound of the centre clearance, e.g. ``GridChecker.centre_bound``). The
+    converse of :func:`clearance_view`'s test: a path of such pixels (8-connected) holds a path of
+    such cells (two diagonal pixels meet at two diagonal cells), so a fine search in a band about
+    it finds a path."""
+    m = D.shape[0]
+    if m < n:
+        raise ValueError(f"sure_view pools a finer grid, got a {m} px grid for a {n} px view")
+    return _all_at_least(np.ascontiguousarray(D, dtype=np.float64), float(need), (np.arange(n + 1) * m) // n)
+
+
+@numba.njit(cache=True)
+def _all_at_least(D, need, edges):  # pragma: no cover - compiled
+    """(n, n) bool: every value of the block of rows edges[i]:edges[i + 1] and columns
+    edges[j]:edges[j + 1] is >= need (one pass, row by row)."""
+    n = edges.shape[0] - 1
+    out = np.ones((n, n), np.bool_)
+    for i in range(n):
+        for r in range(edges[i], edges[i + 1]):
+            for j in range(n):
+                if not out[i, j]:
+                    continue
+                for c in range(edges[j], edges[j + 1]):
+                    if D[r, c] < need:
+                        out[i, j] = False
+                        break
+    return out

@@ -95,13 +95,76 @@ def shortcut_field(path: np.ndarray, D: np.ndarray, world_size: float, clearance
 FINE_WINDOW = 32  # shortcut_cells' first pass: vertices looked ahead on a cell path
 
 
-def shortcut_cells(path: np.ndarray, D: np.ndarray, world_size: float, clearance: float) -> np.ndarray:
+def shortcut_cells(path: np.ndarray, D: np.ndarray, world_size: float, clearance: float,
+                   checker=None) -> np.ndarray:
     """:func:`shortcut_field` for a long path of neighbouring cell centres (a fine search's on a
     1024 px map has thousands): a first pass looking FINE_WINDOW vertices ahead, then the
     usual one on its far fewer vertices. Scanning back from 512 cells ahead on every vertex
-    of a maze's path costs more than the search that found it."""
+    of a maze's path costs more than the search that found it.
+
+    ``checker``: the map's :class:`GridChecker` on the grid of ``D`` (the fine search's): sight is
+    then judged on its exact point distances (:func:`shortcut_grid`) instead of the conservative
+    field. A cheapest cell path hugs the walls at little more than the clearance, where the
+    field's half-cell Lipschitz loss refuses all but single steps: the first pass then keeps
+    nearly every cell (a 2048 px maze: 7,630 of 18,970) and the second costs half a second."""
+    if isinstance(checker, GridChecker) and not checker.empty and checker.n == D.shape[0]:
+        P = shortcut_grid(path, checker, FINE_WINDOW)
+        return shortcut_grid(P, checker) if len(P) > 2 else P
     P = shortcut_field(path, D, world_size, clearance, FINE_WINDOW)
     return shortcut_field(P, D, world_size, clearance) if len(P) > 2 else P
+
+
+def shortcut_grid(path: np.ndarray, checker, window: int = SHORTCUT_WINDOW) -> np.ndarray:
+    """Greedy shortcut (scan back from ``window`` vertices ahead, as :func:`shortcut_field`) with
+    sight judged on a map's :class:`GridChecker`: samples every ``checker.SAMPLE`` pixels (the
+    exact check's own step) at the exact point distance, each at least the clearance plus the
+    margin that keeps the piece between two samples clear (:func:`ppnet.geometry.fields.move_margin`'s
+    argument): stricter than the exact check, so what it accepts passes it."""
+    P = np.ascontiguousarray(path, dtype=np.float64).reshape(-1, 2)
+    if len(P) < 3:
+        return P
+    step = checker.SAMPLE * checker.px
+    c = float(checker.clearance)
+    need = c + (math.sqrt(c * c + step * step / 4) - c)
+    keep = _shortcut_grid(P, checker._feat, (int(checker.n), float(checker.px), float(step), float(need)),
+                          int(window))
+    return P[keep]
+
+
+@numba.njit(cache=True, nogil=True)
+def _sight_grid(ax, ay, bx, by, feat, grid):  # pragma: no cover - compiled
+    """Every sample of a-b (``step`` apart, a few spread along it first) keeps ``need`` at the
+    exact point distance; ``grid`` = (n, px, step, need)."""
+    n, px, step, need = grid
+    dx, dy = bx - ax, by - ay
+    k = max(int(math.ceil(math.sqrt(dx * dx + dy * dy) / step)), 1)
+    stride = max(k // 16, 1)
+    for s in range(stride, k, stride):
+        t = s / k
+        if _grid_point(ax + t * dx, ay + t * dy, feat, n, px) < need:
+            return False
+    for s in range(k + 1):
+        t = s / k
+        if _grid_point(ax + t * dx, ay + t * dy, feat, n, px) < need:
+            return False
+    return True
+
+
+@numba.njit(cache=True, nogil=True)
+def _shortcut_grid(P, feat, grid, window):  # pragma: no cover - compiled
+    """Kept vertex indices of the greedy shortcut, sight by :func:`_sight_grid` (as :func:`_shortcut`)."""
+    keep = np.zeros(P.shape[0], dtype=np.int64)
+    m = 1
+    i = 0
+    last = P.shape[0] - 1
+    while i < last:
+        j = min(last, i + window)
+        while j > i + 1 and not _sight_grid(P[i, 0], P[i, 1], P[j, 0], P[j, 1], feat, grid):
+            j -= 1
+        keep[m] = j
+        m += 1
+        i = j
+    return keep[:m]
 
 
 def shortcut(path: np.ndarray, checker) -> np.ndarray:

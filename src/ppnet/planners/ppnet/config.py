@@ -54,6 +54,8 @@ class ExtractConfig:
                                  "each only when its view pixels join start and goal",
                                  ((0.1, 2), (0.02, 6), (0.005, 12), (0.001, 24)))
     fine_seed_radius: float = _doc("fine search: cells within which start and goal join the fine grid", 2.5)
+    fine_band: int = _doc("fine search: first only in a band of this many view px about the corridor's cheapest "
+                          "view-pixel path, the whole corridor when that fails (0 = off)", 3)
     bridge_weight: float = _doc("bridge decoder: a step outside the predicted space costs 1 + this", 10.0)
     bridge_min_inside: float = _doc("bridge decoder: least fraction of its cells inside the predicted space "
                                     "(else refused: that is A*, not PPNet)", 0.5)
@@ -73,6 +75,8 @@ class ExtractConfig:
         for name in ("goal_radius", "centre_weight", "smooth_px", "bridge_weight", "fine_seed_radius", "repair_step"):
             if not getattr(self, name) >= 0:
                 raise ValueError(f"{name} must be >= 0, got {getattr(self, name)!r}")
+        if not (isinstance(self.fine_band, int) and self.fine_band >= 0):
+            raise ValueError(f"fine_band must be an int >= 0 (0 = off), got {self.fine_band!r}")
         if not self.walk_steps >= 1:
             raise ValueError(f"walk_steps must be >= 1, got {self.walk_steps!r}")
         if not self.repair_step > 0:

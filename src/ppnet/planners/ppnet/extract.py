@@ -13,10 +13,12 @@ search; safe cells and line of sight come from :mod:`ppnet.geometry.fields`.
 
 from __future__ import annotations
 
+from dataclasses import dataclass
+
 import numba
 import numpy as np
 
-from ppnet.geometry.fields import clearance_view, move_margin, safe_cells
+from ppnet.geometry.fields import clearance_view, move_margin, safe_cells, sure_view
 from ppnet.geometry.paths import pull_taut, shortcut_cells, simplify_checked
 from ppnet.geometry.search import Window, corridor_search, window_search
 from ppnet.geometry.validity import make_checker, path_length
@@ -319,39 +321,85 @@ def fine_search(problem, space_prob: np.ndarray, chk, cfg: ExtractConfig,
     if view_free is None:  # ``view_free``: the caller's, when its networks were shown it
         view_free = ~clearance_view(problem.grid, S, c, n)
     figs = {"decoder_used": "fine", "fine_grid": m, "safe": True, "repaired": False}
+    fields = _FineFields(D, known, bound, slack, need)
+    sure_free = None  # sure_view of the map, made when a band on the clearance view fails
     for k, (thr, dil) in enumerate(cfg.fine_corridors):
         cv = binary_dilation(space_prob > thr, iterations=dil)
         cv[tuple(ends[0])] = cv[tuple(ends[1])] = True
         if not _joined(cv & view_free, ends):
             continue
-        # the search runs in the window of fine cells under the corridor's bounding box
-        rows, cols = np.nonzero(cv.any(axis=1))[0], np.nonzero(cv.any(axis=0))[0]
-        r0, r1 = (rows[0] * m) // n, min(m, -(-((rows[-1] + 1) * m) // n))
-        c0, c1 = (cols[0] * m) // n, min(m, -(-((cols[-1] + 1) * m) // n))
-        ur, uc = up[r0:r1], up[c0:c1]
-        corridor = cv[np.ix_(ur, uc)]
-        Dw, kw = D[r0:r1, c0:c1], known[r0:r1, c0:c1]  # views into the full fields
-        new = corridor & ~kw
-        if bound is not None:  # the feature transform's bounds settle most cells: exact only in between
-            low = bound[r0:r1, c0:c1]
-            Dw[new] = low[new]
-            new &= (low < need) & (low + slack >= need)
-        rr, cc = np.nonzero(new)
-        Dw[rr, cc] = chk.point_clearance(np.stack([(cc + c0 + 0.5) * px, (rr + r0 + 0.5) * px], axis=1))
-        kw |= corridor
-        path = window_search(corridor & (Dw >= need), problem.start, problem.goal, Window(px, (r0, c0)), chk,
-                             pen=pen_view[np.ix_(ur, uc)], seed_radius=cfg.fine_seed_radius)
-        if path is None:
-            continue
-        figs.update(cost_raw=path_length(path), waypoints_raw=len(path), fine_corridor=k)
-        if cfg.shortcut:
-            path = shortcut_cells(path, D, S, c)
-            if cfg.taut and len(path) > 2:
-                taut = pull_taut(path, chk)
-                path = taut if chk.check_path(taut).valid else path
-        if chk.check_path(path).valid:
-            return path, figs
+        # coarse to fine: first only a band about the corridor's cheapest path of view pixels on the
+        # clearance view (every fine path lies in its free pixels), then about one on the pixels
+        # whose every cell is free (such a path holds a fine one), then the whole corridor
+        tries = []
+        if cfg.fine_band > 0:
+            for sure in (False, True):
+                if sure and bound is None:
+                    break
+                if sure and sure_free is None:
+                    sure_free = sure_view(bound, need, n)
+                coarse = corridor_search(cv & (sure_free if sure else view_free), ends[0], ends[1], pen_view)
+                if coarse is not None:
+                    band = np.zeros((n, n), dtype=bool)
+                    band[coarse[:, 0], coarse[:, 1]] = True
+                    tries.append(binary_dilation(band, iterations=cfg.fine_band) & cv)
+        tries.append(cv)
+        for t, mask in enumerate(tries):
+            path = _fine_try(problem, mask, (m, up, pen_view), fields, chk, cfg)
+            if path is None:
+                continue
+            figs.update(cost_raw=path_length(path[0]), waypoints_raw=len(path[0]), fine_corridor=k,
+                        fine_band=t < len(tries) - 1)
+            return path[1], figs
     return None, figs
+
+
+@dataclass
+class _FineFields:
+    """The fine search's fields over the whole map, filled only where a corridor has looked:
+    centre clearance ``D`` (0 elsewhere: blocked), ``known`` (where D is filled), the checker's
+    lower ``bound`` (or None) and its ``slack``, and the centre clearance a cell ``need``s."""
+
+    D: np.ndarray
+    known: np.ndarray
+    bound: np.ndarray | None
+    slack: float
+    need: float
+
+
+def _fine_try(problem, cv, grids, fields: _FineFields, chk, cfg):
+    """The fine search in the view mask ``cv``'s window of fine cells: (raw path, shortened
+    valid path) or None. ``grids`` = (fine side m, fine row / col -> view row / col, the view's
+    step costs)."""
+    m, up, pen_view = grids
+    n = cv.shape[0]
+    S, c = problem.world_size, problem.clearance
+    px = S / m
+    rows, cols = np.nonzero(cv.any(axis=1))[0], np.nonzero(cv.any(axis=0))[0]
+    r0, r1 = (rows[0] * m) // n, min(m, -(-((rows[-1] + 1) * m) // n))
+    c0, c1 = (cols[0] * m) // n, min(m, -(-((cols[-1] + 1) * m) // n))
+    ur, uc = up[r0:r1], up[c0:c1]
+    corridor = cv[np.ix_(ur, uc)]
+    Dw, kw = fields.D[r0:r1, c0:c1], fields.known[r0:r1, c0:c1]  # views into the full fields
+    new = corridor & ~kw
+    if fields.bound is not None:  # the feature transform's bounds settle most cells: exact only in between
+        low = fields.bound[r0:r1, c0:c1]
+        Dw[new] = low[new]
+        new &= (low < fields.need) & (low + fields.slack >= fields.need)
+    rr, cc = np.nonzero(new)
+    Dw[rr, cc] = chk.point_clearance(np.stack([(cc + c0 + 0.5) * px, (rr + r0 + 0.5) * px], axis=1))
+    kw |= corridor
+    raw = window_search(corridor & (Dw >= fields.need), problem.start, problem.goal, Window(px, (r0, c0)), chk,
+                        pen=pen_view[np.ix_(ur, uc)], seed_radius=cfg.fine_seed_radius)
+    if raw is None:
+        return None
+    path = raw
+    if cfg.shortcut:
+        path = shortcut_cells(path, fields.D, S, c, chk)
+        if cfg.taut and len(path) > 2:
+            taut = pull_taut(path, chk)
+            path = taut if chk.check_path(taut).valid else path
+    return (raw, path) if chk.check_path(path).valid else None
 
 
 def _joined(mask: np.ndarray, ends) -> bool:
