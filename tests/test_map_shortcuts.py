@@ -185,3 +185,32 @@ def test_the_window_confines_the_search():
     path = seeded_search(full, s, t, S, 8, chk)
     assert path is not None and chk.check_path(path, s, t).valid
     assert path[:, 1].min() < 10 * PX or path[:, 1].max() > 50 * PX  # round an end of the wall
+
+
+def _reference_shortcut_grid(P, chk, window):
+    """The greedy rule with the exact check as sight, at clearance c + the sampling margin."""
+    step = chk.SAMPLE * chk.px
+    tight = GridChecker(chk.grid, S, C + (math.sqrt(C * C + step * step / 4) - C))
+    keep, i = [0], 0
+    while i < len(P) - 1:
+        j = min(len(P) - 1, i + window)
+        while j > i + 1 and not tight.segments_valid(P[i][None], P[j][None])[0]:
+            j -= 1
+        keep.append(j)
+        i = j
+    return P[keep]
+
+
+def test_shortcut_cells_with_the_checker_is_exact_sight_valid_and_no_longer_than_the_field_one():
+    fewer = 0
+    for chk, P, s, g in _cell_paths(3, 6):
+        D = chk.centre_bound()
+        got = shortcut_cells(P, D, S, C, chk)
+        first = _reference_shortcut_grid(P, chk, FINE_WINDOW)
+        want = _reference_shortcut_grid(first, chk, SHORTCUT_WINDOW) if len(first) > 2 else first
+        assert np.array_equal(got, want)
+        c = chk.check_path(got, s, g)
+        assert c.valid, c.reason
+        assert c.cost <= path_length(P) + 1e-9
+        fewer += len(got) < len(shortcut_cells(P, D, S, C))
+    assert fewer >= 1  # exact sight keeps fewer vertices than the conservative field somewhere

@@ -202,6 +202,32 @@ def test_fine_search_finds_a_doorway_the_model_grid_loses():
     assert fine_search(closed, band, make_checker(closed), ExtractConfig())[0] is None
 
 
+
+def test_fine_search_in_the_band_about_the_coarse_path_gives_a_valid_path():
+    from ppnet.geometry.fields import clearance_view, sure_view
+    from ppnet.geometry.validity import check_path
+    from ppnet.planners.ppnet.extract import ExtractConfig, fine_search
+
+    p = _doorway_problem(2.45)
+    chk = make_checker(p)
+    n = 64
+    wide = np.full((n, n), 0.5)  # a corridor over the whole map: only the band keeps the search small
+    path, figs = fine_search(p, wide, chk, ExtractConfig(fine_corridors=((0.1, 2),)))
+    assert path is not None and check_path(p, path).valid
+    assert figs["fine_band"] is True and figs["fine_corridor"] == 0
+    off, figs_off = fine_search(p, wide, chk, ExtractConfig(fine_corridors=((0.1, 2),), fine_band=0))
+    assert off is not None and check_path(p, off).valid and figs_off["fine_band"] is False
+    # the sure view is inside the clearance view (a pixel all of whose cells keep the need
+    # has one that does); the doorway narrower than a view pixel is only in the latter
+    from ppnet.geometry.fields import move_margin
+
+    px = p.world_size / p.grid.shape[0]
+    need = p.clearance + move_margin(px, 8, p.clearance)
+    sure = sure_view(chk.centre_bound(), need, n)
+    may = ~clearance_view(p.grid, p.world_size, p.clearance, n)
+    assert sure.any() and not (sure & ~may).any() and (may & ~sure).any()
+
+
 def _line_problem(circles):
     return Problem("line", 50.0, (5.0, 25.0), (45.0, 25.0), 1.0, circles=np.array(circles, dtype=np.float64).reshape(-1, 3))
 
