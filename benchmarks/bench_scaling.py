@@ -3,7 +3,7 @@
     PYTHONPATH=src .venv/bin/python benchmarks/bench_scaling.py [--sides 128,256,512,1024,2048]
         [--kinds rooms,maze,forest] [--per-kind 20] [--clearance 1] [--seed 0]
         [--planners ppnet,astar,bitstar] [--time-limit 1] [--variant LABEL=PLANNER:K=V,...]
-        [--out out/scaling] [--quiet]
+        [--out out/scaling] [--before DIR] [--quiet]
 
 Maps of each side at 50/256 world units per pixel (the 256 px map suite's scale: a side-N map
 covers N * 50/256 units): rooms with doorways 2c + 0.1..0.6 wide, mazes, forests, the same
@@ -12,18 +12,32 @@ the side apart, reachable by grid A* on the map's own grid. Each planner runs th
 ``ppnet.bench.run.run_planner`` (every success re-checked exactly), one after the other, one
 problem at a time; BIT* with a fixed budget (--time-limit). Writes OUT/scaling.json,
 OUT/scaling.png, OUT/<planner>.jsonl, OUT/problems.jsonl + OUT/maps/ (repeat a run with
-``ppnet bench --problems OUT/problems.jsonl``) and prints a markdown table.
+``ppnet bench --problems OUT/problems.jsonl``) and prints a markdown table. ``--before DIR``: an
+earlier run's DIR/scaling.json (the same sides) is drawn beside this one in OUT/scaling.png and
+its rows printed in the table, each planner as "NAME (before)", growth rates included
+(OUT/scaling.json stays this run's own).
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import sys
 import time
+from pathlib import Path
 
 from ppnet.bench.settings import RunConfig, parse_variants, resolve_planner
-from ppnet.bench.scaling import run_scaling, scaling_markdown
+from ppnet.bench.scaling import run_scaling, scaling_figure, scaling_markdown
 from ppnet.data.mapsuites import SCALING_KINDS, scaling_suite
+
+
+def with_before(doc: dict, path: Path) -> dict:
+    """``doc`` with the planners of the earlier run at ``path`` added first, as "NAME (before)"."""
+    try:
+        before = json.loads(path.read_text())["planners"]
+    except (OSError, ValueError, KeyError) as e:
+        raise ValueError(f"--before: cannot read {path}: {e}") from None
+    return {**doc, "planners": {**{f"{k} (before)": v for k, v in before.items()}, **doc["planners"]}}
 
 
 def main() -> int:
@@ -38,6 +52,8 @@ def main() -> int:
     ap.add_argument("--variant", action="append", default=[], metavar="LABEL=PLANNER:KEY=VALUE[,KEY=VALUE]",
                     help="a planner run under LABEL with fixed options (e.g. ppnet_auto=ppnet:view=auto)")
     ap.add_argument("--out", default="out/scaling", help="output folder (default out/scaling)")
+    ap.add_argument("--before", default=None, metavar="DIR",
+                    help="an earlier run's folder: its planners drawn and tabled beside these as 'NAME (before)'")
     ap.add_argument("--quiet", action="store_true", help="no progress bars")
     a = ap.parse_args()
     try:
@@ -56,6 +72,9 @@ def main() -> int:
     except ValueError as e:
         print(f"bench_scaling: {e}", file=sys.stderr)
         return 2
+    if a.before:
+        doc = with_before(doc, Path(a.before) / "scaling.json")
+        scaling_figure(doc, Path(a.out) / "scaling.png")
     print(scaling_markdown(doc))
     print(f"problems {made_s:.0f} s, planners {doc['meta']['run_s']:.0f} s; wrote {a.out}/scaling.json, "
           f"{a.out}/scaling.png")

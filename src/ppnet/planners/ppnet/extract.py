@@ -292,7 +292,14 @@ def fine_search(problem, space_prob: np.ndarray, chk, cfg: ExtractConfig,
     start and goal on the map's clearance view (``clearance_view``: a necessary condition, so
     nothing is lost by the skip). On the map's own grid the centre clearances come from the
     checker's feature-transform bounds, exact distances only where the bounds straddle the
-    need. The path is shortened by ``shortcut_cells`` and pulled taut. Passages narrower than
+    need. Coarse to fine (``cfg.fine_band`` > 0): in each corridor the search first runs only in
+    a band of ``fine_band`` view pixels about the corridor's cheapest path of view pixels on the
+    clearance view (a necessary condition: the band can still be closed on the fine grid), then,
+    when that fails, about one on :func:`ppnet.geometry.fields.sure_view` (pixels whose every cell
+    is steppable: such a path holds a fine one), then in the whole corridor (``fine_band`` in the
+    figures: whether a band gave the path). On a 2048 px map the whole corridor is up to 4 M
+    cells; a band is a few percent of it. The path is shortened by ``shortcut_cells`` (sight on
+    the checker's exact point distances) and pulled taut. Passages narrower than
     a model pixel survive here: the model's coarse view only has to say which way to go.
     ``view_free``: that clearance view (free = True) when the caller has it already (a
     clearance-view model's input). Returns (valid path or None, figures; ``fine_corridor``:
