@@ -228,6 +228,34 @@ def test_fine_search_in_the_band_about_the_coarse_path_gives_a_valid_path():
     assert sure.any() and not (sure & ~may).any() and (may & ~sure).any()
 
 
+
+def test_window_cells_compiled_pass_equals_the_numpy_one():
+    from ppnet.geometry.fields import move_margin
+    from ppnet.planners.ppnet.extract import _FineFields, _window_cells, _window_cells_numpy
+
+    p = _doorway_problem(2.45)
+    chk = make_checker(p)
+    m, n = p.grid.shape[0], 64
+    px = p.world_size / m
+    need = p.clearance + move_margin(px, 8, p.clearance)
+    slack = (0.5 * np.sqrt(2.0) - 0.5) * px
+    up = np.minimum((np.arange(m) * n) // m, n - 1)
+    cv = np.zeros((n, n), dtype=bool)
+    cv[30:45, 5:60] = True
+    box = (30 * m // n, 45 * m // n, 5 * m // n, 60 * m // n)
+    pen_view = np.random.default_rng(0).uniform(1, 5, (n, n))
+    a = _FineFields(np.zeros((m, m)), np.zeros((m, m), bool), chk.centre_bound(), slack, need)
+    free, pen = _window_cells(cv, up, box, (a.D, a.known, a.bound, pen_view), chk._feat, (need, slack, px))
+    b = _FineFields(np.zeros((m, m)), np.zeros((m, m), bool), None, slack, need)
+    want = _window_cells_numpy(cv, up, box, b, chk)
+    assert free.any() and not free.all() and np.array_equal(free, want)
+    assert np.array_equal(a.known, b.known)
+    r0, r1, c0, c1 = box
+    assert np.array_equal(pen[free], pen_view[np.ix_(up[r0:r1], up[c0:c1])][free])
+    # the bound settles a cell only when it is free for sure or blocked for sure
+    assert np.array_equal(a.D[a.known] >= need, b.D[b.known] >= need)
+
+
 def _line_problem(circles):
     return Problem("line", 50.0, (5.0, 25.0), (45.0, 25.0), 1.0, circles=np.array(circles, dtype=np.float64).reshape(-1, 3))
 

@@ -21,7 +21,7 @@ import numpy as np
 from ppnet.geometry.fields import clearance_view, move_margin, safe_cells, sure_view
 from ppnet.geometry.paths import pull_taut, shortcut_cells, simplify_checked
 from ppnet.geometry.search import Window, corridor_search, window_search
-from ppnet.geometry.validity import make_checker, path_length
+from ppnet.geometry.validity import _grid_point, make_checker, path_length
 from ppnet.planners.ppnet.config import DECODERS, ExtractConfig
 from ppnet.render import pixel_rc, rc_to_xy
 
@@ -385,19 +385,14 @@ def _fine_try(problem, cv, grids, fields: _FineFields, chk, cfg):
     rows, cols = np.nonzero(cv.any(axis=1))[0], np.nonzero(cv.any(axis=0))[0]
     r0, r1 = (rows[0] * m) // n, min(m, -(-((rows[-1] + 1) * m) // n))
     c0, c1 = (cols[0] * m) // n, min(m, -(-((cols[-1] + 1) * m) // n))
-    ur, uc = up[r0:r1], up[c0:c1]
-    corridor = cv[np.ix_(ur, uc)]
-    Dw, kw = fields.D[r0:r1, c0:c1], fields.known[r0:r1, c0:c1]  # views into the full fields
-    new = corridor & ~kw
-    if fields.bound is not None:  # the feature transform's bounds settle most cells: exact only in between
-        low = fields.bound[r0:r1, c0:c1]
-        Dw[new] = low[new]
-        new &= (low < fields.need) & (low + fields.slack >= fields.need)
-    rr, cc = np.nonzero(new)
-    Dw[rr, cc] = chk.point_clearance(np.stack([(cc + c0 + 0.5) * px, (rr + r0 + 0.5) * px], axis=1))
-    kw |= corridor
-    raw = window_search(corridor & (Dw >= fields.need), problem.start, problem.goal, Window(px, (r0, c0)), chk,
-                        pen=pen_view[np.ix_(ur, uc)], seed_radius=cfg.fine_seed_radius)
+    if fields.bound is not None:  # one compiled pass over the window
+        free, pen = _window_cells(cv, up, (r0, r1, c0, c1), (fields.D, fields.known, fields.bound, pen_view),
+                                  chk._feat, (fields.need, fields.slack, px))
+    else:
+        free = _window_cells_numpy(cv, up, (r0, r1, c0, c1), fields, chk)
+        pen = pen_view[np.ix_(up[r0:r1], up[c0:c1])]
+    raw = window_search(free, problem.start, problem.goal, Window(px, (r0, c0)), chk, pen=pen,
+                        seed_radius=cfg.fine_seed_radius)
     if raw is None:
         return None
     path = raw
@@ -407,6 +402,54 @@ def _fine_try(problem, cv, grids, fields: _FineFields, chk, cfg):
             taut = pull_taut(path, chk)
             path = taut if chk.check_path(taut).valid else path
     return (raw, path) if chk.check_path(path).valid else None
+
+
+def _window_cells_numpy(cv, up, box, fields: _FineFields, chk):
+    """The fine cells of the window ``box`` = (r0, r1, c0, c1) under the view mask ``cv`` whose
+    centres keep ``fields.need`` (bool, the window's shape; ``fields.D`` / ``known`` filled there
+    on the way, exact distances by the checker): :func:`_window_cells`'s mask where the checker
+    gives no bound on the fine grid (a map finer than ``fine``, or an empty one)."""
+    r0, r1, c0, c1 = box
+    px = chk.world_size / fields.D.shape[0]
+    corridor = cv[np.ix_(up[r0:r1], up[c0:c1])]
+    Dw, kw = fields.D[r0:r1, c0:c1], fields.known[r0:r1, c0:c1]  # views into the full fields
+    rr, cc = np.nonzero(corridor & ~kw)
+    Dw[rr, cc] = chk.point_clearance(np.stack([(cc + c0 + 0.5) * px, (rr + r0 + 0.5) * px], axis=1))
+    kw |= corridor
+    return corridor & (Dw >= fields.need)
+
+
+@numba.njit(cache=True, nogil=True)
+def _window_cells(cv, up, box, arrays, feat, rule):  # pragma: no cover - compiled
+    """One pass over the window ``box`` = (r0, r1, c0, c1) of the fine grid: (free, step cost),
+    both the window's shape. A cell under a pixel of the view mask ``cv`` (``up``: fine row / col
+    -> view row / col) gets its centre clearance in ``D`` once (``known``): the checker's lower
+    ``bound`` where that settles it (>= need, or below need by more than ``slack``), else the exact
+    distance from its feature transform ``feat``; it is free when that is >= need. ``arrays`` =
+    (D, known, bound, the view's step costs), ``rule`` = (need, slack, px). The cost of a cell
+    outside is left unset (the search never reads it)."""
+    r0, r1, c0, c1 = box
+    D, known, bound, pen_view = arrays
+    need, slack, px = rule
+    n = feat.shape[1]
+    free = np.zeros((r1 - r0, c1 - c0), np.bool_)
+    pen = np.empty((r1 - r0, c1 - c0))
+    for r in range(r0, r1):
+        vr = up[r]
+        for c in range(c0, c1):
+            vc = up[c]
+            if not cv[vr, vc]:
+                continue
+            if not known[r, c]:
+                b = bound[r, c]
+                if b < need and b + slack >= need:
+                    b = _grid_point((c + 0.5) * px, (r + 0.5) * px, feat, n, px)
+                D[r, c] = b
+                known[r, c] = True
+            if D[r, c] >= need:
+                free[r - r0, c - c0] = True
+                pen[r - r0, c - c0] = pen_view[vr, vc]
+    return free, pen
 
 
 def _joined(mask: np.ndarray, ends) -> bool:
