@@ -49,7 +49,7 @@ def _nearest(cards: dict[str, dict], clearance: float, world_size: float) -> tup
 
 # the knob large_map_side (PPNetConfig, default 256): maps of at least that many cells per side go to
 # the large-map models first: on the 256 px map suite ppnet-large alone solves 199/200 (c = 1 and 3)
-# against the cascade's 97.0 / 95.5 %, on 128 px maps 90 / 73 % against the cascade's 99 % (README, "Any map")
+# against the cascade's 97.0 / 95.5 %, on 128 px maps 90 / 73 % against the cascade's 99 % (docs/benchmarks.md, "Any map")
 
 
 def is_large_map_model(card: dict) -> bool:

@@ -51,7 +51,7 @@ from ppnet.planners.base import PlanResult, finish
 from ppnet.render import problem_tensor
 
 # Measured reasons for the defaults of the knobs (PPNetConfig) used here:
-# net_chunk 4: throughput must not fall as the batch grows (README, batched throughput);
+# net_chunk 4: throughput must not fall as the batch grows (docs/benchmarks.md, "Batched throughput");
 # batch_checker_cells 512^2: a 2048 px map's exact checker is 10s of MB, not held for a whole batch;
 # cspace_view_cells 8: a clearance-view model's walls must span a view pixel to stay closed (a 2048 px map
 #   at 256 px); cspace_small_view 3/8: a 256 px map at 96 px (on the 256 px suite 4.9 / 5.8 ms against
@@ -106,7 +106,7 @@ class PPNetPlanner:
             config, options = None, {"model": config, **options}
         cfg = PPNetConfig.from_options(options, config)
         self.config = cfg
-        auto = cfg.backend == "auto"  # onnxruntime when installed (faster here, see the README), else torch
+        auto = cfg.backend == "auto"  # onnxruntime when installed (faster here, docs/benchmarks.md), else torch
         backend = resolve_backend(cfg.backend, cfg.device)
         self.fallback = make_fallback(cfg.fallback)
         decoder = cfg.extract.decoder
@@ -193,7 +193,7 @@ class PPNetPlanner:
         384 px by a model trained at 96 px on 50-unit worlds), in steps of 32, at least the
         model's own side, at most ``view_max`` and the map's own side (rounded up). An int: that
         side. "auto" is measured, not the default: the shipped models, trained at one scale,
-        solve fewer large maps at 192 or 384 px than at their own 96 (README, "Any map")."""
+        solve fewer large maps at 192 or 384 px than at their own 96 (docs/benchmarks.md, "Any map")."""
         if self.view == "model":
             if self.render == "cspace" and problem.grid is not None:  # a wall must span a view pixel
                 side = max(problem.grid.shape)
@@ -431,7 +431,7 @@ STRAIGHT = "straight line"  # solved_by of a straight-line success
 def straight_line(problem, checker, t0: float) -> PlanResult | None:
     """The straight segment start -> goal as a success when the exact checker passes it (then it
     is the optimum: nothing is shorter), else None: a check of one segment before the networks
-    (issue 23's fast path for easy problems; ``extras["solved_by"]`` "straight line"). ``t0``:
+    (the fast path for easy problems; ``extras["solved_by"]`` "straight line"). ``t0``:
     ``time.perf_counter()`` when the plan began (its time_ms counts from there)."""
     seg = np.array([problem.start, problem.goal], dtype=np.float64)
     t = time.perf_counter()
