@@ -6,7 +6,7 @@ by the manifest (its ``"generator"`` field names the generator that made the dat
 
 * ``edage-pp/1``: EDaGe-PP (:mod:`ppnet.data.edage`): a path first, obstacles set around it;
   the label is the (tightened) path. Circle worlds, or circles + rectangles + walls.
-* ``map-kind-astar/1``: the map-kind generator (:mod:`ppnet.data.mapkind`): a maze, bug trap,
+* ``map-kind-astar/1``: the map-kind generator (:mod:`ppnet.data.mapmakers`, :mod:`ppnet.data.maptraining`): a maze, bug trap,
   rooms, rectangles or walls first; the label is grid A* + shortcut.
 * ``map-kind-cspace/1``: large maps (:func:`ppnet.data.maptraining.cspace_sample`) at 4 cells per
   image pixel, the image their clearance view (``ppnet.geometry.fields.clearance_view``); the
