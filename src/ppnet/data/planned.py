@@ -53,7 +53,8 @@ class PlannerJob:
     cfg: EdageConfig = field(default_factory=EdageConfig)  # the problems' world: clearance, world and image size
     method: str = "rrtstar"  # the labelling planner (LABEL_PLANNERS)
     ratio: float = 1.05  # the planner stops once its cost <= ratio x the reference cost (the paper's 1.05) ...
-    time_limit: float = 5.0  # ... or after this many seconds per problem
+    time_limit: float = 5.0  # ... or after this many seconds per problem (ratio 0: no target, the planner's
+    #                          path after this budget, as it returns it)
     max_rounds: int = 5  # rounds of fresh problems that fill the places of unsolved ones
 
 
@@ -83,13 +84,15 @@ def generate_planner_dataset(job: PlannerJob, solve, workers: int = 1, progress:
         raise ValueError(f"unknown planner method {method!r}; valid: {', '.join(LABEL_PLANNERS)}")
     if not (isinstance(count, int) and count >= 1):
         raise ValueError(f"count must be an integer >= 1, got {count!r}")
-    if not ratio >= 1.0:
-        raise ValueError(f"ratio must be >= 1, got {ratio!r}")
+    if not (ratio == 0 or ratio >= 1.0):
+        raise ValueError(f"ratio must be >= 1 (or 0: no target), got {ratio!r}")
     out = Path(out_dir)
     if out.exists() and any(out.iterdir()):
         raise ValueError(f"{out} is not empty; planner datasets are written into a new folder")
     cfg = job.cfg
-    opts = {"time_limit": float(time_limit), "until": float(ratio), "reference": "target_cost", "seed": int(seed)}
+    opts = {"time_limit": float(time_limit), "seed": int(seed)}
+    if ratio:
+        opts.update(until=float(ratio), reference="target_cost")
 
     bar = None
     if progress:
@@ -124,7 +127,7 @@ def generate_planner_dataset(job: PlannerJob, solve, workers: int = 1, progress:
             attempts += 1
             tm = res.get("time_ms")
             t_solve += tm / 1e3 if tm is not None and np.isfinite(tm) else time_limit  # lost: charge the budget
-            ok = res.get("success") and res.get("threshold_reached")
+            ok = res.get("success") and (not ratio or res.get("threshold_reached"))
             if not ok or len(records) >= count:
                 failures += int(not ok)
                 continue

@@ -68,20 +68,28 @@ class ReportScale:
     study_image: int  # their image side, px
     study_eval: int  # their held-out problems
     table1_iters: int = 0  # Table I's budget when it differs (0 = study_iters)
-    study_optimizer: str = "adamw"  # Tables I, II: the shipped models' optimiser (converges in a CPU budget)
-    study_lr: float = 2e-3
+    study_optimizer: str = ""  # Tables I, II: "" = the paper's SGD (momentum 0.9, poly decay, warm-up)
+    study_lr: float = 0.0  # 0: the optimiser's default (SGD: the paper's 0.08)
+    study_val: int = 0  # validation problems at each checkpoint (the curves of the figures; 0: none)
+    study_ckpt: int = 500  # iterations between checkpoints (and validations)
     # (preset, the paper's row it stands for)
     table1: tuple = (("vit-mini-pup", "ViT"), ("swin-mini-pup", "Swin"), ("nat-mini-pup", "NAT"),
                      ("dinat-mini-pup", "DiNAT"))
     table2: tuple = (("nat-mini-pup128", "PUP-512"), ("nat-mini-uper128", "UPerHead-512"),
                      ("nat-mini-uper64", "UPerHead-256"), ("nat-mini-uper32", "UPerHead-128"),
                      ("nat-mini-uper16", "UPerHead-64"))
-    seg_preset: str = "ds-rt"  # Table III's PPNet (the shipped presets)
+    train_image: int = IMAGE  # the five training sets' image side (Table III's PPNet runs at it)
+    edage_labels: str = "tightened"  # the EDaGe-PP set's labels: "paper" (the continuous-curvature path) or "tightened"
+    label_ratio: float = 1.05  # planner labels: until ratio x the EDaGe-PP label, or the budget; 0: the
+    #                            planner's path at its budget, as it returns it (the paper's learning half)
+    seg_preset: str = "ds-rt"  # Table III's PPNet (the same for every row)
     gen_preset: str = "gen-rt"
     seg_iters: int = 1000
     gen_iters: int = 500
     ppnet_batch: int = 16
     ppnet_eval: int = 300
+    ppnet_optimizer: str = "adamw"  # Table III's training: "adamw" (the shipped models' lrs) or "sgd" (the paper's, lr 0.08)
+    ppnet_decoders: tuple = ("greedy",)  # judged besides the default extraction ("paper": the paper's rule)
     mpnet_cae_iters: int = 2000  # Table IV's MPNet (as the shipped mpnet-c1)
     mpnet_pnet_iters: int = 10000
     mpnet_val: int = 100
@@ -97,18 +105,33 @@ SCALES = {
                         datagen_time_limit=0.2, train_count=4, label_time_limit=0.5, workers=1,
                         study_iters=2, study_batch=2, study_image=64, study_eval=2,
                         table1=(("nat-mini-pup", "NAT"),), table2=(("nat-mini-uper16", "UPerHead-64"),),
-                        seg_iters=2, gen_iters=2, ppnet_batch=2, ppnet_eval=2,
-                        mpnet_cae_iters=2, mpnet_pnet_iters=4, mpnet_val=2, fig1_budgets=(0.05,),
+                        seg_iters=2, gen_iters=2, ppnet_batch=2, ppnet_eval=2, edage_labels="paper",
+                        label_ratio=0.0, ppnet_decoders=("paper", "greedy"), mpnet_cae_iters=2, mpnet_pnet_iters=4, mpnet_val=2, fig1_budgets=(0.05,),
                         fig_time_limit=0.05, fig4_count=1, maps_per_kind=1, classical=("bitstar", "abitstar")),
     "smoke": ReportScale("smoke", test_count=50, time_limit=0.25, table5_count=10, datagen_count=10,
                          datagen_time_limit=1.0, train_count=40, label_time_limit=1.0, workers=2,
                          study_iters=10, study_batch=4, study_image=64, study_eval=10,
+                         study_optimizer="adamw", study_lr=2e-3,
                          seg_iters=10, gen_iters=10, ppnet_batch=4, ppnet_eval=20,
                          mpnet_cae_iters=20, mpnet_pnet_iters=100, mpnet_val=10, fig1_budgets=(0.05, 0.25),
                          fig_time_limit=1.0, fig4_count=2, maps_per_kind=2),
+    # Tables I-III at 128 px (the hierarchical encoders end on a 4 x 4 grid there, not 2 x 2) with one
+    # budget for every row of Tables I and II and every network of Table III: 5,000 iterations x 8, where
+    # nat-mini's validation IoU flattens at 128 px (0.54 at 1,000, 0.60 at 2,500, 0.65 at 5,000 and
+    # 0.60-0.65 up to 7,000 iterations with SGD 0.08: the paper-c1 run's log.csv). Optimiser: the paper's
+    # SGD (lr 0.08, momentum 0.9, poly decay, warm-up 500), as the issue asks; the earlier AdamW 2e-3 was
+    # chosen to converge within 600 iterations at 64 px, and no run at 128 px measured SGD worse (the
+    # same run reached those IoUs with it). Table III: nat-mini + gen-mini (the paper's NAT + UPerHead
+    # and WaypointGenNet at the mini width, as ppnet-paper-c1), the EDaGe-PP set with the paper's labels,
+    # the planners' labels as they return them after the budget; judged by the paper's rule (exact and at
+    # the image's resolution), the greedy walk and the default extraction. `ppnet report --scale cpu
+    # --plan`: about 32 CPU-hours here (2 cores, quiet), i.e. about 11 three-hour sessions.
     "cpu": ReportScale("cpu", test_count=500, time_limit=1.0, table5_count=100, datagen_count=100,
                        datagen_time_limit=5.0, train_count=4000, label_time_limit=5.0, workers=2,
-                       study_iters=600, study_batch=8, study_image=64, study_eval=100, table1_iters=2000),
+                       study_iters=5000, study_batch=8, study_image=128, study_eval=100, table1_iters=5000,
+                       study_val=64, study_ckpt=250, train_image=128, edage_labels="paper", label_ratio=0.0,
+                       seg_preset="nat-mini", gen_preset="gen-mini", seg_iters=5000, gen_iters=5000,
+                       ppnet_batch=8, ppnet_optimizer="sgd", ppnet_decoders=("paper", "greedy")),
     "paper": ReportScale("paper", test_count=10_000, time_limit=60.0, table5_count=10_000, datagen_count=10_000,
                          datagen_time_limit=60.0, train_count=320_000, label_time_limit=60.0, workers=16,
                          study_iters=80_000, study_batch=8, study_image=224, study_eval=10_000,
@@ -184,20 +207,36 @@ def test_problems(ctx: Context, clearance: float = 1.0, count: int | None = None
     return read_problems(folder / "problems.jsonl")
 
 
-def _same_set(manifest: dict, count: int, seed: int, method: str) -> bool:
+def _set_config(scale: ReportScale, method: str):
+    """The EdageConfig of a training set: c = 1, ``train_image`` px; the EDaGe-PP set's labels as
+    ``edage_labels`` (the planners' sets take their own paths)."""
+    from ppnet.data.edage import EdageConfig
+
+    if scale.edage_labels not in ("paper", "tightened"):
+        raise ValueError(f"edage_labels must be 'paper' or 'tightened', got {scale.edage_labels!r}")
+    return EdageConfig(clearance=1.0, image_size=scale.train_image,
+                       tighten=not (method == "edage" and scale.edage_labels == "paper"))
+
+
+def _same_set(manifest: dict, scale: ReportScale, seed: int, method: str) -> bool:
     cfg = manifest.get("config", {})
-    made_by = manifest.get("labels", {}).get("method", "edage")
-    return (manifest.get("count") == count and manifest.get("seed") == seed and cfg.get("image_size") == IMAGE
-            and cfg.get("clearance") == 1.0 and cfg.get("obstacles", "circles") == "circles" and made_by == method)
+    labels = manifest.get("labels", {})
+    made_by = labels.get("method", "edage")
+    same_labels = (cfg.get("tighten", True) == _set_config(scale, method).tighten if method == "edage"
+                   else labels.get("ratio") == scale.label_ratio and labels.get("time_limit") == scale.label_time_limit)
+    return (manifest.get("count") == scale.train_count and manifest.get("seed") == seed
+            and cfg.get("image_size") == scale.train_image and cfg.get("clearance") == 1.0
+            and cfg.get("obstacles", "circles") == "circles" and made_by == method and same_labels)
 
 
 def train_sets(ctx: Context) -> dict[str, Path]:
-    """The five training sets: the same ``train_count`` worlds (seed 300, c = 1, 96 px), labelled
-    by EDaGe-PP and by RRT*, IRRT*, BIT*, ABIT* (until 1.05 x the EDaGe-PP label, or the
-    budget): ``ppnet generate --count N --clearance 1 --seed 300 --image-size 96 [--method M]``."""
+    """The five training sets: the same ``train_count`` worlds (seed 300, c = 1, ``train_image``
+    px), labelled by EDaGe-PP (``edage_labels``: ``--labels paper`` = the paper's curves) and by
+    RRT*, IRRT*, BIT*, ABIT* (``label_ratio`` 0: their path after ``label_time_limit``, as they
+    return it; else until that x the EDaGe-PP label, or the budget): ``ppnet generate --count N
+    --clearance 1 --seed 300 --image-size PX [--labels paper] [--method M]``."""
     from ppnet.bench.labels import label_solver, remote_label_solver
     from ppnet.data.dataset import GenerateJob, generate_dataset
-    from ppnet.data.edage import EdageConfig
     from ppnet.data.planned import PlannerJob, generate_planner_dataset
 
     s = ctx.scale
@@ -210,21 +249,21 @@ def train_sets(ctx: Context) -> dict[str, Path]:
             continue
         man = folder / "manifest.json"
         if man.exists():
-            if not _same_set(json.loads(man.read_text()), s.train_count, TRAIN_SEED, m):
+            if not _same_set(json.loads(man.read_text()), s, TRAIN_SEED, m):
                 raise ValueError(f"{folder} holds another dataset than {s.train_count} samples of seed {TRAIN_SEED} "
-                                 f"labelled by {m}; remove it or use another --out")
+                                 f"at {s.train_image} px labelled by {m} as this scale labels it; remove it or use "
+                                 "another --out")
             sets[m] = folder
             continue
         ctx.say(f"training set {m}: {s.train_count} samples")
         if m == "edage":
-            generate_dataset(GenerateJob(out=folder, cfg=EdageConfig(clearance=1.0, image_size=IMAGE), seed=TRAIN_SEED,
-                                         count=s.train_count), workers=s.workers, progress=ctx.progress,
+            generate_dataset(GenerateJob(out=folder, cfg=_set_config(s, m), seed=TRAIN_SEED, count=s.train_count), workers=s.workers, progress=ctx.progress,
                              executor=ctx.executor)
         else:  # written whole into a new folder: a killed run leaves only the .partial folder
             part = folder.with_name(folder.name + ".partial")
             shutil.rmtree(part, ignore_errors=True)
-            job = PlannerJob(part, s.train_count, seed=TRAIN_SEED, cfg=EdageConfig(clearance=1.0, image_size=IMAGE),
-                             method=m, time_limit=s.label_time_limit)
+            job = PlannerJob(part, s.train_count, seed=TRAIN_SEED, cfg=_set_config(s, m), method=m,
+                             ratio=s.label_ratio, time_limit=s.label_time_limit)
             generate_planner_dataset(job, label_solver if ctx.executor is None else remote_label_solver(ctx.executor),
                                      workers=s.workers, progress=ctx.progress)
             part.rename(folder)
@@ -279,18 +318,42 @@ def _seg_study(ctx: Context, pairs, iters: int) -> list[dict]:
     rows = seg_study([p for p, _ in pairs], ctx.runs / "seg_study",
                      SegStudy(iters=iters, batch=s.study_batch, image_size=s.study_image, eval_count=s.study_eval,
                               eval_seed=TEST_SEED, clearance=1.0, threads=1, progress=ctx.progress,
-                              optimizer=s.study_optimizer, lr=s.study_lr))
+                              optimizer=s.study_optimizer, lr=s.study_lr, val_count=s.study_val,
+                              ckpt_every=s.study_ckpt))
     for r, (_p, name) in zip(rows, pairs):
         r["paper_row"] = name
     return rows
 
 
+def curves_figure(ctx: Context, runs: dict, name: str, title: str) -> str:
+    """The training curves of ``runs`` (label -> run folder with its log.csv) as
+    ``results_figures/<name>``; the file name."""
+    from ppnet.figures import training_figure
+
+    ctx.figures.mkdir(parents=True, exist_ok=True)
+    training_figure({k: v for k, v in runs.items() if (Path(v) / "log.csv").exists()}, ctx.figures / name, title)
+    return name
+
+
+def _seg_part(ctx: Context, pairs, iters: int, name: str, title: str) -> dict:
+    rows = _seg_study(ctx, pairs, iters)
+    runs = {f"{n} ({p})": ctx.runs / "seg_study" / p for p, n in pairs}
+    return {"rows": rows, "figure": curves_figure(ctx, runs, name, title)}
+
+
 def part_table1(ctx: Context) -> dict:
-    return {"rows": _seg_study(ctx, ctx.scale.table1, ctx.scale.table1_iters or ctx.scale.study_iters)}
+    return _seg_part(ctx, ctx.scale.table1, ctx.scale.table1_iters or ctx.scale.study_iters, "table1_curves.png",
+                     "Table I: SpaceSegNet encoders (PUP)")
 
 
 def part_table2(ctx: Context) -> dict:
-    return {"rows": _seg_study(ctx, ctx.scale.table2, ctx.scale.study_iters)}
+    return _seg_part(ctx, ctx.scale.table2, ctx.scale.study_iters, "table2_curves.png",
+                     "Table II: SpaceSegNet decoders (NAT)")
+
+
+def _curves_lines(res: dict) -> list[str]:
+    return ["", f"Training curves (loss; validation columns where the runs validated): "
+                f"![curves](results_figures/{res['figure']})"] if res.get("figure") else []
 
 
 def _seg_table(rows: list[dict], quoted: dict, label: str) -> list[str]:
@@ -313,7 +376,7 @@ def _seg_table(rows: list[dict], quoted: dict, label: str) -> list[str]:
 def render_table1(res: dict, ctx: Context) -> list[str]:
     s = ctx.scale
     rows = res["rows"]
-    lines = _seg_table(rows, paper.TABLE1, "encoder")
+    lines = _seg_table(rows, paper.TABLE1, "encoder") + _curves_lines(res)
     ok = [r for r in rows if r.get("iou") is not None]
     best = max(ok, key=lambda r: r["iou"]) if ok else None
     lines += ["", f"Each SpaceSegNet trained {rows[0]['iters'] if rows else s.study_iters} iterations × "
@@ -333,7 +396,7 @@ def render_table1(res: dict, ctx: Context) -> list[str]:
 
 def render_table2(res: dict, ctx: Context) -> list[str]:
     rows = res["rows"]
-    lines = _seg_table(rows, paper.TABLE2, "decoder")
+    lines = _seg_table(rows, paper.TABLE2, "decoder") + _curves_lines(res)
     lines += ["", f"{rows[0]['iters'] if rows else ''} iterations each, the held-out problems and settings of Table I, "
               "decoders on the NAT encoder; at the mini scale "
               "the decoder widths are scaled as the encoder's (nat-mini is a quarter of NAT-Base's width), so "
@@ -363,8 +426,11 @@ def render_data(res: dict, ctx: Context) -> list[str]:
                      f"{r['attempts'] if r['attempts'] is not None else '–'} | "
                      f"{r['failures'] if r['failures'] is not None else '–'} |")
     s = ctx.scale
-    lines += ["", f"The same {s.train_count} worlds (seed {TRAIN_SEED}, c = 1, {IMAGE} px) in each; planners run until "
-              f"1.05 × the EDaGe-PP label's cost or {s.label_time_limit:g} s (`ppnet generate --method M`); an "
+    until = (f"return their path after {s.label_time_limit:g} s, as they return it (no cost target)" if not s.label_ratio
+             else f"run until {s.label_ratio:g} × the EDaGe-PP label's cost or {s.label_time_limit:g} s")
+    lines += ["", f"The same {s.train_count} worlds (seed {TRAIN_SEED}, c = 1, {s.train_image} px) in each; EDaGe-PP's "
+              f"labels {'are the paper' + chr(39) + 's continuous-curvature curves (`--labels paper`)' if s.edage_labels == 'paper' else 'are tightened'}; "
+              f"planners {until} (`ppnet generate --method M`); an "
               "unsolved world is replaced by the next one. Used by Tables III (learning half) and IV."]
     return lines
 
@@ -420,8 +486,12 @@ def part_table3(ctx: Context) -> dict:
     learn = ppnet_study({m: str(f) for m, f in sets.items()}, ctx.runs / "table3",
                         PPNetStudy(seg_preset=s.seg_preset, gen_preset=s.gen_preset, seg_iters=s.seg_iters,
                                    gen_iters=s.gen_iters, batch=s.ppnet_batch, eval_count=s.ppnet_eval,
-                                   eval_seed=TEST_SEED, clearance=1.0, threads=1, progress=ctx.progress))
-    return {"time": timing, "rows": learn}
+                                   eval_seed=TEST_SEED, clearance=1.0, threads=1, progress=ctx.progress,
+                                   optimizer=s.ppnet_optimizer, decoders=tuple(s.ppnet_decoders),
+                                   val_count=s.study_val))
+    runs = {f"{paper.PLANNER_NAMES.get(m, m)} {k}": ctx.runs / "table3" / m / k for m in sets for k in ("seg", "gen")}
+    return {"time": timing, "rows": learn, "figure": curves_figure(ctx, runs, "table3_curves.png",
+                                                                 "Table III: PPNet trained on each training set")}
 
 
 def _edage_timing(folder: Path, count: int, cfg) -> dict:
@@ -457,16 +527,18 @@ def render_table3(res: dict, ctx: Context) -> list[str]:
     e = tm.get("edage", {})
     learn = {r["label"]: r for r in res["rows"]}
     lines = ["| method | solutions, ms / sample | formatting, ms / sample | × EDaGe-PP (solutions / all) | "
-             "unsolved | PPNet trained on it: cost | success | its greedy walk alone: success | its IoU | "
+             "unsolved | PPNet trained on it: cost | the paper's rule: success, exact | at the image's resolution | "
+             "its greedy walk on safe cells: success | default extraction: success | its IoU | "
              "paper: generation | paper: × EDaGe-PP | paper: cost | paper: success |",
-             "|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
+             "|---|---|---|---|---|---|---|---|---|---|---|---|---|---|---|"]
     for m in METHODS + ("edage",):
         name = paper.PLANNER_NAMES[m]
         t = tm.get(m, {})
         q = paper.TABLE3[name]
         lr = learn.get(m, {})
         cost = f"{lr['cost_mean']:.2f} ± {lr['cost_std']:.2f}" if lr.get("cost_mean") is not None else "–"
-        succ = f"{_pct(lr.get('success'))} | {_pct(lr.get('greedy_success'))} | {_pct(lr.get('iou'))}"
+        succ = (f"{_pct(lr.get('paper_success'))} | {_pct(lr.get('paper_image_success'))} | "
+                f"{_pct(lr.get('greedy_success'))} | {_pct(lr.get('success'))} | {_pct(lr.get('iou'))}")
         qp = (q[0], f"{q[1]}× / {q[2]}×", f"{q[3]} ± {q[4]}", f"{q[5]:.2f} %")
         if "skipped" in t or not t:
             lines.append(f"| {name} | {t.get('skipped', 'not run')} | | | | {cost} | {succ} | {' | '.join(qp)} |")
@@ -484,11 +556,18 @@ def render_table3(res: dict, ctx: Context) -> list[str]:
               "Formatting is the same step for every method: the obstacle raster, the tube and waypoint masks, the "
               "problem image and the files. Drawing the problems is not charged to the planners. Learning half: SpaceSegNet "
               f"`{s.seg_preset}` {s.seg_iters} iterations and WaypointGenNet `{s.gen_preset}` {s.gen_iters} "
-              f"iterations × {s.ppnet_batch} on each training set (Table III's data part), the default PPNet "
-              f"planner on the same {s.ppnet_eval} held-out problems (seed {TEST_SEED}); success = verified. The "
-              "default extraction searches the predicted space and bridges gaps with A* over safe cells, so its "
-              "success says little about what the networks learnt; the greedy walk on M alone (the paper's walk "
-              "with ppnet's safe cells) and the IoU do."]
+              f"iterations × {s.ppnet_batch} at {s.train_image} px "
+              f"({'the paper' + chr(39) + 's SGD, lr 0.08' if s.ppnet_optimizer == 'sgd' else 'AdamW, the shipped models' + chr(39) + ' lrs'}) "
+              f"on each training set (Table III's data part), the same for every row, "
+              f"planned on the same {s.ppnet_eval} held-out problems (seed {TEST_SEED}). The paper's rule: "
+              "`decoder=paper`, the arg-max walk on M, checked exactly (at clearance c) and at the image's "
+              "resolution (exact clearance >= c - half a pixel: a walk of pixel centres cannot follow a curve "
+              "closer than that; `image_success` of ppnet.bench.evaluate). The greedy walk is the same walk "
+              "restricted to safe cells; the default extraction searches the predicted space and bridges gaps "
+              "with A* over safe cells, so its success says little about what the networks learnt. "
+              "The paper: EDaGe-PP labels give about 2× the planners' success."]
+    if res.get("figure"):
+        lines += ["", f"Training curves of every row: ![curves](results_figures/{res['figure']})"]
     return lines
 
 

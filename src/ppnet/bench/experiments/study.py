@@ -133,7 +133,7 @@ def plan_heldout(planner, samples, progress: bool = False, desc: str = "evaluate
     learnt anything; IoU and this fraction tell), and per problem (success, cost, reference
     cost, reason)."""
     inter = union = 0
-    ious, results, frac, gt_frac = [], [], [], []
+    ious, results, frac, gt_frac, plans = [], [], [], [], []
     it = samples
     if progress:
         from tqdm import tqdm
@@ -147,9 +147,22 @@ def plan_heldout(planner, samples, progress: bool = False, desc: str = "evaluate
         frac.append(float(maps.space.mean()))
         gt_frac.append(float(s.space.mean()))
         results.append((bool(r.success), float(r.cost), float(s.problem.extra.get("cost", np.nan)), r.reason))
-    return {"iou": float(inter / max(union, 1)), "miou": float(np.mean(ious)) if ious else None,
+        plans.append(r)
+    return {"paths": plans, "iou": float(inter / max(union, 1)), "miou": float(np.mean(ious)) if ious else None,
             "space_frac": float(np.mean(frac)) if frac else None, "gt_space_frac": float(np.mean(gt_frac)) if frac else None,
             "results": results}
+
+
+def image_success(problem, result, pixel: float) -> bool:
+    """``result`` judged at the resolution of an image of ``pixel`` world units per pixel: exactly
+    valid, or valid at clearance c - pixel / 2 (:mod:`ppnet.bench.evaluate`'s ``image_success``)."""
+    from ppnet.geometry.validity import check_path
+
+    if result.success:
+        return True
+    if len(result.path) < 2:
+        return False
+    return bool(check_path(replace(problem, clearance=problem.clearance - pixel / 2), result.path).valid)
 
 
 def _cost_figures(results) -> dict:
@@ -203,6 +216,8 @@ class SegStudy:
     progress: bool = False  # progress bars
     optimizer: str = ""  # "": the paper's SGD (TrainConfig)
     workers: int = 1  # loader processes (0 = in this process; rows do not depend on it)
+    val_count: int = 0  # validation problems at each checkpoint (log.csv's val_* columns: the curves)
+    ckpt_every: int = 500  # iterations between checkpoints (and validations)
 
 
 def seg_study(presets: list[str], out: Path, cfg: SegStudy) -> list[dict]:
@@ -234,15 +249,16 @@ def seg_study(presets: list[str], out: Path, cfg: SegStudy) -> list[dict]:
         run = out / preset
         settings = {"task": "seg", "preset": preset, "iters": iters, "batch": batch, "image_size": image_size,
                     "data": str(data), "data_seed": data_seed, "seed": seed, "lr": lr, "optimizer": optimizer,
-                    "clearance": clearance, "eval_count": eval_count, "eval_seed": eval_seed}
+                    "clearance": clearance, "eval_count": eval_count, "eval_seed": eval_seed,
+                    "val_count": cfg.val_count}
         row = _cached(run, settings)
         if row is not None:
             rows.append(row)
             continue
         tcfg = TrainConfig(task="seg", preset=preset, image_size=image_size, data=str(data), out=str(run),
                           iters=iters, batch=batch, optimizer=optimizer, lr=lr, seed=seed, data_seed=data_seed,
-                          clearance=clearance, ckpt_every=min(500, iters), log_every=max(1, iters // 50),
-                          val_count=0, workers=workers, threads=threads, progress=progress)
+                          clearance=clearance, ckpt_every=min(cfg.ckpt_every, iters), log_every=max(1, iters // 50),
+                          val_count=cfg.val_count, workers=workers, threads=threads, progress=progress)
         train_s, start, status = _train(tcfg)
         mcfg = get_preset(preset)
         row = {"preset": preset, "encoder": mcfg.encoder.kind, "decoder": f"{mcfg.decoder}-{mcfg.decoder_channels}",
@@ -312,6 +328,10 @@ class PPNetStudy:
     progress: bool = False  # progress bars
     workers: int = 1  # loader processes
     eval_obstacles: str = "circles"  # obstacle family of the held-out problems
+    optimizer: str = "adamw"  # "adamw": the shipped models' (seg lr 2e-3, gen 1e-3, warm-up 200); "sgd": the
+    #                           paper's (lr 0.08, momentum 0.9, poly decay, warm-up min(1500, iters / 10)), both nets
+    decoders: tuple = ("greedy",)  # judged besides the default extraction ("paper": the paper's rule exactly)
+    val_count: int = 0  # validation problems at each checkpoint (the curves)
 
 
 def ppnet_study(datasets: dict[str, str | Path], out: Path, cfg: PPNetStudy) -> list[dict]:
@@ -324,9 +344,11 @@ def ppnet_study(datasets: dict[str, str | Path], out: Path, cfg: PPNetStudy) -> 
     Row: label, dataset, method, samples, seg_preset, gen_preset, seg_iters, gen_iters, batch,
     image_size, train_s (= seg_train_s + gen_train_s, the calls that finished the runs),
     success (verified), cost_mean, cost_std (over successes), ratio_mean (cost / EDaGe-PP
-    reference label), iou, miou, space_frac, gt_space_frac, failures, decoder, greedy_success and
-    greedy_ratio_mean (the paper's walk on M alone), eval_count, eval_seed, clearance, eval_s,
-    status.
+    reference label), iou, miou, space_frac, gt_space_frac, failures, decoder, eval_count, eval_seed,
+    clearance, eval_s, status; image_success (the default extraction's paths judged at the image's
+    resolution: exact clearance >= c - half a pixel, :mod:`ppnet.bench.evaluate`); for each decoder
+    D of ``decoders`` (``paper``: the paper's rule; ``greedy``: its walk on safe cells): D_success
+    (exact), D_image_success, D_ratio_mean.
     """
     from ppnet.planners.ppnet.planner import PPNetPlanner
     from ppnet.nn.train import TrainConfig
@@ -360,21 +382,28 @@ def ppnet_study(datasets: dict[str, str | Path], out: Path, cfg: PPNetStudy) -> 
                     "samples": info["samples"], "seg_preset": seg_preset, "gen_preset": gen_preset,
                     "seg_iters": seg_iters, "gen_iters": gen_iters, "batch": batch, "seed": seed,
                     "clearance": clearance, "eval_count": eval_count, "eval_seed": eval_seed,
-                    "eval_obstacles": eval_obstacles}
+                    "eval_obstacles": eval_obstacles, "optimizer": cfg.optimizer, "decoders": list(cfg.decoders),
+                    "val_count": cfg.val_count}
         row = _cached(run, settings)
         if row is not None:
             rows.append(row)
             continue
+        if cfg.optimizer not in ("adamw", "sgd"):
+            raise ValueError(f"PPNetStudy optimizer must be 'adamw' or 'sgd', got {cfg.optimizer!r}")
+        shipped = cfg.optimizer == "adamw"
         common = dict(image_size=n, data=str(data), batch=batch, seed=seed, clearance=clearance, world_size=world,
-                      val_count=0, workers=workers, threads=threads, progress=progress, optimizer="adamw")
+                      val_count=cfg.val_count, workers=workers, threads=threads, progress=progress,
+                      optimizer=cfg.optimizer)
         seg_cfg = TrainConfig(task="seg", preset=seg_preset, out=str(run / "seg"), iters=seg_iters,
-                              lr=SHIPPED_SEG_LR, warmup=min(SHIPPED_WARMUP, seg_iters // 10),
+                              lr=SHIPPED_SEG_LR if shipped else 0.0,
+                              warmup=min(SHIPPED_WARMUP, seg_iters // 10) if shipped else -1,
                               ckpt_every=min(500, seg_iters), log_every=max(1, seg_iters // 50), **common)
         seg_s, _, status = _train(seg_cfg)
         gen_s = 0.0
         if status == "ok":
             gen_cfg = TrainConfig(task="gen", preset=gen_preset, out=str(run / "gen"), iters=gen_iters,
-                                  warmup=min(SHIPPED_WARMUP, gen_iters // 10), seg_model=str(run / "seg" / "model.pt"),
+                                  warmup=min(SHIPPED_WARMUP, gen_iters // 10) if shipped else -1,
+                                  seg_model=str(run / "seg" / "model.pt"),
                                   pred_frac=SHIPPED_PRED_FRAC, ckpt_every=min(500, gen_iters),
                                   log_every=max(1, gen_iters // 50), **common)
             gen_s, _, status = _train(gen_cfg)
@@ -394,18 +423,24 @@ def ppnet_study(datasets: dict[str, str | Path], out: Path, cfg: PPNetStudy) -> 
             pl = PPNetPlanner(model=run / "model", backend="torch", threads=threads)
             ev = plan_heldout(pl, samples, progress, desc=f"evaluate {label}")
             figs = _cost_figures(ev["results"])
-            greedy = PPNetPlanner(model=run / "model", backend="torch", threads=threads, decoder="greedy")
-            paper = _cost_figures([(r.success, r.cost, float(s.problem.extra.get("cost", np.nan)), r.reason)
-                                   for s, r in ((s, greedy.plan(s.problem)) for s in samples)])
             row.update(success=figs["success"], cost_mean=figs["cost_mean"], cost_std=figs["cost_std"],
                        ratio_mean=figs["ratio_mean"], iou=ev["iou"], miou=ev["miou"], space_frac=ev["space_frac"],
                        gt_space_frac=ev["gt_space_frac"], failures=figs["failures"], decoder=pl.extract.decoder,
-                       greedy_success=paper["success"], greedy_ratio_mean=paper["ratio_mean"],
-                       eval_s=time.perf_counter() - t)
+                       image_success=float(np.mean([image_success(s.problem, p, world / n) for s, p in
+                                                    zip(samples, ev["paths"])])))
+            for d in cfg.decoders:
+                dpl = PPNetPlanner(model=run / "model", backend="torch", threads=threads, decoder=d)
+                res = [(s, dpl.plan(s.problem)) for s in samples]
+                f = _cost_figures([(r.success, r.cost, float(s.problem.extra.get("cost", np.nan)), r.reason)
+                                   for s, r in res])
+                row.update({f"{d}_success": f["success"], f"{d}_ratio_mean": f["ratio_mean"],
+                            f"{d}_image_success": float(np.mean([image_success(s.problem, r, world / n)
+                                                                 for s, r in res]))})
+            row["eval_s"] = time.perf_counter() - t
         else:
             row.update(success=None, cost_mean=None, cost_std=None, ratio_mean=None, iou=None, miou=None,
-                       space_frac=None, gt_space_frac=None, failures={}, decoder=None, greedy_success=None,
-                       greedy_ratio_mean=None, eval_s=0.0)
+                       space_frac=None, gt_space_frac=None, failures={}, decoder=None, image_success=None, eval_s=0.0)
+            row.update({f"{d}_{k}": None for d in cfg.decoders for k in ("success", "ratio_mean", "image_success")})
         rows.append(_store(run, settings, row))
     return rows
 
