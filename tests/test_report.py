@@ -29,8 +29,11 @@ def test_every_part_writes_its_result_and_section(report):
         meta = res["meta"]
         assert meta["command"].endswith(f"--parts {name}") and meta["wall_s"] >= 0 and meta["seeds"]
         assert f"## {title}" in text
-    for png in ("fig1_ppnet_vs_rrtstar.png", "fig4_clearance.png", "fig56_random.png", "fig56_u-turn.png"):
+    for png in ("fig1_ppnet_vs_rrtstar.png", "fig4_clearance.png", "fig56_random.png", "fig56_u-turn.png",
+                "table1_curves.png", "table2_curves.png", "table3_curves.png"):
         assert (out / "results_figures" / png).stat().st_size > 1000
+        if "curves" in png:  # each table's training curves are referenced in its section
+            assert f"results_figures/{png})" in text
     assert "paper: IoU" in text and "94.68 %" in text and "0.118 ± 1.088" in text  # quoted columns beside
 
 
@@ -49,6 +52,17 @@ def test_measured_rows_are_consistent(report):
     data = json.loads((out / "parts" / "data" / "result.json").read_text())
     assert {r["method"] for r in data["rows"]} == {"edage", *reproduce.METHODS}
     assert all(r["count"] == SCALES["test"].train_count for r in data["rows"])
+    # the test scale labels as the cpu scale does: the paper's curves, the planners' paths without a cost target
+    man = {r["method"]: json.loads((out / "data" / f"{r['method']}_c1" / "manifest.json").read_text())
+           for r in data["rows"]}
+    assert man["edage"]["config"]["tighten"] is False
+    assert all(man[m]["labels"]["ratio"] == 0.0 for m in reproduce.METHODS)
+    t3 = json.loads((out / "parts" / "table3" / "result.json").read_text())
+    for r in t3["rows"]:  # the paper's rule, exactly and at the image's resolution, beside the default extraction
+        assert r["status"] == "ok" and r["image_size"] == SCALES["test"].train_image
+        for k in ("paper_success", "paper_image_success", "greedy_success", "success", "image_success"):
+            assert 0.0 <= r[k] <= 1.0, k
+        assert r["paper_image_success"] >= r["paper_success"]  # a looser judge of the same paths
 
 
 def test_second_run_skips_finished_parts(report):
@@ -104,4 +118,22 @@ def test_report_plan_lists_every_part_and_runs_nothing(tmp_path, capsys):
     assert main(["report", "--scale", "smoke", "--plan", "--parts", "table4,table5"]) == 0
     out = capsys.readouterr().out
     assert "ppnet report --scale smoke" in out and "table5" in out and "table1" not in out and "total: about" in out
+    assert "this CPU h" in out and "this CPU: about" in out
     assert main(["report", "--scale", "smoke"]) == 2  # a run needs --out
+
+
+def test_cpu_scale_is_the_informative_one():
+    """Tables I and II at >= 128 px with one budget; Table III at the same side, the paper's labels,
+    the planners' own paths and the paper's rule; its plan says whether it fits a 3-hour session."""
+    from ppnet.bench.experiments.plan import CPU, format_plan, report_plan
+
+    s = SCALES["cpu"]
+    assert s.study_image >= 128 and s.table1_iters == s.study_iters and s.study_optimizer in ("", "sgd")
+    assert s.train_image == s.study_image and s.edage_labels == "paper" and s.label_ratio == 0
+    assert (s.seg_preset, s.gen_preset) == ("nat-mini", "gen-mini") and "paper" in s.ppnet_decoders
+    runs = report_plan(s, ["table1", "table3"])
+    trains = [r for r in runs if r.what.startswith("train SpaceSegNet")]
+    assert len(trains) == len(s.table1) and all(r.cpu_hours > r.hours > 0 for r in trains)
+    text = format_plan(s, runs)
+    total = sum(r.cpu_hours for r in runs)
+    assert ("does NOT fit" in text) == (total > CPU["session_h"])

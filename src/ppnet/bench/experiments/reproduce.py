@@ -426,7 +426,7 @@ def render_data(res: dict, ctx: Context) -> list[str]:
                      f"{r['attempts'] if r['attempts'] is not None else '–'} | "
                      f"{r['failures'] if r['failures'] is not None else '–'} |")
     s = ctx.scale
-    until = (f"return their path after {s.label_time_limit:g} s, as they return it (no cost target)" if not s.label_ratio
+    until = (f"label with their path after {s.label_time_limit:g} s, as they return it (no cost target)" if not s.label_ratio
              else f"run until {s.label_ratio:g} × the EDaGe-PP label's cost or {s.label_time_limit:g} s")
     lines += ["", f"The same {s.train_count} worlds (seed {TRAIN_SEED}, c = 1, {s.train_image} px) in each; EDaGe-PP's "
               f"labels {'are the paper' + chr(39) + 's continuous-curvature curves (`--labels paper`)' if s.edage_labels == 'paper' else 'are tightened'}; "
