@@ -88,7 +88,8 @@ class ReportScale:
     gen_iters: int = 500
     ppnet_batch: int = 16
     ppnet_eval: int = 300
-    ppnet_optimizer: str = "adamw"  # Table III's training: "adamw" (the shipped models' lrs) or "sgd" (the paper's, lr 0.08)
+    ppnet_optimizer: str = "adamw"  # Table III's training: "adamw" (the shipped models' lrs) or "sgd" (the
+    #                                 paper's, lr 0.08)
     ppnet_decoders: tuple = ("greedy",)  # judged besides the default extraction ("paper": the paper's rule)
     mpnet_cae_iters: int = 2000  # Table IV's MPNet (as the shipped mpnet-c1)
     mpnet_pnet_iters: int = 10000
@@ -106,7 +107,8 @@ SCALES = {
                         study_iters=2, study_batch=2, study_image=64, study_eval=2,
                         table1=(("nat-mini-pup", "NAT"),), table2=(("nat-mini-uper16", "UPerHead-64"),),
                         seg_iters=2, gen_iters=2, ppnet_batch=2, ppnet_eval=2, edage_labels="paper",
-                        label_ratio=0.0, ppnet_decoders=("paper", "greedy"), mpnet_cae_iters=2, mpnet_pnet_iters=4, mpnet_val=2, fig1_budgets=(0.05,),
+                        label_ratio=0.0, ppnet_decoders=("paper", "greedy"),
+                        mpnet_cae_iters=2, mpnet_pnet_iters=4, mpnet_val=2, fig1_budgets=(0.05,),
                         fig_time_limit=0.05, fig4_count=1, maps_per_kind=1, classical=("bitstar", "abitstar")),
     "smoke": ReportScale("smoke", test_count=50, time_limit=0.25, table5_count=10, datagen_count=10,
                          datagen_time_limit=1.0, train_count=40, label_time_limit=1.0, workers=2,
@@ -257,7 +259,8 @@ def train_sets(ctx: Context) -> dict[str, Path]:
             continue
         ctx.say(f"training set {m}: {s.train_count} samples")
         if m == "edage":
-            generate_dataset(GenerateJob(out=folder, cfg=_set_config(s, m), seed=TRAIN_SEED, count=s.train_count), workers=s.workers, progress=ctx.progress,
+            generate_dataset(GenerateJob(out=folder, cfg=_set_config(s, m), seed=TRAIN_SEED,
+                                         count=s.train_count), workers=s.workers, progress=ctx.progress,
                              executor=ctx.executor)
         else:  # written whole into a new folder: a killed run leaves only the .partial folder
             part = folder.with_name(folder.name + ".partial")
@@ -426,10 +429,13 @@ def render_data(res: dict, ctx: Context) -> list[str]:
                      f"{r['attempts'] if r['attempts'] is not None else '–'} | "
                      f"{r['failures'] if r['failures'] is not None else '–'} |")
     s = ctx.scale
-    until = (f"label with their path after {s.label_time_limit:g} s, as they return it (no cost target)" if not s.label_ratio
-             else f"run until {s.label_ratio:g} × the EDaGe-PP label's cost or {s.label_time_limit:g} s")
+    until = (f"label with their path after {s.label_time_limit:g} s, as they return it (no cost target)"
+             if not s.label_ratio else f"run until {s.label_ratio:g} × the EDaGe-PP label's cost or "
+             f"{s.label_time_limit:g} s")
+    edage = ("are the paper's continuous-curvature curves (`--labels paper`)" if s.edage_labels == "paper"
+             else "are tightened")
     lines += ["", f"The same {s.train_count} worlds (seed {TRAIN_SEED}, c = 1, {s.train_image} px) in each; EDaGe-PP's "
-              f"labels {'are the paper' + chr(39) + 's continuous-curvature curves (`--labels paper`)' if s.edage_labels == 'paper' else 'are tightened'}; "
+              f"labels {edage}; "
               f"planners {until} (`ppnet generate --method M`); an "
               "unsolved world is replaced by the next one. Used by Tables III (learning half) and IV."]
     return lines
@@ -526,6 +532,7 @@ def render_table3(res: dict, ctx: Context) -> list[str]:
     tm = res["time"]
     e = tm.get("edage", {})
     learn = {r["label"]: r for r in res["rows"]}
+    optim = "the paper's SGD, lr 0.08" if s.ppnet_optimizer == "sgd" else "AdamW, the shipped models' lrs"
     lines = ["| method | solutions, ms / sample | formatting, ms / sample | × EDaGe-PP (solutions / all) | "
              "unsolved | PPNet trained on it: cost | the paper's rule: success, exact | at the image's resolution | "
              "its greedy walk on safe cells: success | default extraction: success | its IoU | "
@@ -557,7 +564,7 @@ def render_table3(res: dict, ctx: Context) -> list[str]:
               "problem image and the files. Drawing the problems is not charged to the planners. Learning half: SpaceSegNet "
               f"`{s.seg_preset}` {s.seg_iters} iterations and WaypointGenNet `{s.gen_preset}` {s.gen_iters} "
               f"iterations × {s.ppnet_batch} at {s.train_image} px "
-              f"({'the paper' + chr(39) + 's SGD, lr 0.08' if s.ppnet_optimizer == 'sgd' else 'AdamW, the shipped models' + chr(39) + ' lrs'}) "
+              f"({optim}) "
               f"on each training set (Table III's data part), the same for every row, "
               f"planned on the same {s.ppnet_eval} held-out problems (seed {TEST_SEED}). The paper's rule: "
               "`decoder=paper`, the arg-max walk on M, checked exactly (at clearance c) and at the image's "

@@ -13,11 +13,13 @@ finished rows without work. Evaluation is on ``eval_count`` held-out EDaGe-PP pr
   the predicted path space (``PPNetPlanner`` with ``decoder="astar"`` and no WaypointGenNet:
   :func:`ppnet.planners.ppnet.extract.extract_path` in the mask P(space) > 0.3, with its repair and
   shortcut) returns a path that the exact checker accepts.
-- :func:`ppnet_study`: SpaceSegNet, then WaypointGenNet the way the shipped models were trained
-  (``ppnet/weights/ppnet-c1/model_card.json``: AdamW, seg lr 2e-3, gen lr 1e-3, gen fed the
-  trained SpaceSegNet's prediction on half of each batch), packed into one model folder and
-  planned with ``PPNetPlanner``'s default decoder: verified success, path cost, cost over the
-  EDaGe-PP reference label, IoU.
+- :func:`ppnet_study`: SpaceSegNet, then WaypointGenNet (fed the trained SpaceSegNet's prediction
+  on half of each batch), the way the shipped models were trained (``optimizer="adamw"``:
+  ``ppnet/weights/ppnet-c1/model_card.json``, seg lr 2e-3, gen lr 1e-3) or with the paper's SGD
+  (``optimizer="sgd"``: lr 0.08, momentum 0.9, poly decay, warm-up), packed into one model folder
+  and planned with ``PPNetPlanner``'s default decoder and each of ``decoders`` (``paper``: the
+  paper's rule): verified success, success at the image's resolution (:func:`image_success`),
+  path cost, cost over the EDaGe-PP reference label, IoU.
 
 :func:`train_step_seconds` times training iterations, to size a study's budget.
 A run whose loss turns NaN stops (``FloatingPointError``); its row says so in ``status``
