@@ -121,9 +121,9 @@ SCALES = {
     # budget for every row of Tables I and II and every network of Table III: 5,000 iterations x 8, where
     # nat-mini's validation IoU flattens at 128 px (0.54 at 1,000, 0.60 at 2,500, 0.65 at 5,000 and
     # 0.60-0.65 up to 7,000 iterations with SGD 0.08: the paper-c1 run's log.csv). Optimiser: the paper's
-    # SGD (lr 0.08, momentum 0.9, poly decay, warm-up 500), as the issue asks; the earlier AdamW 2e-3 was
-    # chosen to converge within 600 iterations at 64 px, and no run at 128 px measured SGD worse (the
-    # same run reached those IoUs with it). Table III: nat-mini + gen-mini (the paper's NAT + UPerHead
+    # SGD (lr 0.08, momentum 0.9, poly decay, warm-up 500), as the issue asks: the earlier AdamW 2e-3 was
+    # chosen to converge within 600 iterations at 64 px; at 128 px SGD reached the IoUs above (the same
+    # run) and AdamW has not been measured there, so nothing shows SGD worse. Table III: nat-mini + gen-mini (the paper's NAT + UPerHead
     # and WaypointGenNet at the mini width, as ppnet-paper-c1), the EDaGe-PP set with the paper's labels,
     # the planners' labels as they return them after the budget; judged by the paper's rule (exact and at
     # the image's resolution), the greedy walk and the default extraction. `ppnet report --scale cpu
