@@ -9,6 +9,8 @@
 # The dataset is regenerated from its seed when missing (the same bytes; about 7 CPU minutes).
 #   bash experiments/paper_c1.sh                 # both, one after the other
 #   STAGE=seg bash experiments/paper_c1.sh       # one of them (the two can run at once, one core each)
+#   STAGE=gen_mask bash experiments/paper_c1.sh  # WaypointGenNet on the paper's own target, the waypoint mask I_P
+#                                                # (--sigma-px 0.3: no blur to speak of), in paper-c1/gen-mask
 # MINUTES (default 95): each stage stops with a checkpoint after that wall time; run again to continue.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -26,4 +28,9 @@ if [ "$STAGE" = all ] || [ "$STAGE" = gen ]; then
   $PP train gen --preset gen-mini --image-size 128 --data data/paper_c1_128 --iters 20000 --batch 8 \
       --optimizer sgd --threads 1 --workers 0 --ckpt-every 250 --val-count 64 --max-minutes "$MIN" --no-progress \
       --out experiments/paper-c1/gen
+fi
+if [ "$STAGE" = gen_mask ]; then
+  $PP train gen --preset gen-mini --image-size 128 --data data/paper_c1_128 --iters 20000 --batch 8 \
+      --optimizer sgd --sigma-px 0.3 --threads 1 --workers 0 --ckpt-every 250 --val-count 64 --max-minutes "$MIN" \
+      --no-progress --out experiments/paper-c1/gen-mask
 fi
