@@ -15,6 +15,9 @@ Stages:
               fused onnxruntime graph (the networks alone, against two sessions); with
               ``--base-src`` the cascade of another checkout (e.g. main before this work) beside A*.
   maps        ``ppnet bench`` of ppnet, astar, astar_cpp on the 256 px map suite (data/maps_c{1,3}).
+  outside     the same on the outside-style families (mazes, bug traps, rooms, rectangles, walls, narrow
+              gaps, forests; 256 px, 20 per kind) drawn from fresh seeds 20261218 / 20261220
+              (data/outside_c{1,3}; seeds no model, knob or corridor was chosen on), success per kind.
   large       benchmarks/bench_scaling.py at 1024 and 2048 px (rooms, maze, forest) with ppnet,
               astar, astar_cpp: median per side and the log-log slope of time against side.
   throughput  ``ppnet plan --problems P`` wall time over 2,000 fresh c = 1 problems (data/tp_c1, seed
@@ -38,7 +41,8 @@ import numpy as np
 
 PPNET = os.environ.get("PPNET", ".venv/bin/ppnet")
 PY = os.environ.get("PY", sys.executable)
-STAGES = ("circles", "levers", "maps", "large", "throughput")
+STAGES = ("circles", "levers", "maps", "outside", "large", "throughput")
+OUTSIDE_KINDS = "maze,bugtrap,rooms,rectangles,walls,narrow,forest"  # the outside-style families, 256 px
 
 
 def sh(cmd: list[str], env: dict | None = None) -> float:
@@ -60,6 +64,9 @@ def ensure_data() -> None:
         if not Path(f"data/maps_c{c}/problems.jsonl").exists():
             sh([PPNET, "map-suite", "--out", f"data/maps_c{c}", "--per-kind", "40", "--clearance", str(c),
                 "--seed", str(4 + c)])
+        if not Path(f"data/outside_c{c}/problems.jsonl").exists():
+            sh([PPNET, "map-suite", "--out", f"data/outside_c{c}", "--per-kind", "20", "--clearance", str(c),
+                "--kinds", OUTSIDE_KINDS, "--seed", str(20261217 + c)])
     if not Path("data/tp_c1/problems.jsonl").exists():
         sh([PPNET, "generate", "--out", "data/tp_c1", "--count", "2000", "--clearance", "1", "--seed", "20261217",
             "--image-size", "96", "--quiet"])
@@ -97,10 +104,29 @@ def _suite_stage(out: Path, md: list[str], res: dict, kind: str, title: str, hea
         rows, figs = bench_table(f, planners)
         res[f"{kind}_c{c}"] = figs
         md += [f"\n### {title}, c = {c}\n", head, *rows]
+        if kind == "outside":
+            md += kind_rows(f, planners)
+
+
+def kind_rows(folder: Path, planners: list[str]) -> list[str]:
+    """Markdown rows of each planner's verified success and median time per map kind."""
+    s = json.loads((folder / "summary.json").read_text())["planners"]
+    kinds = sorted(s[planners[0]]["by_kind"])
+    out = ["", "| planner | " + " | ".join(kinds) + " |", "|---|" + "---|" * len(kinds)]
+    for p in planners:
+        bk = s[p]["by_kind"]
+        out.append(f"| {p} | " + " | ".join(f"{bk[k]['successes']}/{bk[k]['problems']}, "
+                                             f"{bk[k]['time_ms_median']:.1f} ms" for k in kinds) + " |")
+    return out
 
 
 def stage_circles(out: Path, md: list[str], res: dict) -> None:
     _suite_stage(out, md, res, "circles", "Circle worlds (1,000 held-out problems)", HEAD)
+
+
+def stage_outside(out: Path, md: list[str], res: dict) -> None:
+    _suite_stage(out, md, res, "outside", "Outside-style families (256 px, fresh seeds, 20 per kind)",
+                 HEAD.replace("(to the optimum)", "(to the optimum, where known)"))
 
 
 def stage_maps(out: Path, md: list[str], res: dict) -> None:
@@ -311,6 +337,8 @@ def main() -> None:
             stage_levers(out, md, res, args.lever_count, args.base_src)
         elif stage == "maps":
             stage_maps(out, md, res)
+        elif stage == "outside":
+            stage_outside(out, md, res)
         elif stage == "large":
             stage_large(out, md, res, args.large_per_kind)
         elif stage == "throughput":

@@ -26,7 +26,7 @@ OLD = {"model": None, "seg": None, "gen": None, "device": "cpu", "backend": "aut
        "straight": True, "net_chunk": 4, "frozen_views": 8, "batch_checker_cells": 512 * 512,
        "cspace_view_cells": 8,
        "cspace_small_view": 3 / 8, "cspace_retry_view": 3 / 16, "large_map_side": 256,
-       "decoder": "hybrid", "repair": True, "shortcut": True, "taut": True, "goal_radius": 1.5, "walk_steps": 4,
+       "decoder": "hybrid", "repair": True, "shortcut": True, "taut": True, "goal_radius": 1.5, "walk_steps": 4, "paper_trail": False,
        "centre_weight": 4.0, "safe": True, "smooth_px": 1.0, "bridge": True, "fine": 2048,
        "fine_corridors": ((0.1, 2), (0.02, 6), (0.005, 12), (0.001, 24)), "fine_seed_radius": 2.5, "fine_band": 3,
        "bridge_weight": 10.0, "bridge_min_inside": 0.5, "repair_step": 0.5}
@@ -37,7 +37,7 @@ OTHER = {"model": "ppnet-c1", "seg": "a/seg.pt", "gen": "a/gen.pt", "device": "c
          "overlap": True, "straight": False, "net_chunk": 1, "frozen_views": 2, "batch_checker_cells": 4096,
          "cspace_view_cells": 4,
          "cspace_small_view": 0.5, "cspace_retry_view": 0.25, "large_map_side": 512, "decoder": "astar",
-         "repair": False, "shortcut": False, "taut": False, "goal_radius": 2.0, "walk_steps": 8, "centre_weight": 2.0,
+         "repair": False, "shortcut": False, "taut": False, "goal_radius": 2.0, "walk_steps": 8, "paper_trail": True, "centre_weight": 2.0,
          "safe": False, "smooth_px": 0.0, "bridge": False, "fine": 0, "fine_corridors": [[0.2, 3]],
          "fine_seed_radius": 3.5, "fine_band": 0, "bridge_weight": 5.0, "bridge_min_inside": 0.25, "repair_step": 0.25}
 

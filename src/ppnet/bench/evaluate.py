@@ -37,19 +37,29 @@ class EvalConfig:
     world_size: float = 50.0  # side S of the world
     backend: str = "torch"  # the planner's runtime ("torch", "onnx")
     threads: int | None = None  # intra-op threads of the runtime; None: its default
-    decoders: tuple = ("greedy", "astar", "hybrid")  # every decoder measured; IoU is the first one's
+    decoders: tuple = ("greedy", "astar", "hybrid")  # every decoder measured (DECODERS); IoU is the first one's
+
+
+# what model-eval can measure: the planner's decoders, and the paper's rule in its second reading
+# (``paper_trail``: the walk also leaves out the neighbours of the pixels it has left)
+DECODERS = {"paper": {"decoder": "paper"}, "paper_trail": {"decoder": "paper", "paper_trail": True},
+            "greedy": {"decoder": "greedy"}, "astar": {"decoder": "astar"}, "hybrid": {"decoder": "hybrid"}}
 
 
 def evaluate(model, cfg: EvalConfig = EvalConfig(), progress: bool = False) -> dict:
     """Figures for every decoder of ``cfg`` on ``cfg.count`` fresh problems; ``model`` is a
-    folder or name."""
+    folder or name. The networks run once per problem (the first decoder's planner); every
+    decoder extracts from those maps, and its time is the networks' plus its own extraction and
+    re-check."""
     from ppnet.data.edage import EdageConfig
     from ppnet.data.registry import generate_sample
 
     count, seed, clearance, world_size, backend = cfg.count, cfg.seed, cfg.clearance, cfg.world_size, cfg.backend
     decoders = cfg.decoders
-    planners = {d: PPNetPlanner(model, backend=backend, decoder=d, threads=cfg.threads)
-                for d in decoders}
+    unknown = [d for d in decoders if d not in DECODERS]
+    if unknown:
+        raise ValueError(f"unknown decoder(s) {', '.join(unknown)}; valid: {', '.join(DECODERS)}")
+    planners = {d: PPNetPlanner(model, backend=backend, threads=cfg.threads, **DECODERS[d]) for d in decoders}
     first = decoders[0]
     n = planners[first].size
     data_cfg = EdageConfig(clearance=clearance, image_size=n, world_size=world_size)
@@ -66,8 +76,9 @@ def evaluate(model, cfg: EvalConfig = EvalConfig(), progress: bool = False) -> d
         ref = float(s.problem.extra.get("cost", np.nan))
         coarse = replace(s.problem, clearance=clearance - tol)
         coarse_chk = None  # the image-resolution judge, made once per problem when a path needs it
-        for d, pl in planners.items():
-            r, maps = pl.plan_with_maps(s.problem)
+        r0, maps = planners[first].plan_with_maps(s.problem)
+        for d, pl in planners.items():  # the first decoder's result as it came; the others from its maps
+            r = r0 if d == first else pl.extract_from(s.problem, maps, r0.extras["seg_ms"], r0.extras["gen_ms"])
             image_ok = r.success
             if not image_ok and len(r.path) > 1:
                 coarse_chk = coarse_chk or make_checker(coarse)

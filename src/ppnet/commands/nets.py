@@ -70,8 +70,9 @@ def register(sub) -> None:
     p.add_argument("--backend", choices=["torch", "onnx"], default="torch")
     p.add_argument("--threads", type=int, default=1)
     p.add_argument("--decoders", nargs="+", default=["greedy", "astar", "hybrid"],
-                   choices=["paper", "greedy", "astar", "hybrid"],
-                   help="decoders to evaluate (default greedy astar hybrid; paper: the paper's rule alone)")
+                   choices=["paper", "paper_trail", "greedy", "astar", "hybrid"],
+                   help="decoders to evaluate (default greedy astar hybrid; paper: the paper's rule alone; "
+                        "paper_trail: the same rule, the walk also leaving out its trail's neighbours)")
     p.add_argument("--json", type=Path, default=None, help="also write the figures here")
     p.set_defaults(func=cmd_eval)
 

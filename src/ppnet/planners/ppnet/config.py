@@ -37,12 +37,15 @@ class ExtractConfig:
 
     decoder: str = _doc("greedy (the paper's walk on M, with the stages below) | astar (corridor search in the "
                         "space) | hybrid (both, then fine, unrestricted, bridge) | bridge | paper (the paper's rule "
-                        "alone: every knob below but goal_radius is ignored)", "hybrid")
+                        "alone: every knob below but goal_radius, walk_steps and paper_trail is ignored)", "hybrid")
     repair: bool = _doc("push vertices of an invalid raw path off the obstacles (undoes pixel snapping)", True)
     shortcut: bool = _doc("line-of-sight shortcut of the raw path", True)
     taut: bool = _doc("pull-taut after the shortcut (beyond the paper; needs shortcut)", True)
     goal_radius: float = _doc("pixels: the walk stops this close to the goal pixel", 1.5)
     walk_steps: int = _doc("the walk fails after this many x N steps (N: the view side)", 4)
+    paper_trail: bool = _doc("paper: on leaving a pixel the walk also excludes its 8 neighbours, not only the "
+                             "pixel (it cannot turn back along a parallel lane of M's ridge; the paper is silent)",
+                             False)
     centre_weight: float = _doc("corridor search: extra cost of a step at the corridor's edge", 4.0)
     safe: bool = _doc("decoders step only on safe cells first (beyond the paper; see safe_cells)", True)
     smooth_px: float = _doc("the walk runs on M blurred by a Gaussian of this sigma, px (0 = off; beyond the paper)",

@@ -209,7 +209,8 @@ def extract_path(problem, space: np.ndarray | None, prob,
         return got[0]
 
     if cfg.decoder == "paper":
-        return paper_path(problem, prob() if callable(prob) else prob, cfg.goal_radius, cfg.walk_steps)
+        return paper_path(problem, prob() if callable(prob) else prob, cfg.goal_radius, cfg.walk_steps,
+                          cfg.paper_trail)
     chk = checker or make_checker(problem)
     if cfg.safe and free is None:
         m = space if space is not None else ready()
@@ -255,7 +256,7 @@ def extract_path(problem, space: np.ndarray | None, prob,
 
 
 def paper_path(problem, prob: np.ndarray | None, goal_radius: float = 1.5,
-               walk_steps: int = 4) -> tuple[np.ndarray | None, dict]:
+               walk_steps: int = 4, trail: bool = False) -> tuple[np.ndarray | None, dict]:
     """The paper's extraction rule and nothing more: x_next = arg max of M over the 8
     neighbours of the current pixel, from the start pixel (:func:`greedy_walk` with
     ``exclude_trail=False``), on M as WaypointGenNet gave it, then pixel centres to world xy
@@ -267,13 +268,17 @@ def paper_path(problem, prob: np.ndarray | None, goal_radius: float = 1.5,
     goal, the walk ends within ``goal_radius`` pixels of the goal pixel (1.5: in its 8
     neighbourhood; the goal is appended) and fails after ``walk_steps`` x N steps (4) or when boxed in. The path
     is returned as walked, valid or not: the planner's exact re-check judges it (an invalid
-    one is a failure, "path invalid: ..."). Returns (xy path or None, figures)."""
+    one is a failure, "path invalid: ..."). ``trail`` (the knob ``paper_trail``): a pixel left
+    behind also takes its 8 neighbours out of the walk's neighbourhood, so that on a ridge two
+    pixels wide the walk cannot turn round along the other lane (``greedy_walk``'s
+    ``exclude_trail``; docs/paper_model.md measures both readings). Returns (xy path or None,
+    figures)."""
     if prob is None:
         raise ValueError("the paper's decoder needs the probability map M (a WaypointGenNet)")
     n = prob.shape[0]
     s_rc, g_rc = start_goal_rc(problem, n)
-    figs = {"decoder_used": "paper", "safe": False, "repaired": False}
-    rc = greedy_walk(prob, s_rc, g_rc, goal_radius=goal_radius, max_steps=walk_steps * n, exclude_trail=False)
+    figs = {"decoder_used": "paper", "safe": False, "repaired": False, "paper_trail": bool(trail)}
+    rc = greedy_walk(prob, s_rc, g_rc, goal_radius=goal_radius, max_steps=walk_steps * n, exclude_trail=bool(trail))
     if rc is None:
         return None, figs
     path = rc_path_to_xy(rc, problem.start, problem.goal, problem.world_size, n)

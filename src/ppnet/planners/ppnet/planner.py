@@ -319,6 +319,12 @@ class PPNetPlanner:
         maps, seg_ms, gen_ms = self.maps([problem])
         return self._extract(problem, maps[0], t0, seg_ms, gen_ms, chk=checker), maps[0]
 
+    def extract_from(self, problem, maps: PPNetMaps, seg_ms: float, gen_ms: float) -> PlanResult:
+        """This planner's extraction and re-check of ``maps`` that another planner of the same
+        model gave (its networks' times ``seg_ms`` and ``gen_ms`` counted in ``time_ms``, as if
+        they had run here): one network pass judged by several decoders (``ppnet model-eval``)."""
+        return self._extract(problem, maps, time.perf_counter() - (seg_ms + gen_ms) / 1e3, seg_ms, gen_ms)
+
     def _plan_overlapped(self, problem, t0: float, chk=None) -> tuple[PlanResult, PPNetMaps]:
         """:meth:`plan_with_maps` with the networks in a second thread (onnxruntime and torch
         release the GIL): the exact checker and the safe cells are made while SpaceSegNet runs,
