@@ -175,3 +175,29 @@ def test_the_worker_module_starts_light():
     out = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert out.stdout.strip() == "[]"
+
+
+def test_forked_workers_give_the_in_process_results_in_order():
+    from ppnet.bench.forked import RUN
+    from ppnet.bench.run import run_planner
+    from ppnet.bench.settings import RunConfig, forks
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.registry import generate_sample
+
+    probs = [generate_sample(4242, i, EdageConfig(clearance=1.0, image_size=64)).problem for i in range(RUN + 5)]
+    probs.insert(3, BLOCKED)
+    one = run_planner("astar", probs, RunConfig(workers=1), progress=False)
+    two = run_planner("astar", probs, RunConfig(workers=2), progress=False)
+    assert forks("astar", RunConfig(workers=2)) and not forks("astar", RunConfig(workers=1))
+    assert [r.id for r in two] == [p.id for p in probs] == [r.id for r in one]
+    assert [(r.success, r.path) for r in two] == [(r.success, r.path) for r in one]
+    assert all(r.success for r in two)
+
+
+def test_isolation_and_timeouts_and_ompl_keep_the_per_problem_protocol():
+    from ppnet.bench.settings import RunConfig, forks
+
+    assert not forks("astar", RunConfig(workers=2, isolate=True))
+    assert not forks("astar", RunConfig(workers=2, timeout_s=5.0))  # a time-out is enforced per problem
+    assert not forks("rrtstar", RunConfig(workers=2))  # OMPL: a native crash must cost one problem
+    assert not forks("ppnet", RunConfig(workers=2))  # learned: its own worker pool (plan_batch)

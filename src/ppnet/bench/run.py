@@ -1,5 +1,6 @@
 """The driver: one planner over a run's problems into typed rows (:func:`run_planner`), in
-this process, in isolated worker processes (:mod:`ppnet.bench.workers`) or on an executor
+this process, in forked workers (:mod:`ppnet.bench.forked`), in isolated worker processes
+(:mod:`ppnet.bench.workers`) or on an executor
 (:mod:`ppnet.bench.remote`), then the bench's own post-processing (:mod:`ppnet.bench.polish`).
 """
 
@@ -7,12 +8,13 @@ from __future__ import annotations
 
 import threading
 
+from ppnet.bench.forked import run_forked
 from ppnet.bench.inprocess import plan_chunk, warm_up
 from ppnet.bench.interpreters import python_for
 from ppnet.bench.polish import polish_row, warm_polish
 from ppnet.bench.remote import solve_remote
 from ppnet.bench.rows import BenchRow
-from ppnet.bench.settings import RunConfig, batch_workers, needs_isolation, post_process, resolve_planner
+from ppnet.bench.settings import RunConfig, batch_workers, forks, needs_isolation, post_process, resolve_planner
 from ppnet.bench.workers import run_isolated
 from ppnet.planners import make_planner_local
 from ppnet.problem import Problem
@@ -55,6 +57,9 @@ def _run_rows(label: str, name: str, opts: dict, problems: list[Problem], cfg: R
     try:
         if cfg.executor is not None:
             res = solve_remote(name, problems, opts, cfg, on_result=tick)
+            return [BenchRow.from_dict({"planner": label, **r}) for r in res]
+        if forks(name, cfg):
+            res = run_forked(name, problems, opts, cfg.workers, on_result=tick)
             return [BenchRow.from_dict({"planner": label, **r}) for r in res]
         if needs_isolation(name, cfg):
             res = run_isolated(name, problems, opts, workers=cfg.workers, timeout_s=cfg.hard_timeout(),

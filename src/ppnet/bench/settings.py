@@ -130,6 +130,15 @@ def needs_isolation(name: str, cfg: RunConfig) -> bool:
     return other_env or (spec is not None and spec.ompl_class is not None) or cfg.workers > 1
 
 
+def forks(name: str, cfg: RunConfig) -> bool:
+    """Forked workers (:mod:`ppnet.bench.forked`: runs of problems, one message each) for
+    ``--workers`` > 1 with a planner of this environment that is neither OMPL nor learned, unless
+    the per-problem protocol was asked for (``--isolate``, or a ``--timeout`` to enforce)."""
+    spec = None if ":" in name else get_spec(name)
+    return (cfg.workers > 1 and cfg.isolate is None and cfg.timeout_s is None and spec is not None
+            and spec.env == "main" and spec.ompl_class is None and not spec.learned)
+
+
 def batch_workers(name: str, cfg: RunConfig) -> int:
     """Worker processes a learned planner's ``plan_batch`` gets: ``cfg.workers`` for a learned
     planner of this environment run with ``batch > 1`` (batched networks in each worker), else 1."""

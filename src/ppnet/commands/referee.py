@@ -23,6 +23,9 @@ def _run_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--timeout", type=float, default=None,
                    help="hard per-problem limit in seconds; a hung or crashed worker gives a failure "
                         "(default 2 x time limit + 30)")
+    p.add_argument("--isolate", action="store_true", default=None,
+                   help="plan every problem in an isolated worker call (a crash or hang costs one problem), even "
+                        "for planners of this environment that --workers otherwise forks (docs/benchmarks.md)")
     p.add_argument("--seed", type=int, default=0, help="OMPL seed (default 0)")
     p.add_argument("--option", action="append", default=[], metavar="KEY=VALUE",
                    help="planner option (VALUE parsed as JSON when it can be), repeatable")
@@ -104,7 +107,7 @@ def _config(args, executor=None):
                      timeout_s=args.timeout, batch=getattr(args, "batch", 1),
                      reference="target_cost" if getattr(args, "targets", None) is not None else "optimal_cost",
                      options=parse_options(args.option), options_for=options_for,
-                     variants=parse_variants(args.variant), executor=executor)
+                     variants=parse_variants(args.variant), executor=executor, isolate=args.isolate)
 
 
 def _single_problem(args):

@@ -1,0 +1,70 @@
+"""``--workers W`` for planners that run in this process (grid A*, the C++ A*, PPNet at batch 1,
+the optimum): W forked worker processes, each planning whole runs of consecutive problems and
+handing back their results in one message per run.
+
+The isolated protocol (:mod:`ppnet.bench.workers`: one JSON line out and one back per problem)
+is what OMPL needs, where a native crash or a hang must cost one problem, not the run. For a
+planner of this environment that protection costs more than the planning: on two cores the
+parent's reading, encoding and decoding of every problem and result took 38 % of the wall
+time of grid A* with two workers (docs/speed.md). Here the problems reach the workers by
+``fork`` (the parent's list, not a copy sent over a pipe), and a run of ``RUN`` problems comes
+back as one pickled list of result dicts. A planner error is that problem's failure, as in the
+parent; a worker that dies fails the whole call with one clear error (``--isolate`` keeps the
+per-problem protocol and its time-out).
+"""
+
+from __future__ import annotations
+
+import multiprocessing as mp
+from concurrent.futures import ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
+
+from ppnet.problem import Problem
+
+RUN = 32  # problems per message: large enough that the hand-over is nothing, small enough to balance
+
+_PROBLEMS: list[Problem] = []  # the parent's problems, inherited by the forked workers
+_PLANNER = None  # each worker's planner, made once
+
+
+def _init(name: str, opts: dict) -> None:  # pragma: no cover - runs in the worker process
+    global _PLANNER
+    from ppnet.bench.inprocess import warm_up
+    from ppnet.planners import make_planner_local
+
+    _PLANNER = make_planner_local(name, **opts)
+    warm_up(_PLANNER, _PROBLEMS[0] if _PROBLEMS else None)
+
+
+def _plan_run(a: int, b: int) -> list[dict]:  # pragma: no cover - runs in the worker process
+    from ppnet.bench.inprocess import plan_chunk
+
+    out = []
+    for k in range(a, b):
+        out += plan_chunk(_PLANNER, [_PROBLEMS[k]], 1)
+    return out
+
+
+def run_forked(name: str, problems: list[Problem], opts: dict, workers: int, on_result=None) -> list[dict]:
+    """Result dicts of ``problems`` in order, planned by ``workers`` forked processes;
+    ``on_result(None, None, n)`` after each run of n problems."""
+    global _PROBLEMS
+    if not problems:
+        return []
+    _PROBLEMS = problems
+    runs = [(a, min(a + RUN, len(problems))) for a in range(0, len(problems), RUN)]
+    out: list[dict] = []
+    try:
+        with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork"), initializer=_init,
+                                 initargs=(name, opts)) as pool:
+            futures = [pool.submit(_plan_run, a, b) for a, b in runs]
+            for f, (a, b) in zip(futures, runs):
+                out += f.result()
+                if on_result is not None:
+                    on_result(None, None, b - a)
+    except BrokenProcessPool:
+        raise RuntimeError(f"a worker process of {name} died; run again with --isolate to plan each problem "
+                           f"in its own protected call") from None
+    finally:
+        _PROBLEMS = []
+    return out
