@@ -6,6 +6,9 @@
 #   0.9, poly decay, warm-up) at a quarter of its peak (lr 0.02: a fine-tune, not a run from scratch).
 #   Resumable: the same command continues from experiments/paper-c3/{seg,gen-mask}/ckpt.pt.
 #   STAGE=seg|gen_mask|all (default all); MINUTES (default 30) per stage, then a checkpoint; ITERS (default 2500).
+#   STAGE=gen_mask2: WaypointGenNet again from the gen_mask result, 3,000 iterations at the paper's peak lr 0.08
+#   (2,500 at lr 0.02 left M speckled and broken at c = 3: its paper-rule success was 0 %), in paper-c3/gen-mask-2;
+#   pack_paper.py takes that folder.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 PP=${PP:-.venv/bin/ppnet}
@@ -24,4 +27,10 @@ if [ "$STAGE" = all ] || [ "$STAGE" = gen_mask ]; then
   $PP train gen --preset gen-mini --image-size 128 --data data/paper_c3_128 --clearance 3 --iters "$IT" --batch 8 \
       --optimizer sgd --lr 0.02 --warmup 200 --sigma-px 0.3 --init "$C1/gen-mask/model.pt" --threads 1 --workers 0 \
       --ckpt-every 250 --val-count 64 --max-minutes "$MIN" --no-progress --out experiments/paper-c3/gen-mask
+fi
+if [ "$STAGE" = gen_mask2 ]; then
+  $PP train gen --preset gen-mini --image-size 128 --data data/paper_c3_128 --clearance 3 --iters 3000 --batch 8 \
+      --optimizer sgd --lr 0.08 --warmup 200 --sigma-px 0.3 --init experiments/paper-c3/gen-mask/model.pt \
+      --threads 1 --workers 0 --ckpt-every 250 --val-count 64 --max-minutes "$MIN" --no-progress \
+      --out experiments/paper-c3/gen-mask-2
 fi

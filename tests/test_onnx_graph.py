@@ -49,10 +49,16 @@ def test_every_shipped_model_carries_dynamic_graphs():
 
     from ppnet.nn.zoo import shipped_cards, weights_dir
 
-    names = [n for n in shipped_cards() if (weights_dir() / n / "gen.pt").exists()]
+    cards = shipped_cards()
+    names = [n for n in cards if (weights_dir() / n / "gen.pt").exists()]
     assert names
     for name in names:
         for kind in ("seg", "gen"):
             graph = onnx.load(str(weights_dir() / name / f"{kind}.onnx"), load_external_data=False)
             dims = graph.graph.input[0].type.tensor_type.shape.dim
+            if kind == "seg" and "architecture" in cards[name]:
+                # the paper's NAT encoder exports at its own side only (its neighbourhood attention's
+                # windows are traced as constants); the runtime exports other sides once, on demand
+                assert dims[2].dim_value == dims[3].dim_value == cards[name]["image_size"], name
+                continue
             assert dims[2].dim_param and dims[3].dim_param, (name, kind)  # a symbolic side

@@ -19,8 +19,8 @@ def test_nearest_clearance():
     assert cascade_for_clearance(3.0) == (["ppnet-c3-64", "ppnet-c3"], 3.0)
     for card in shipped_cards().values():
         assert {"seg", "gen", "training", "clearance"} <= set(card)
-        if card.get("default", True) is False:  # a kept older model says where it is still better
-            assert "superseded" in card
+        if card.get("default", True) is False:  # a kept older model says where it is still better;
+            assert "superseded" in card or "architecture" in card  # the paper's own model, beside the paper's
     assert shipped_cards()["ppnet-c1"]["image_size"] == 96 and shipped_cards()["ppnet-c1-64"]["image_size"] == 64
 
 
@@ -159,3 +159,15 @@ def test_large_maps_go_to_the_large_map_models_first():
     fixed._large, fixed._chosen = ["large"], auto._chosen
     fixed._planners = auto._planners
     assert [str(m) for m in fixed.problem_models(on_map(1024))] == ["large", "fast", "slow"]  # the caller's view
+
+
+def test_the_papers_models_are_selectable_not_defaults():
+    from ppnet.planners.ppnet.cascade import cascade_for_clearance
+
+    cards = shipped_cards()
+    paper = [n for n in cards if n.startswith("ppnet-paper-")]
+    for name in paper:
+        card = cards[name]
+        assert card["default"] is False and card["seg"]["preset"] == "nat-mini" and card["gen"]["preset"] == "gen-mini"
+        assert card["architecture"]["paper"]["table_iv"]["success_pct"] == 94.68
+        assert name not in cascade_for_clearance(card["clearance"])[0]
