@@ -60,7 +60,7 @@ def main() -> None:
         "data": f"EDaGe-PP, 20,000 samples at c = {c}, 128 px, --labels paper (the continuous-curvature curves), "
                 f"n_I = 1, seed {2100 + int(c)} (data/paper_c{c}_128, regenerated from its seed)",
         "commands": [f"bash experiments/paper_c{c}.sh", f"STAGE=gen_mask bash experiments/paper_c{c}.sh"
-                     if c == 1 else "(both stages in one command)",
+                     if c == 1 else f"STAGE=gen_mask2 bash experiments/paper_c{c}.sh",
                      f".venv/bin/python experiments/pack_paper.py --clearance {c} --seg {args.seg} --gen {args.gen} "
                      f"--out {args.out} --eval J.json",
                      f"ppnet model-eval {args.out.name} --count 1000 --clearance {c} --backend torch --threads 1 "

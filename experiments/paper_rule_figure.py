@@ -4,7 +4,7 @@
 
 For the first held-out problems (seed 777000001, ``ppnet model-eval``'s) on which the literal
 reading (a visited pixel is not entered again) fails and the second (``paper_trail``: the
-neighbours of a pixel left behind are out too) succeeds at the image's resolution, draws
+neighbours of a pixel left behind are out too) gives an exactly valid path, draws
 WaypointGenNet's map M with both walks over it, beside the problem.
 """
 
