@@ -43,6 +43,25 @@ def test_bad_fields(change, field):
     assert "'p1'" in str(e.value)
 
 
+@pytest.mark.parametrize("circles, field", [
+    ([[1, 2]], "circles[0]"), ([[1, 2, -3]], "circles[0]"), ([[1, 2, "3"]], "circles[0]"),
+    ([[1, 2, None]], "circles[0]"), ([[1, 2, True]], "circles[0]"), ([[1, 2, 3], [1, 2]], "circles[1]"),
+    ([[1, 2, 3], [4, 5, float("nan")]], "circles[1]"), ([[1, 2, [3]]], "circles[0]"), ([[1e308, 1e308, 1]], None),
+])
+def test_bad_circles_read_from_a_file(tmp_path, circles, field):
+    """read_problems' fast path (numpy's dtype, no value looked at in Python when the line has no
+    true / false) rejects what problem_from_dict rejects, naming the same entry; a sum that
+    overflows only sends a good record the checked way."""
+    f = tmp_path / "p.jsonl"
+    f.write_text(json.dumps(dict(GOOD, circles=circles)) + "\n")
+    if field is None:
+        assert read_problems(f)[0].circles.tolist() == circles
+        return
+    with pytest.raises(ProblemError) as e:
+        read_problems(f)
+    assert e.value.field_name == field
+
+
 def test_missing_field():
     d = dict(GOOD)
     del d["clearance"]

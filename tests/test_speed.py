@@ -194,6 +194,41 @@ def test_forked_workers_give_the_in_process_results_in_order():
     assert all(r.success for r in two)
 
 
+def test_forked_workers_parse_a_problem_file_themselves(tmp_path, capsys):
+    """``ppnet plan --problems F --workers 2``: the forked workers parse the records they plan
+    (ProblemFile): the same rows as the parsed list; a bad record in the middle of the file is one
+    error line naming its line, the run stops, and no results file is written."""
+    import json
+
+    from ppnet.bench.forked import RUN
+    from ppnet.bench.run import run_planner
+    from ppnet.bench.settings import RunConfig
+    from ppnet.cli import main
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.registry import generate_sample
+    from ppnet.problem import ProblemFile, write_problems
+
+    probs = [generate_sample(4343, i, EdageConfig(clearance=1.0, image_size=64)).problem for i in range(2 * RUN + 3)]
+    f = tmp_path / "p.jsonl"
+    write_problems(f, probs)
+    lazy = run_planner("astar", ProblemFile(f), RunConfig(workers=2), progress=False)
+    listed = run_planner("astar", probs, RunConfig(workers=2), progress=False)
+    assert [(r.id, r.success, r.path) for r in lazy] == [(r.id, r.success, r.path) for r in listed]
+    lines = f.read_text().splitlines()
+    rec = json.loads(lines[RUN + 1])
+    rec["start"] = [rec["start"][0], "x"]
+    lines[RUN + 1] = json.dumps(rec)
+    bad = tmp_path / "bad.jsonl"
+    bad.write_text("\n".join(lines) + "\n")
+    out = tmp_path / "r.jsonl"
+    capsys.readouterr()
+    assert main(["plan", "--problems", str(bad), "--planner", "astar", "--workers", "2", "--out", str(out)]) != 0
+    err = capsys.readouterr().err  # the progress bar is cleared (carriage returns): one line stays
+    last = err.rsplit("\r", 1)[-1]
+    assert err.count("\n") == 1 and "'start'" in last and repr(rec["id"]) in last, err
+    assert not out.exists()
+
+
 def test_isolation_and_timeouts_and_ompl_keep_the_per_problem_protocol():
     from ppnet.bench.settings import RunConfig, forks
 

@@ -62,6 +62,9 @@ class ProblemError(ValueError):
         self.message = message
         super().__init__(f"problem {problem_id!r}: field {field_name!r}: {message}")
 
+    def __reduce__(self):  # pickled from a worker process with its three fields
+        return type(self), (self.problem_id, self.field_name, self.message)
+
 
 @dataclass
 class Problem:
@@ -155,8 +158,9 @@ def _point(pid, name, value) -> tuple[float, float]:
 
 
 def problem_from_dict(d: Any, base_dir: str | os.PathLike | None = None,
-                      check: bool = True) -> Problem:
-    """Build and (by default) validate a Problem from a parsed JSON record."""
+                      check: bool = True, _no_bools: bool = False) -> Problem:
+    """Build and (by default) validate a Problem from a parsed JSON record (``_no_bools``: its
+    JSON text held no ``true`` / ``false``; :func:`read_problems` says so, for speed)."""
     if not isinstance(d, dict):
         raise ProblemError(None, "<record>", f"expected a JSON object, got {type(d).__name__}")
     pid = d.get("id")
@@ -180,7 +184,7 @@ def problem_from_dict(d: Any, base_dir: str | os.PathLike | None = None,
         raw = d["circles"]
         if not isinstance(raw, list):
             raise ProblemError(pid, "circles", f"expected a list of [x, y, r], got {raw!r}")
-        circles = _circles_fast(raw)
+        circles = _circles_fast(raw, _no_bools)
         if circles is None:
             circles = _circles_checked(pid, raw)
     elif inline:
@@ -204,14 +208,27 @@ def problem_from_dict(d: Any, base_dir: str | os.PathLike | None = None,
     return p
 
 
-def _circles_fast(raw: list) -> np.ndarray | None:
+def _circles_fast(raw: list, no_bools: bool = False) -> np.ndarray | None:
     """(k, 3) circles when every entry is a well-formed [x, y, r] of numbers (finite, r >= 0), else
-    None (then :func:`_circles_checked` finds and names the bad one)."""
-    if not all(type(item) in (list, tuple) and len(item) == 3 for item in raw):
-        return None
-    if not {type(v) for item in raw for v in item} <= {int, float}:
-        return None
-    a = np.array(raw, dtype=np.float64).reshape(-1, 3)
+    None (then :func:`_circles_checked` finds and names the bad one). ``no_bools``: the record's
+    JSON text holds no ``true`` / ``false`` (:func:`read_problems` looks), so numpy's own dtype says
+    whether every value is a number, and no value is looked at in Python."""
+    if no_bools and raw:
+        try:
+            a = np.array(raw)  # strings, None or ragged rows give a non-number dtype (or an error)
+        except (ValueError, TypeError):
+            return None
+        if a.dtype.kind not in "fi" or a.ndim != 2 or a.shape[1] != 3:
+            return None
+        a = a.astype(np.float64, copy=False)
+        # a finite sum: every value finite (an overflow to inf only sends it the checked way)
+        return a if math.isfinite(a.sum()) and a[:, 2].min() >= 0 else None
+    else:
+        if not all(type(item) in (list, tuple) and len(item) == 3 for item in raw):
+            return None
+        if not {type(v) for item in raw for v in item} <= {int, float}:
+            return None
+        a = np.array(raw, dtype=np.float64).reshape(-1, 3)
     if not (np.isfinite(a).all() and (a[:, 2] >= 0).all()):
         return None
     return a
@@ -249,36 +266,54 @@ def validate_problem(p: Problem) -> None:
     """Raise ProblemError unless start and goal are inside the world and clear by c."""
     from ppnet.geometry.validity import make_checker
 
-    checker = make_checker(p)
-    frame = p.frame
-    for name, pt in (("start", p.start), ("goal", p.goal)):
+    d = make_checker(p).point_clearance(np.array([p.start, p.goal], dtype=np.float64))  # both in one call
+    for k, (name, pt) in enumerate((("start", p.start), ("goal", p.goal))):
         x, y = pt
+        inside = 0.0 <= x <= p.world_size and 0.0 <= y <= p.world_size
+        if inside and d[k] >= p.clearance:
+            continue
+        frame = p.frame
         shown = f"{list(pt)}" if frame is None else "[{:.6g}, {:.6g}] (map frame, m)".format(*frame.to_map([pt])[0])
-        if not (0.0 <= x <= p.world_size and 0.0 <= y <= p.world_size):
+        if not inside:
             raise ProblemError(p.id, name, f"{shown} is outside the world [0, {p.world_size}]^2")
-        d = float(checker.point_clearance(np.array([pt]))[0])
-        if d < p.clearance:
-            raise ProblemError(p.id, name, f"{shown} is {d:.3f} from an obstacle, "
-                               f"closer than the clearance {p.clearance}")
+        raise ProblemError(p.id, name, f"{shown} is {float(d[k]):.3f} from an obstacle, "
+                           f"closer than the clearance {p.clearance}")
+
+
+class ProblemFile:
+    """The records of a problems.jsonl, each parsed when it is asked for (``file[k]``, in order by
+    iteration): the forked workers of ``ppnet plan --workers W`` (:mod:`ppnet.bench.forked`) each
+    parse the problems they plan, so the reading is shared by the cores instead of done in the
+    parent before any planning starts. The same checks and error messages as :func:`read_problems`
+    (a record's error names its line)."""
+
+    def __init__(self, path: str | os.PathLike, check: bool = True):
+        self.path, self.check = Path(path), check
+        try:
+            text = self.path.read_text()
+        except OSError as e:
+            raise ProblemError(None, "<file>", f"cannot read {self.path}: {e.strerror}") from None
+        self.lines = [(n, ln) for n, ln in enumerate(text.splitlines(), 1) if ln.strip()]
+
+    def __len__(self) -> int:
+        return len(self.lines)
+
+    def __getitem__(self, k: int) -> Problem:
+        lineno, line = self.lines[k]
+        try:
+            d = json.loads(line)
+        except json.JSONDecodeError as e:
+            raise ProblemError(None, "<json>", f"{self.path}:{lineno}: malformed JSON ({e.msg})") from None
+        return problem_from_dict(d, base_dir=self.path.parent, check=self.check,
+                                 _no_bools="true" not in line and "false" not in line)
+
+    def __iter__(self):
+        return (self[k] for k in range(len(self)))
 
 
 def read_problems(path: str | os.PathLike, check: bool = True) -> list[Problem]:
     """Read a problems.jsonl file. Errors name the line, problem id and field."""
-    path = Path(path)
-    try:
-        text = path.read_text()
-    except OSError as e:
-        raise ProblemError(None, "<file>", f"cannot read {path}: {e.strerror}") from None
-    out = []
-    for lineno, line in enumerate(text.splitlines(), 1):
-        if not line.strip():
-            continue
-        try:
-            d = json.loads(line)
-        except json.JSONDecodeError as e:
-            raise ProblemError(None, "<json>", f"{path}:{lineno}: malformed JSON ({e.msg})") from None
-        out.append(problem_from_dict(d, base_dir=path.parent, check=check))
-    return out
+    return list(ProblemFile(path, check))
 
 
 def read_problem(path: str | os.PathLike) -> Problem:

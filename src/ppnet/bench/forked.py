@@ -8,7 +8,10 @@ planner of this environment that protection costs more than the planning: on two
 parent's reading, encoding and decoding of every problem and result took 38 % of the wall
 time of grid A* with two workers (docs/speed.md). Here the problems reach the workers by
 ``fork`` (the parent's list, not a copy sent over a pipe), and a run of ``RUN`` problems comes
-back as one pickled list of result dicts. A planner error is that problem's failure, as in the
+back as one pickled list of result dicts. Given a :class:`ppnet.problem.ProblemFile` (``ppnet
+plan --problems``), each worker parses the records of the runs it plans: the reading is shared by
+the cores instead of done by the parent before the first plan (a bad record is still one error
+line naming it, and nothing is written). A planner error is that problem's failure, as in the
 parent; a worker that dies fails the whole call with one clear error (``--isolate`` keeps the
 per-problem protocol and its time-out).
 """
@@ -19,21 +22,23 @@ import multiprocessing as mp
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
 
+from collections.abc import Sequence
+
 from ppnet.problem import Problem
 
 RUN = 32  # problems per message: large enough that the hand-over is nothing, small enough to balance
 
-_PROBLEMS: list[Problem] = []  # the parent's problems, inherited by the forked workers
+_PROBLEMS: Sequence[Problem] = []  # the parent's problems (or its ProblemFile), inherited by the forked workers
 _PLANNER = None  # each worker's planner, made once
 
 
-def _init(name: str, opts: dict) -> None:  # pragma: no cover - runs in the worker process
+def _init(name: str, opts: dict, like: Problem) -> None:  # pragma: no cover - runs in the worker process
     global _PLANNER
     from ppnet.bench.inprocess import warm_up
     from ppnet.planners import make_planner_local
 
     _PLANNER = make_planner_local(name, **opts)
-    warm_up(_PLANNER, _PROBLEMS[0] if _PROBLEMS else None)
+    warm_up(_PLANNER, like)
 
 
 def _plan_run(a: int, b: int) -> list[dict]:  # pragma: no cover - runs in the worker process
@@ -45,23 +50,29 @@ def _plan_run(a: int, b: int) -> list[dict]:  # pragma: no cover - runs in the w
     return out
 
 
-def run_forked(name: str, problems: list[Problem], opts: dict, workers: int, on_result=None) -> list[dict]:
-    """Result dicts of ``problems`` in order, planned by ``workers`` forked processes;
-    ``on_result(None, None, n)`` after each run of n problems."""
+def run_forked(name: str, problems: Sequence[Problem], opts: dict, workers: int, on_result=None) -> list[dict]:
+    """Result dicts of ``problems`` (a list, or a ProblemFile the workers parse) in order,
+    planned by ``workers`` forked processes; ``on_result(None, None, n)`` after each run of n
+    problems. A bad record (ProblemError) stops the run and is raised here."""
     global _PROBLEMS
-    if not problems:
+    if not len(problems):
         return []
+    like = problems[0]  # parsed here: the warm-up's problem, and a bad first record fails before any fork
     _PROBLEMS = problems
     runs = [(a, min(a + RUN, len(problems))) for a in range(0, len(problems), RUN)]
     out: list[dict] = []
     try:
         with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork"), initializer=_init,
-                                 initargs=(name, opts)) as pool:
+                                 initargs=(name, opts, like)) as pool:
             futures = [pool.submit(_plan_run, a, b) for a, b in runs]
-            for f, (a, b) in zip(futures, runs):
-                out += f.result()
-                if on_result is not None:
-                    on_result(None, None, b - a)
+            try:
+                for f, (a, b) in zip(futures, runs):
+                    out += f.result()
+                    if on_result is not None:
+                        on_result(None, None, b - a)
+            except BaseException:
+                pool.shutdown(wait=True, cancel_futures=True)  # the runs not started are dropped
+                raise
     except BrokenProcessPool:
         raise RuntimeError(f"a worker process of {name} died; run again with --isolate to plan each problem "
                            f"in its own protected call") from None

@@ -7,6 +7,7 @@ this process, in forked workers (:mod:`ppnet.bench.forked`), in isolated worker 
 from __future__ import annotations
 
 import threading
+from collections.abc import Sequence
 
 from ppnet.bench.forked import run_forked
 from ppnet.bench.inprocess import plan_chunk, warm_up
@@ -20,8 +21,10 @@ from ppnet.planners import make_planner_local
 from ppnet.problem import Problem
 
 
-def run_planner(name: str, problems: list[Problem], cfg: RunConfig, progress: bool = True) -> list[BenchRow]:
+def run_planner(name: str, problems: Sequence[Problem], cfg: RunConfig, progress: bool = True) -> list[BenchRow]:
     """One row per problem, in problem order (no ratios: :func:`ppnet.bench.stats.add_ratios`).
+    ``problems``: a list, or a :class:`ppnet.problem.ProblemFile` (forked workers parse their own
+    records; everywhere else it is read here first).
 
     In this process, a planner with ``plan_batch(problems, batch)`` gets ``cfg.batch``
     problems at a time when ``cfg.batch > 1``, and a learned planner its ``cfg.workers`` worker
@@ -34,14 +37,17 @@ def run_planner(name: str, problems: list[Problem], cfg: RunConfig, progress: bo
     post = post_process(label, cfg)
     rows = _run_rows(label, name, opts, problems, cfg, progress)
     if post.polish:
+        problems = list(problems)
         warm_polish()
         rows = [polish_row(p, r) for p, r in zip(problems, rows)]
     return rows
 
 
-def _run_rows(label: str, name: str, opts: dict, problems: list[Problem], cfg: RunConfig,
+def _run_rows(label: str, name: str, opts: dict, problems: Sequence[Problem], cfg: RunConfig,
               progress: bool) -> list[BenchRow]:
     """:func:`run_planner`'s rows as the planner returned them."""
+    fork = cfg.executor is None and forks(name, cfg)
+    problems = problems if fork else list(problems)  # a ProblemFile is parsed here, but for the forked workers
     bar = None
     if progress:
         from tqdm import tqdm
@@ -55,11 +61,11 @@ def _run_rows(label: str, name: str, opts: dict, problems: list[Problem], cfg: R
                 bar.update(n)
 
     try:
+        if fork:
+            res = run_forked(name, problems, opts, cfg.workers, on_result=tick)
+            return [BenchRow.from_dict({"planner": label, **r}) for r in res]
         if cfg.executor is not None:
             res = solve_remote(name, problems, opts, cfg, on_result=tick)
-            return [BenchRow.from_dict({"planner": label, **r}) for r in res]
-        if forks(name, cfg):
-            res = run_forked(name, problems, opts, cfg.workers, on_result=tick)
             return [BenchRow.from_dict({"planner": label, **r}) for r in res]
         if needs_isolation(name, cfg):
             res = run_isolated(name, problems, opts, workers=cfg.workers, timeout_s=cfg.hard_timeout(),
@@ -81,6 +87,10 @@ def _run_rows(label: str, name: str, opts: dict, problems: list[Problem], cfg: R
             if hasattr(planner, "close"):
                 planner.close()
         return rows
+    except BaseException:
+        if bar is not None:
+            bar.leave = False  # a bad record met by a forked worker: its error line is all that stays
+        raise
     finally:
         if bar is not None:
             bar.close()

@@ -151,7 +151,7 @@ def _plan(args, executor) -> int:
     cfg = _config(args, executor)
     if args.problems is not None or args.scen is not None:
         from ppnet.bench.rows import write_rows
-        from ppnet.problem import read_problems
+        from ppnet.problem import ProblemFile
         from ppnet.scenario import read_scenario
 
         flag = "--problems" if args.scen is None else "--scen"
@@ -161,7 +161,7 @@ def _plan(args, executor) -> int:
             raise ValueError(f"{flag} needs --out R.jsonl")
         if args.png is not None or args.csv is not None:
             raise ValueError("--png and --csv are for one problem; use --problem or --map")
-        problems = (read_problems(args.problems) if args.scen is None
+        problems = (ProblemFile(args.problems) if args.scen is None  # parsed where it is planned (run_planner)
                     else read_scenario(args.scen, _scen_clearance(args)))
         rows = run_planner(planner, problems, cfg, progress=not args.quiet)
         write_rows(args.out, rows, ratios=False)
