@@ -229,10 +229,29 @@ def test_forked_workers_parse_a_problem_file_themselves(tmp_path, capsys):
     assert not out.exists()
 
 
+def test_ppnet_batches_in_forked_workers_match_one_process():
+    """``ppnet plan --planner ppnet --batch B --workers 2`` forks (onnxruntime): each worker plans
+    runs of B problems through plan_batch; the paths are those of one process at the same batch."""
+    from ppnet.bench.run import run_planner
+    from ppnet.bench.settings import RunConfig, forks
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.registry import generate_sample
+
+    probs = [generate_sample(4444, i, EdageConfig(clearance=1.0, image_size=64)).problem for i in range(40)]
+    assert forks("ppnet", RunConfig(workers=2, batch=16))
+    one = run_planner("ppnet", probs, RunConfig(workers=1, batch=16), progress=False)
+    two = run_planner("ppnet", probs, RunConfig(workers=2, batch=16), progress=False)
+    assert [r.id for r in two] == [p.id for p in probs]
+    assert [(r.success, r.path) for r in two] == [(r.success, r.path) for r in one]
+    assert sum(r.success for r in two) >= 38 and all(r.extras.get("batch") for r in two if r.success
+                                                     and r.extras.get("solved_by") != STRAIGHT)
+
+
 def test_isolation_and_timeouts_and_ompl_keep_the_per_problem_protocol():
     from ppnet.bench.settings import RunConfig, forks
 
     assert not forks("astar", RunConfig(workers=2, isolate=True))
     assert not forks("astar", RunConfig(workers=2, timeout_s=5.0))  # a time-out is enforced per problem
     assert not forks("rrtstar", RunConfig(workers=2))  # OMPL: a native crash must cost one problem
-    assert not forks("ppnet", RunConfig(workers=2))  # learned: its own worker pool (plan_batch)
+    assert forks("ppnet", RunConfig(workers=2))  # learned, on onnxruntime: forked workers, their own models
+    assert not forks("ppnet", RunConfig(workers=2, options={"backend": "torch"}))  # torch: its own spawned pool

@@ -1,6 +1,7 @@
-"""``--workers W`` for planners that run in this process (grid A*, the C++ A*, PPNet at batch 1,
-the optimum): W forked worker processes, each planning whole runs of consecutive problems and
-handing back their results in one message per run.
+"""``--workers W`` for planners that run in this process (grid A*, the C++ A*, the optimum, PPNet
+on onnxruntime): W forked worker processes, each planning whole runs of consecutive problems
+(PPNet with ``--batch B``: runs of B through its ``plan_batch``) and handing back their results in
+one message per run.
 
 The isolated protocol (:mod:`ppnet.bench.workers`: one JSON line out and one back per problem)
 is what OMPL needs, where a native crash or a hang must cost one problem, not the run. For a
@@ -30,6 +31,7 @@ RUN = 32  # problems per message: large enough that the hand-over is nothing, sm
 
 _PROBLEMS: Sequence[Problem] = []  # the parent's problems (or its ProblemFile), inherited by the forked workers
 _PLANNER = None  # each worker's planner, made once
+_BATCH = 1  # problems per plan_batch call in the workers (1: plan one by one)
 
 
 def _init(name: str, opts: dict, like: Problem) -> None:  # pragma: no cover - runs in the worker process
@@ -44,22 +46,27 @@ def _init(name: str, opts: dict, like: Problem) -> None:  # pragma: no cover - r
 def _plan_run(a: int, b: int) -> list[dict]:  # pragma: no cover - runs in the worker process
     from ppnet.bench.inprocess import plan_chunk
 
+    if _BATCH > 1 and hasattr(_PLANNER, "plan_batch"):
+        return plan_chunk(_PLANNER, [_PROBLEMS[k] for k in range(a, b)], _BATCH)
     out = []
     for k in range(a, b):
         out += plan_chunk(_PLANNER, [_PROBLEMS[k]], 1)
     return out
 
 
-def run_forked(name: str, problems: Sequence[Problem], opts: dict, workers: int, on_result=None) -> list[dict]:
+def run_forked(name: str, problems: Sequence[Problem], opts: dict, workers: int, on_result=None,
+               batch: int = 1) -> list[dict]:
     """Result dicts of ``problems`` (a list, or a ProblemFile the workers parse) in order,
     planned by ``workers`` forked processes; ``on_result(None, None, n)`` after each run of n
-    problems. A bad record (ProblemError) stops the run and is raised here."""
-    global _PROBLEMS
+    problems. ``batch`` > 1: runs of ``batch`` problems (at least ``RUN``), each planned by one
+    ``plan_batch(run, batch)`` call. A bad record (ProblemError) stops the run and is raised here."""
+    global _PROBLEMS, _BATCH
     if not len(problems):
         return []
     like = problems[0]  # parsed here: the warm-up's problem, and a bad first record fails before any fork
-    _PROBLEMS = problems
-    runs = [(a, min(a + RUN, len(problems))) for a in range(0, len(problems), RUN)]
+    _PROBLEMS, _BATCH = problems, batch
+    step = max(RUN, batch) if batch > 1 else RUN
+    runs = [(a, min(a + step, len(problems))) for a in range(0, len(problems), step)]
     out: list[dict] = []
     try:
         with ProcessPoolExecutor(workers, mp_context=mp.get_context("fork"), initializer=_init,
@@ -77,5 +84,5 @@ def run_forked(name: str, problems: Sequence[Problem], opts: dict, workers: int,
         raise RuntimeError(f"a worker process of {name} died; run again with --isolate to plan each problem "
                            f"in its own protected call") from None
     finally:
-        _PROBLEMS = []
+        _PROBLEMS, _BATCH = [], 1
     return out

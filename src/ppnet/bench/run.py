@@ -46,7 +46,7 @@ def run_planner(name: str, problems: Sequence[Problem], cfg: RunConfig, progress
 def _run_rows(label: str, name: str, opts: dict, problems: Sequence[Problem], cfg: RunConfig,
               progress: bool) -> list[BenchRow]:
     """:func:`run_planner`'s rows as the planner returned them."""
-    fork = cfg.executor is None and forks(name, cfg)
+    fork = cfg.executor is None and forks(name, cfg, opts)
     problems = problems if fork else list(problems)  # a ProblemFile is parsed here, but for the forked workers
     bar = None
     if progress:
@@ -62,7 +62,7 @@ def _run_rows(label: str, name: str, opts: dict, problems: Sequence[Problem], cf
 
     try:
         if fork:
-            res = run_forked(name, problems, opts, cfg.workers, on_result=tick)
+            res = run_forked(name, problems, opts, cfg.workers, on_result=tick, batch=cfg.batch)
             return [BenchRow.from_dict({"planner": label, **r}) for r in res]
         if cfg.executor is not None:
             res = solve_remote(name, problems, opts, cfg, on_result=tick)

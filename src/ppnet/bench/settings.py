@@ -130,13 +130,21 @@ def needs_isolation(name: str, cfg: RunConfig) -> bool:
     return other_env or (spec is not None and spec.ompl_class is not None) or cfg.workers > 1
 
 
-def forks(name: str, cfg: RunConfig) -> bool:
+def forks(name: str, cfg: RunConfig, opts: dict | None = None) -> bool:
     """Forked workers (:mod:`ppnet.bench.forked`: runs of problems, one message each) for
-    ``--workers`` > 1 with a planner of this environment that is neither OMPL nor learned, unless
-    the per-problem protocol was asked for (``--isolate``, or a ``--timeout`` to enforce)."""
+    ``--workers`` > 1 with a planner of this environment that is not OMPL, unless the per-problem
+    protocol was asked for (``--isolate``, or a ``--timeout`` to enforce). A learned planner forks
+    when its networks run on onnxruntime on the CPU (``opts``: its resolved options): each worker
+    loads its own models after the fork, and with ``batch`` > 1 plans its runs through
+    ``plan_batch``; on torch it keeps its own spawned pool (:func:`batch_workers`)."""
     spec = None if ":" in name else get_spec(name)
-    return (cfg.workers > 1 and cfg.isolate is None and cfg.timeout_s is None and spec is not None
-            and spec.env == "main" and spec.ompl_class is None and not spec.learned)
+    if not (cfg.workers > 1 and cfg.isolate is None and cfg.timeout_s is None and spec is not None
+            and spec.env == "main" and spec.ompl_class is None):
+        return False
+    if spec.learned:
+        o = cfg.options if opts is None else opts
+        return o.get("backend", "auto") in ("auto", "onnx", "onnx-int8") and o.get("device", "cpu") == "cpu"
+    return True
 
 
 def batch_workers(name: str, cfg: RunConfig) -> int:
