@@ -64,3 +64,19 @@ def test_pack_model_half_is_smaller_and_close(tmp_path):
     x = torch.rand(1, 3, 64, 64)
     with torch.no_grad():
         assert torch.allclose(m(x)[0], seg(x)[0], atol=5e-2)
+
+
+def test_model_eval_decoder_choices_are_the_evaluators():
+    """``ppnet model-eval --decoders`` lists its choices by hand (importing the evaluator at
+    argparse registration would import the planners: the fast CLI); they must be its DECODERS."""
+    import argparse
+
+    from ppnet.bench.evaluate import DECODERS
+    from ppnet.cli import build_parser
+
+    parser = build_parser()
+    sub = next(a for a in parser._actions if isinstance(a, argparse._SubParsersAction))
+    eval_parser = sub.choices["model-eval"]
+    [dec] = [a for a in eval_parser._actions if a.dest == "decoders"]
+    assert sorted(dec.choices) == sorted(DECODERS)
+    assert set(dec.default) <= set(DECODERS)
