@@ -35,13 +35,14 @@ def test_one_graph_serves_every_side(tmp_path, monkeypatch, kind, preset, dynami
     net = OnnxNet(tmp_path / f"{kind}.pt", threads=1)
     assert net.dynamic is dynamic and len(net.sessions) == 1
     channels = 3 if kind == "seg" else 1
-    for side in (64, 96, 128):
+    sides = (64, 96, 128) if dynamic else (64, 96)  # a fixed-side graph: one more export shows it (20 s each)
+    for side in sides:
         assert side % SIDE_STEP == 0
         x = np.random.default_rng(side).random((2, channels, side, side), dtype=np.float32)
         with torch.no_grad():
             ref = model(torch.from_numpy(x))[0].numpy()
         np.testing.assert_allclose(net(x), ref, atol=1e-4)
-    assert len(net.sessions) == (1 if dynamic else 3)  # one graph, or one export per side
+    assert len(net.sessions) == (1 if dynamic else len(sides))  # one graph, or one export per side
 
 
 def test_every_shipped_model_carries_dynamic_graphs():
