@@ -21,7 +21,8 @@ Stages:
   large       benchmarks/bench_scaling.py at 1024 and 2048 px (rooms, maze, forest) with ppnet,
               astar, astar_cpp: median per side and the log-log slope of time against side.
   throughput  ``ppnet plan --problems P`` wall time over 2,000 fresh c = 1 problems (data/tp_c1, seed
-              20261217) less that of their first 64 (start-up cancelled): ppnet at batch 1, 16, 64
+              20261217) taken 3 times over (6,000, renumbered) less that of their first 64 (start-up
+              cancelled), the median of ``--tp-repeats`` (3) runs of each: ppnet at batch 1, 16, 64
               with 1 and 2 workers, astar with 1 and 2 workers; against grid A*'s throughput as its own
               time_ms gives it (2 x 1000 / median on two cores, the target's yardstick, and 2 x 1000 /
               mean, what the sum of its times allows).
@@ -269,12 +270,18 @@ def plan_wall(problems: Path, planner: str, extra: list[str], out: Path) -> floa
     return sh([PPNET, "plan", "--problems", str(problems), "--planner", planner, "--out", str(out), "--quiet", *extra])
 
 
-def stage_throughput(out: Path, md: list[str], res: dict) -> None:
-    big = Path("data/tp_c1/problems.jsonl")
-    lines = big.read_text().splitlines()
+def stage_throughput(out: Path, md: list[str], res: dict, repeats: int = 3, copies: int = 3) -> None:
+    """``repeats`` runs of the big file and of its first 64 problems per configuration, in turns,
+    and the difference of the median walls (one run each swung by 30 % on this VM). The big file is
+    the 2,000 problems ``copies`` times over (renumbered ids): a longer run than start-up's noise."""
+    lines = Path("data/tp_c1/problems.jsonl").read_text().splitlines()
+    big = out / "tp_big.jsonl"
+    recs0 = [json.loads(x) for x in lines]
+    big.write_text("".join(json.dumps({**r, "id": k * len(recs0) + i}) + "\n"
+                           for k in range(copies) for i, r in enumerate(recs0)))
     small = out / "tp_first64.jsonl"
     small.write_text("\n".join(lines[:64]) + "\n")
-    n = len(lines) - 64
+    n = copies * len(lines) - 64
     runs = [("astar", 1, w) for w in (1, 2)] + [("ppnet", b, w) for w in (1, 2) for b in (1, 16, 64)]
     rows, figs = [], {}
     astar_med = astar_mean = None
@@ -282,8 +289,11 @@ def stage_throughput(out: Path, md: list[str], res: dict) -> None:
         extra = ["--workers", str(w)] + (["--batch", str(b)] if b > 1 else [])
         r_small = out / f"tp_{planner}_b{b}_w{w}_small.jsonl"
         r_big = out / f"tp_{planner}_b{b}_w{w}.jsonl"
-        t_small = min(plan_wall(small, planner, extra, r_small) for _ in range(2))  # start-up: the quicker of two
-        t_big = plan_wall(big, planner, extra, r_big)
+        walls_small, walls_big = [], []
+        for _ in range(repeats):
+            walls_small.append(plan_wall(small, planner, extra, r_small))
+            walls_big.append(plan_wall(big, planner, extra, r_big))
+        t_small, t_big = float(np.median(walls_small)), float(np.median(walls_big))
         recs = [json.loads(x) for x in r_big.read_text().splitlines()]
         ok = sum(bool(r["success"]) for r in recs)
         tps = n / (t_big - t_small) if t_big > t_small + 0.1 else float("nan")  # nan: start-up noise swamped it
@@ -291,11 +301,13 @@ def stage_throughput(out: Path, md: list[str], res: dict) -> None:
         if planner == "astar" and w == 1:
             astar_med, astar_mean = float(np.median(t)), float(np.mean(t))
         figs[f"{planner} b{b} w{w}"] = {"problems_per_s": tps, "successes": ok, "median_ms": float(np.median(t)),
-                                        "mean_ms": float(np.mean(t))}
+                                        "mean_ms": float(np.mean(t)), "walls_big_s": walls_big,
+                                        "walls_first64_s": walls_small}
         rows.append((planner, b, w, tps, ok, len(recs), float(np.median(t)), float(np.mean(t))))
     two_med, two_mean = 2e3 / astar_med, 2e3 / astar_mean
     res["throughput"] = {"runs": figs, "astar_median_ms": astar_med, "astar_mean_ms": astar_mean}
-    md += [f"\n### Throughput (`ppnet plan`, {n} problems: 2,000 less the first 64)\n",
+    md += [f"\n### Throughput (`ppnet plan`, {n} problems: the 2,000 {copies} times over less the first 64; "
+           f"median of {repeats} runs each)\n",
            f"Grid A*'s own time_ms in its one-worker run: median {astar_med:.2f} ms, mean {astar_mean:.2f} ms: "
            f"on two cores {two_med:.0f} problems/s by the median (the target's yardstick), {two_mean:.0f}/s by the mean.\n",
            "| planner | batch | workers | problems/s | verified | its median / mean ms | / A* 2-core (median) | "
@@ -317,6 +329,7 @@ def main() -> None:
     ap.add_argument("--out", default="out/speed")
     ap.add_argument("--stages", nargs="+", default=list(STAGES), choices=STAGES)
     ap.add_argument("--lever-count", type=int, default=300)
+    ap.add_argument("--tp-repeats", type=int, default=3, help="throughput: runs of each configuration (the median)")
     ap.add_argument("--large-per-kind", type=int, default=4, help="problems per (side, kind) at 1024 / 2048 px")
     ap.add_argument("--base-src", default=None, help="levers: also the cascade of this src folder (e.g. main's)")
     ap.add_argument("--lever-worker", default=None, help=argparse.SUPPRESS)
@@ -342,7 +355,7 @@ def main() -> None:
         elif stage == "large":
             stage_large(out, md, res, args.large_per_kind)
         elif stage == "throughput":
-            stage_throughput(out, md, res)
+            stage_throughput(out, md, res, args.tp_repeats)
         md.append(f"\n({stage}: {time.perf_counter() - t:.0f} s; load after it: `{uptime()}`)")
         (out / "speed.md").write_text("\n".join(md) + "\n")
         (out / "speed.json").write_text(json.dumps(res, indent=1, default=float))
