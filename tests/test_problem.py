@@ -150,3 +150,19 @@ def test_cli_bad_input_is_one_line(tmp_path, capsys):
     assert err.count("\n") == 1 and "not empty" in err
     rc = main(["generate", "--out", str(tmp_path / "ds2"), "--count", "3", "--clearance", "nan"])
     assert rc == 2 and "clearance" in capsys.readouterr().err
+
+
+def test_records_orjson_refuses_keep_the_standard_librarys_reading(tmp_path):
+    """NaN literals and integers past 64 bits (which orjson refuses) are read by json.loads: the
+    NaN is the field's error, not "malformed JSON"; a good file reads the same either way."""
+    f = tmp_path / "p.jsonl"
+    f.write_text(json.dumps(GOOD).replace('"start": [5.0, 5.0]', '"start": [NaN, 5.0]') + "\n")
+    with pytest.raises(ProblemError) as e:
+        read_problems(f)
+    assert e.value.field_name == "start" and "finite" in str(e.value)
+    f.write_text(json.dumps(dict(GOOD, id=2 ** 70, seed=-2 ** 64, meta={"n": [2 ** 65]})) + "\n")
+    p = read_problems(f)[0]  # integers past 64 bits, which orjson would read as floats
+    assert p.id == 2 ** 70 and p.extra["seed"] == -2 ** 64 and p.extra["meta"] == {"n": [2 ** 65]}
+    assert type(p.id) is int and p.to_dict()["seed"] == -2 ** 64
+    f.write_text(json.dumps(GOOD) + "\n")
+    assert read_problems(f)[0].to_dict() == problem_from_dict(json.loads(json.dumps(GOOD))).to_dict()

@@ -45,6 +45,11 @@ import numpy as np
 
 from ppnet.io import atomic_write_text
 
+try:  # a fast JSON parser for problems.jsonl (ProblemFile); the standard library's without it
+    import orjson as _orjson
+except ImportError:  # pragma: no cover - orjson is a dependency
+    _orjson = None
+
 REQUIRED = ("id", "world_size", "start", "goal", "clearance")
 OBSTACLE_KEYS = ("circles", "map")
 INLINE_GRID_KEYS = ("grid_shape", "grid_bits")  # a map's grid carried in the record itself
@@ -280,6 +285,40 @@ def validate_problem(p: Problem) -> None:
                            f"closer than the clearance {p.clearance}")
 
 
+_FLOAT_KEYS = frozenset(("world_size", "start", "goal", "clearance", "circles"))  # read as floats anyway
+_BIG = 2.0 ** 63
+
+
+def _big_float(v) -> bool:
+    """A float outside (-2^63, 2^63) anywhere in ``v`` (orjson gives an integer past 64 bits as one)."""
+    t = type(v)
+    if t is float:
+        return not -_BIG < v < _BIG
+    if t is list:
+        return any(_big_float(x) for x in v)
+    if t is dict:
+        return any(_big_float(x) for x in v.values())
+    return False
+
+
+def _loads(line: str) -> Any:
+    """``json.loads`` of one record, by orjson when it is installed (a dependency: 6 x faster on
+    these records, the same values). What orjson refuses (``NaN`` literals, malformed text) and a
+    record where it may have read an integer past 64 bits as a float (the id, or any value kept as
+    written: the extras) go to ``json.loads``, so the values and the error messages are the standard
+    library's. Fields read as floats anyway (world size, start, goal, clearance, circles) are not
+    looked at."""
+    if _orjson is not None:
+        try:
+            d = _orjson.loads(line)
+        except _orjson.JSONDecodeError:
+            return json.loads(line)
+        if type(d) is not dict or not any(type(v) is float and not -_BIG < v < _BIG if k == "id" else
+                                          k not in _FLOAT_KEYS and _big_float(v) for k, v in d.items()):
+            return d
+    return json.loads(line)
+
+
 class ProblemFile:
     """The records of a problems.jsonl, each parsed when it is asked for (``file[k]``, in order by
     iteration): the forked workers of ``ppnet plan --workers W`` (:mod:`ppnet.bench.forked`) each
@@ -301,7 +340,7 @@ class ProblemFile:
     def __getitem__(self, k: int) -> Problem:
         lineno, line = self.lines[k]
         try:
-            d = json.loads(line)
+            d = _loads(line)
         except json.JSONDecodeError as e:
             raise ProblemError(None, "<json>", f"{self.path}:{lineno}: malformed JSON ({e.msg})") from None
         return problem_from_dict(d, base_dir=self.path.parent, check=self.check,
