@@ -287,6 +287,12 @@ def main(ros_args: list[str]) -> int:
         rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
+    except Exception:
+        # SIGINT shuts the context down from rclpy's signal handler; arriving while the executor builds
+        # its next wait set, that is an RCLError ("the given context is not valid") instead of
+        # ExternalShutdownException (seen once, under load, in the suite's teardown): a clean stop
+        if rclpy.ok():
+            raise
     finally:
         if node is not None:
             node.destroy_node()
