@@ -20,10 +20,9 @@ per-problem protocol and its time-out).
 from __future__ import annotations
 
 import multiprocessing as mp
+from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
-
-from collections.abc import Sequence
 
 from ppnet.problem import Problem
 
