@@ -226,8 +226,6 @@ def _circles_fast(raw: list, no_bools: bool = False) -> np.ndarray | None:
         if a.dtype.kind not in "fi" or a.ndim != 2 or a.shape[1] != 3:
             return None
         a = a.astype(np.float64, copy=False)
-        # a finite sum: every value finite (an overflow to inf only sends it the checked way)
-        return a if math.isfinite(a.sum()) and a[:, 2].min() >= 0 else None
     else:
         if not all(type(item) in (list, tuple) and len(item) == 3 for item in raw):
             return None
@@ -313,8 +311,7 @@ def _loads(line: str) -> Any:
             d = _orjson.loads(line)
         except _orjson.JSONDecodeError:
             return json.loads(line)
-        if type(d) is not dict or not any(type(v) is float and not -_BIG < v < _BIG if k == "id" else
-                                          k not in _FLOAT_KEYS and _big_float(v) for k, v in d.items()):
+        if type(d) is not dict or not any(_big_float(v) for k, v in d.items() if k not in _FLOAT_KEYS):
             return d
     return json.loads(line)
 
