@@ -107,6 +107,9 @@ _CONV_MICRO = replace(_NAT_MICRO, kind="conv")
 _DS_RT = EncoderConfig("dsconv", depths=(1, 2, 2, 2, 2), widths=(16, 48, 96, 192, 256), drop_path=0.0)
 _DS_RT_S = EncoderConfig("dsconv", depths=(1, 1, 2, 2, 1), widths=(16, 32, 64, 128, 160), drop_path=0.0)
 _DS_XS = EncoderConfig("dsconv", depths=(1, 1, 2, 2, 1), widths=(16, 32, 64, 96, 128), drop_path=0.0)
+# the same stages with a 32-wide decoder: the decoder's transposed convs, not the encoder's width,
+# were most of ds-rt's time at 64 px (ds-rt 0.50 ms, this 0.26 ms, batch 1, 1 thread, untrained)
+_DS_TINY = EncoderConfig("dsconv", depths=(1, 1, 2, 2, 2), widths=(16, 32, 64, 128, 192), drop_path=0.0)
 
 _PAPER = SegConfig(_NAT_B, "uper", 64, aux_channels=256)
 _NAT_MINI_UPER = SegConfig(_NAT_MINI, "uper", 64, aux_channels=64, dice_weight=1.0, image_size=128)
@@ -146,6 +149,7 @@ PRESETS: dict[str, SegConfig] = {
     "ds-rt": SegConfig(_DS_RT, "unet", 256, aux_stage=-1, dice_weight=1.0, image_size=96),
     "ds-rt-s": SegConfig(_DS_RT_S, "unet", 160, aux_stage=-1, dice_weight=1.0, image_size=96),
     "ds-xs": SegConfig(_DS_XS, "unet", 128, aux_stage=-1, dice_weight=1.0, image_size=96),  # distilled from ds-rt
+    "ds-tiny": SegConfig(_DS_TINY, "unet", 32, aux_stage=-1, dice_weight=1.0, image_size=64),  # distilled from ds-rt
     # test-sized
     "nat-micro": SegConfig(_NAT_MICRO, "uper", 16, aux_channels=16, dice_weight=1.0, image_size=64),
     "conv-micro": SegConfig(_CONV_MICRO, "uper", 16, aux_channels=16, dice_weight=1.0, image_size=64),
