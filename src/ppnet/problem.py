@@ -283,36 +283,22 @@ def validate_problem(p: Problem) -> None:
                            f"closer than the clearance {p.clearance}")
 
 
-_FLOAT_KEYS = frozenset(("world_size", "start", "goal", "clearance", "circles"))  # read as floats anyway
-_BIG = 2.0 ** 63
-
-
-def _big_float(v) -> bool:
-    """A float outside (-2^63, 2^63) anywhere in ``v`` (orjson gives an integer past 64 bits as one)."""
-    t = type(v)
-    if t is float:
-        return not -_BIG < v < _BIG
-    if t is list:
-        return any(_big_float(x) for x in v)
-    if t is dict:
-        return any(_big_float(x) for x in v.values())
-    return False
+_DIGITS_ONLY = bytes(48 if 48 <= b <= 57 else 32 for b in range(256))  # bytes.translate: digits kept, the rest blanked
+_LONG_RUN = b"0" * 19  # an integer literal that may not fit in 64 bits has 19 digits or more
 
 
 def _loads(line: str) -> Any:
     """``json.loads`` of one record, by orjson when it is installed (a dependency: 6 x faster on
     these records, the same values). What orjson refuses (``NaN`` literals, malformed text) and a
-    record where it may have read an integer past 64 bits as a float (the id, or any value kept as
-    written: the extras) go to ``json.loads``, so the values and the error messages are the standard
-    library's. Fields read as floats anyway (world size, start, goal, clearance, circles) are not
-    looked at."""
-    if _orjson is not None:
+    line holding a run of 19 digits or more (where orjson may have read an integer past 64 bits as
+    a float; floats as Python writes them have at most 17 significant digits, so such runs are
+    rare: leading zeros of a small fraction) go to ``json.loads``, so the values and the error
+    messages are the standard library's."""
+    if _orjson is not None and _LONG_RUN not in line.encode().translate(_DIGITS_ONLY):
         try:
-            d = _orjson.loads(line)
+            return _orjson.loads(line)
         except _orjson.JSONDecodeError:
-            return json.loads(line)
-        if type(d) is not dict or not any(_big_float(v) for k, v in d.items() if k not in _FLOAT_KEYS):
-            return d
+            pass
     return json.loads(line)
 
 
