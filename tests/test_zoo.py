@@ -12,23 +12,25 @@ pytestmark = pytest.mark.skipif(not shipped_cards(), reason="no shipped weights 
 
 
 def test_nearest_clearance():
-    assert model_for_clearance(1.0) == ("ppnet-c1-64", 1.0)  # the first of the cascade
-    assert model_for_clearance(3.0) == ("ppnet-c3-64", 3.0)
-    assert model_for_clearance(2.6)[0] == "ppnet-c3-64"
-    assert cascade_for_clearance(1.0) == (["ppnet-c1-64", "ppnet-c1"], 1.0)  # 64 px, then 96 px
-    assert cascade_for_clearance(3.0) == (["ppnet-c3-64", "ppnet-c3"], 3.0)
+    assert model_for_clearance(1.0) == ("ppnet-c1-tiny", 1.0)  # the first of the cascade
+    assert model_for_clearance(3.0) == ("ppnet-c3-tiny", 3.0)
+    assert model_for_clearance(2.6)[0] == "ppnet-c3-tiny"
+    # the tiny 64 px pair, the 64 px pair, then 96 px
+    assert cascade_for_clearance(1.0) == (["ppnet-c1-tiny", "ppnet-c1-64", "ppnet-c1"], 1.0)
+    assert cascade_for_clearance(3.0) == (["ppnet-c3-tiny", "ppnet-c3-64", "ppnet-c3"], 3.0)
     for card in shipped_cards().values():
         assert {"seg", "gen", "training", "clearance"} <= set(card)
         if card.get("default", True) is False:  # a kept older model says where it is still better;
             assert "superseded" in card or "architecture" in card  # the paper's own model, beside the paper's
     assert shipped_cards()["ppnet-c1"]["image_size"] == 96 and shipped_cards()["ppnet-c1-64"]["image_size"] == 64
+    assert shipped_cards()["ppnet-c1-tiny"]["image_size"] == 64
 
 
 def test_model_follows_the_clearance_relative_to_the_world():
     # what the network sees: c / S. 0.3 m on a 20 m floor plan is c = 0.75 of a 50-unit world
-    assert model_for_clearance(0.3, 20.0)[0] == "ppnet-c1-64"
-    assert model_for_clearance(3.0, 150.0)[0] == "ppnet-c1-64"  # 3 units, but 1 in a 50-unit world
-    assert model_for_clearance(12.0, 200.0)[0] == "ppnet-c3-64"
+    assert model_for_clearance(0.3, 20.0)[0] == "ppnet-c1-tiny"
+    assert model_for_clearance(3.0, 150.0)[0] == "ppnet-c1-tiny"  # 3 units, but 1 in a 50-unit world
+    assert model_for_clearance(12.0, 200.0)[0] == "ppnet-c3-tiny"
     with pytest.raises(ValueError, match="must be > 0"):
         model_for_clearance(1.0, 0.0)
 
@@ -60,14 +62,14 @@ def test_auto_planner_warns_for_other_clearances(capsys):
     results = [pl.plan(p) for p in probs]
     assert "no shipped model for clearance 1.2 in a 50-unit world" in capsys.readouterr().err
     for p, res in zip(probs, results):
-        assert res.extras["model"] in ("ppnet-c1-64", "ppnet-c1") and res.extras["model_size"] > 0  # c = 1, judged at 1.2
-        assert res.extras["models_tried"][0] == "ppnet-c1-64"
+        assert res.extras["model"] in ("ppnet-c1-tiny", "ppnet-c1-64", "ppnet-c1") and res.extras["model_size"] > 0  # c = 1, judged at 1.2
+        assert res.extras["models_tried"][0] == "ppnet-c1-tiny"
         if res.success:
             assert check_path(p, res.path).valid  # a success keeps the asked clearance, not the model's
             assert res.extras["solved_by"] and res.cost == pytest.approx(check_path(p, res.path).cost)
         else:
             assert res.reason and res.cost == float("inf") and res.extras.get("solved_by") is None
-    # measured: 8 of 8 (7 by the greedy walk, 1 by the bridge), all with ppnet-c1-64; a margin of 2
+    # measured: 8 of 8 (6 by the greedy walk, 1 by the corridor search, 1 by the bridge), all with ppnet-c1-tiny; a margin of 2
     assert sum(r.success for r in results) >= 6, [r.reason for r in results]
 
 
