@@ -135,6 +135,33 @@ def test_extract_path_both_decoders_on_ground_truth():
         assert figs["cost_raw"] >= check_path(s.problem, path).cost - 1e-9  # shortcutting never lengthens
 
 
+def test_hybrid_walk_first_runs_the_corridor_search_only_where_the_walk_failed(monkeypatch):
+    """walk_first (the default): on the safe cells the corridor search runs only when the walk gave
+    no valid path; without it both run and the shorter valid path is kept."""
+    import ppnet.planners.ppnet.extract as ex
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.registry import generate_sample
+    from ppnet.geometry.validity import check_path
+    from ppnet.nn.data import graded_target
+    from ppnet.planners.ppnet.config import ExtractConfig
+
+    calls = []
+    real = ex._extract_one
+    monkeypatch.setattr(ex, "_extract_one", lambda *a, **k: calls.append(a[2]) or real(*a, **k))
+    s = generate_sample(5, 0, EdageConfig(image_size=128))
+    prob, sp = graded_target(s.waypoints, 1.28), s.space.astype(np.float64)
+    path, figs = ex.extract_path(s.problem, s.space, prob, ExtractConfig(), space_prob=sp)
+    assert calls == ["greedy"] and figs["decoder_used"] == "greedy" and check_path(s.problem, path).valid
+    calls.clear()
+    both, figs2 = ex.extract_path(s.problem, s.space, prob, ExtractConfig(walk_first=False), space_prob=sp)
+    assert calls == ["astar", "greedy"] and check_path(s.problem, both).valid
+    assert check_path(s.problem, both).cost <= check_path(s.problem, path).cost + 1e-9  # the shorter of the two
+    calls.clear()  # a walk that does not reach the goal: the corridor search runs after it
+    monkeypatch.setattr(ex, "greedy_walk", lambda *a, **k: None)
+    path, figs = ex.extract_path(s.problem, s.space, prob, ExtractConfig(), space_prob=sp)
+    assert calls[:2] == ["greedy", "astar"] and figs["decoder_used"] == "astar" and check_path(s.problem, path).valid
+
+
 def test_safe_cells_make_raw_paths_valid_and_pull_taut_shortens():
     """Stepping only on safe cells gives valid raw polylines (no repair) on ground-truth maps of
     circle and map problems; pull_taut keeps validity and never lengthens."""

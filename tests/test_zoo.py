@@ -69,7 +69,7 @@ def test_auto_planner_warns_for_other_clearances(capsys):
             assert res.extras["solved_by"] and res.cost == pytest.approx(check_path(p, res.path).cost)
         else:
             assert res.reason and res.cost == float("inf") and res.extras.get("solved_by") is None
-    # measured: 8 of 8 (6 by the greedy walk, 1 by the corridor search, 1 by the bridge), all with ppnet-c1-tiny; a margin of 2
+    # measured: 8 of 8 (7 by the greedy walk, 1 by the corridor search), all with ppnet-c1-tiny; a margin of 2
     assert sum(r.success for r in results) >= 6, [r.reason for r in results]
 
 

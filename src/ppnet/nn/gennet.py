@@ -136,6 +136,9 @@ PRESETS: dict[str, GenConfig] = {
     # half gen-rt's widths (0.05 M): 0.26 against 0.36 ms at 64 px (batch 1, 1 thread, untrained)
     "gen-tiny": GenConfig(stem=16, widths=(16, 32, 64), depth=1, num_heads=2, mlp_ratio=2.0, image_size=64,
                           block="dsconv", stem_stride=2),
+    # the same without the attention block (0.02 M): 0.18 ms (batch 1, 1 thread, untrained)
+    "gen-tiny0": GenConfig(stem=16, widths=(16, 32, 64), depth=0, num_heads=2, mlp_ratio=2.0, image_size=64,
+                           block="dsconv", stem_stride=2),
     "gen-micro": GenConfig(stem=8, widths=(16, 16, 24), depth=1, image_size=64),  # tests
 }
 

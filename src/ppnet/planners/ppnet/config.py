@@ -50,6 +50,9 @@ class ExtractConfig:
     safe: bool = _doc("decoders step only on safe cells first (beyond the paper; see safe_cells)", True)
     smooth_px: float = _doc("the walk runs on M blurred by a Gaussian of this sigma, px (0 = off; beyond the paper)",
                             1.0)
+    walk_first: bool = _doc("hybrid, on the safe cells: the corridor search only where the walk on M gave no valid "
+                            "path (false: both, the shorter valid path kept; 500 circle worlds: +0.005 % cost, "
+                            "0.12-0.19 ms less)", True)
     bridge: bool = _doc("hybrid: the bridge decoder as the last stage (needs P(space); beyond the paper)", True)
     fine: int = _doc("hybrid, maps finer than the model: the corridor search again on the map's own grid, at most "
                      "this side (0 = off; beyond the paper)", 2048)

@@ -183,7 +183,8 @@ def extract_path(problem, space: np.ndarray | None, prob,
     ``config``: an :class:`ExtractConfig`, or a decoder name with the other defaults. Decoder
     "paper" is :func:`paper_path` (the paper's walk on ``prob`` alone; none of what follows). With
     ``safe``, a decoder that finds no path on the safe cells runs again unrestricted. "hybrid"
-    runs the walk and the corridor search on the safe cells and keeps the shorter valid path;
+    runs the walk on the safe cells, and the corridor search there when the walk gave no valid
+    path (``walk_first``; without it both, and the shorter valid path is kept);
     failing that, on maps finer than the model, the corridor search at the map's resolution
     (:func:`fine_search`, ``cfg.fine``); then each unrestricted (with repair), then the bridge (``cfg.bridge`` and
     ``space_prob`` = P(space) given); the first valid path ends it. ``space_prob`` also keeps
@@ -219,17 +220,22 @@ def extract_path(problem, space: np.ndarray | None, prob,
         free = None
     if cfg.decoder != "hybrid":
         return _extract_safe(problem, (space, ready(), space_prob), cfg.decoder, cfg, chk, free)[:2]
-    # hybrid: the walk and the corridor search on the safe cells, the shorter valid path wins
-    # (the walk can follow the longer of two branches of M; the corridor search takes the
-    # shortest route inside the predicted space); then each unrestricted with repair; then the
-    # bridge over the safe cells. The first stage that gives a valid path ends it.
+    # hybrid: the walk on the safe cells, and the corridor search there where the walk gave no
+    # valid path (walk_first; else both, the shorter valid path wins: the walk can follow the
+    # longer of two branches of M, the corridor search takes the shortest route inside the
+    # predicted space); then each unrestricted with repair; then the bridge over the safe cells.
+    # The first stage that gives a valid path ends it.
     first = None
     if free is not None:
-        # the corridor search first (it needs no M, which may still be on its way), then the walk
-        tried = {"astar": _extract_one(problem, (space, None, space_prob), "astar", cfg, chk, free)}
-        tried["greedy"] = _extract_one(problem, (space, ready(), space_prob), "greedy", cfg, chk, free)
+        if cfg.walk_first:  # the walk; the corridor search only when the walk gave no valid path
+            tried = {"greedy": _extract_one(problem, (space, ready(), space_prob), "greedy", cfg, chk, free)}
+            if not tried["greedy"][2]:
+                tried["astar"] = _extract_one(problem, (space, None, space_prob), "astar", cfg, chk, free)
+        else:  # the corridor search first (it needs no M, which may still be on its way), then the walk
+            tried = {"astar": _extract_one(problem, (space, None, space_prob), "astar", cfg, chk, free)}
+            tried["greedy"] = _extract_one(problem, (space, ready(), space_prob), "greedy", cfg, chk, free)
         found = []
-        for decoder in ("greedy", "astar"):
+        for decoder in [d for d in ("greedy", "astar") if d in tried]:
             path, figs, valid = tried[decoder]
             figs = {**figs, "safe": True}
             if valid:

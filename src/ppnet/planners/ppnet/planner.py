@@ -10,8 +10,9 @@ Pipeline, in the order it runs (each stage timed in ``extras``):
 3. WaypointGenNet(Y) -> the probability map M (``gen_ms``);
 4. decoding and simplification (``ppnet.planners.ppnet.extract.extract_path``, one ``ExtractConfig``;
    ``extract_ms``; ``decoder_used`` and ``safe`` say which stage produced the path). Decoder
-   "hybrid" (the default, beyond the paper): the greedy walk on M (blurred by 1 px) and the
-   corridor search in the corridor mask, both on the safe cells, the shorter valid path wins;
+   "hybrid" (the default, beyond the paper): the greedy walk on M (blurred by 1 px) on the safe
+   cells, and the corridor search in the corridor mask there where the walk gave no valid path
+   (``walk_first``; without it both, the shorter valid path wins);
    then the fine corridor search on maps finer than the view; then both unrestricted, with
    repair; then the bridge over the safe cells; shortcut and pull-taut after each. Decoder
    "paper": the paper's rule exactly (``ppnet.planners.ppnet.extract.paper_path``: the arg-max walk on M,
