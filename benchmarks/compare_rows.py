@@ -7,7 +7,7 @@ two result ``.jsonl`` files. One line per compared file: rows, successes in A / 
 whose success differs, whose vertex count differs, the largest absolute vertex difference and
 the largest cost difference over the problems both solved, then ``same`` or ``DIFFERENT``
 (a vertex difference above ``--tol``). ``--timing``: also the median ``time_ms`` of each file
-and, for PPNet's rows, the median ``extract_ms`` (read them against grid A* of the same run).
+and, for PPNet's rows, the medians of its stages (``seg_ms``, ``gen_ms``, ``extract_ms``, ``check_ms``; read them against grid A* of the same run).
 Exit code 0 when every compared file is the same, else 1.
 """
 
@@ -57,9 +57,12 @@ def compare(a: Path, b: Path, tol: float) -> tuple[bool, str]:
 def timing(path: Path) -> str:
     rows = list(read_rows(path).values())
     t = statistics.median(r["time_ms"] for r in rows)
-    ex = [r["extract_ms"] for r in rows if "extract_ms" in r]
-    more = f", extract_ms median {statistics.median(ex):.3f} (mean {statistics.fmean(ex):.3f}, {len(ex)} rows)"
-    return f"{path}: time_ms median {t:.3f}" + (more if ex else "")
+    more = ""
+    for k in ("seg_ms", "gen_ms", "extract_ms", "check_ms"):  # PPNet's stages (a straight line has none)
+        v = [r[k] for r in rows if k in r]
+        if v:
+            more += f", {k} median {statistics.median(v):.3f} (mean {statistics.fmean(v):.3f}, {len(v)} rows)"
+    return f"{path}: time_ms median {t:.3f}" + more
 
 
 def main(argv=None) -> int:
