@@ -14,6 +14,7 @@ T=src/ppnet/weights/ppnet-c$C-64
 OUT=${OUT:-runs}
 if [ "${2:-train}" = pack ]; then
   $PP pack-model --seg "$OUT/tiny-seg-c$C" --gen "$OUT/tiny0-gen-c$C" --out "src/ppnet/weights/ppnet-c$C-tiny" --half
+  $PP export --onnx "src/ppnet/weights/ppnet-c$C-tiny"
   exit
 fi
 [ -f data/rt_mixed_c$C/problems.jsonl ] || $PP generate --out data/rt_mixed_c$C --count 12000 --clearance $C \
