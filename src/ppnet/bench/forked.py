@@ -19,6 +19,7 @@ per-problem protocol and its time-out).
 
 from __future__ import annotations
 
+import gc
 import multiprocessing as mp
 from collections.abc import Sequence
 from concurrent.futures import ProcessPoolExecutor
@@ -40,6 +41,7 @@ def _init(name: str, opts: dict, like: Problem) -> None:  # pragma: no cover - r
 
     _PLANNER = make_planner_local(name, **opts)
     warm_up(_PLANNER, like)
+    gc.freeze()  # what the worker holds now (modules, the planner, the parent's records) is never scanned again
 
 
 def _plan_run(a: int, b: int) -> list[dict]:  # pragma: no cover - runs in the worker process
