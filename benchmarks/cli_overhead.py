@@ -66,13 +66,15 @@ def net_chunk(path: str, rounds: int) -> None:
     import onnxruntime as ort
 
     from ppnet.nn.zoo import weights_dir
+    from ppnet.planners.ppnet.cascade import model_for_clearance
     from ppnet.planners.ppnet.planner import AutoPPNetPlanner
     from ppnet.problem import read_problems
 
+    first = model_for_clearance(1.0)[0]  # the first model of the c = 1 cascade
     for part in ("seg", "gen"):
         so = ort.SessionOptions()
         so.intra_op_num_threads = so.inter_op_num_threads = 1
-        s = ort.InferenceSession(str(weights_dir() / "ppnet-c1-64" / f"{part}.onnx"), so,
+        s = ort.InferenceSession(str(weights_dir() / first / f"{part}.onnx"), so,
                                  providers=["CPUExecutionProvider"])
         name, got = s.get_inputs()[0].name, {}
         for b in (1, 4, 16):
@@ -85,7 +87,7 @@ def net_chunk(path: str, rounds: int) -> None:
                 s.run(None, {name: x})
                 t.append(time.perf_counter() - a)
             got[b] = round(1e3 * float(np.median(t)) / b, 3)
-        print(f"ppnet-c1-64 {part}: ms a problem by batch {got}")
+        print(f"{first} {part}: ms a problem by batch {got}")
     probs = read_problems(path)[:1000]
     pls = {c: AutoPPNetPlanner(net_chunk=c) for c in (4, 16)}
     for pl in pls.values():
