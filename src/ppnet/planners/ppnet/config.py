@@ -51,8 +51,8 @@ class ExtractConfig:
     smooth_px: float = _doc("the walk runs on M blurred by a Gaussian of this sigma, px (0 = off; beyond the paper)",
                             1.0)
     walk_first: bool = _doc("hybrid, on the safe cells: the corridor search only where the walk on M gave no valid "
-                            "path (false: both, the shorter valid path kept; 500 circle worlds: +0.005 % cost, "
-                            "0.12-0.19 ms less)", True)
+                            "path (false: both, the shorter valid path kept; the levers of benchmarks/bench_speed.py "
+                            "compare the two)", True)
     bridge: bool = _doc("hybrid: the bridge decoder as the last stage (needs P(space); beyond the paper)", True)
     fine: int = _doc("hybrid, maps finer than the model: the corridor search again on the map's own grid, at most "
                      "this side (0 = off; beyond the paper)", 2048)
