@@ -276,11 +276,12 @@ def stage_throughput(out: Path, md: list[str], res: dict, repeats: int = 3, copi
     """``repeats`` runs of the big file and of its first 64 problems per configuration, in turns,
     and the difference of the median walls (one run each swung by 30 % on this VM). The big file is
     the 2,000 problems ``copies`` times over (renumbered ids): a longer run than start-up's noise."""
+    from ppnet.problem import iter_records, write_problems
+
     lines = Path("data/tp_c1/problems.jsonl").read_text().splitlines()
     big = out / "tp_big.jsonl"
-    recs0 = [json.loads(x) for x in lines]
-    big.write_text("".join(json.dumps({**r, "id": k * len(recs0) + i}) + "\n"
-                           for k in range(copies) for i, r in enumerate(recs0)))
+    recs0 = list(iter_records("data/tp_c1/problems.jsonl"))
+    write_problems(big, ({**r, "id": k * len(recs0) + i} for k in range(copies) for i, r in enumerate(recs0)))
     small = out / "tp_first64.jsonl"
     small.write_text("\n".join(lines[:64]) + "\n")
     n = copies * len(lines) - 64

@@ -32,9 +32,9 @@ def cli_costs(path: str) -> None:
     from ppnet.planners import make_planner_local
     from ppnet.problem import ProblemFile
 
-    lines = [ln for ln in open(path).read().splitlines() if ln.strip()]
-    print(f"json.loads {per_problem(json.loads, lines):.4f} ms a record, orjson.loads {per_problem(orjson.loads, lines):.4f}")
     pf = ProblemFile(path)
+    lines = [ln for _, ln in pf.lines]
+    print(f"json.loads {per_problem(json.loads, lines):.4f} ms a record, orjson.loads {per_problem(orjson.loads, lines):.4f}")
     list(pf)
     t0 = time.perf_counter()
     probs = list(pf)

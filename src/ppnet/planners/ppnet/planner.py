@@ -328,9 +328,10 @@ class PPNetPlanner:
 
     def _plan_overlapped(self, problem, t0: float, chk=None) -> tuple[PlanResult, PPNetMaps]:
         """:meth:`plan_with_maps` with the networks in a second thread (onnxruntime and torch
-        release the GIL): the exact checker and the safe cells are made while SpaceSegNet runs,
-        the corridor search on the safe cells while WaypointGenNet runs, the walk on M after it.
-        The same maps and the same path as one after the other (``extras["overlap"]``)."""
+        release the GIL): the exact checker and the safe cells are made while SpaceSegNet runs;
+        with ``walk_first=False`` also the corridor search on the safe cells while WaypointGenNet
+        runs, the walk on M after it (with ``walk_first``, the default, the walk comes first and
+        waits for M). The same maps and the same path as one after the other (``extras["overlap"]``)."""
         from concurrent.futures import ThreadPoolExecutor
 
         from ppnet.geometry.fields import safe_cells
