@@ -133,10 +133,11 @@ PRESETS: dict[str, GenConfig] = {
     # real-time presets: depthwise-separable downsampling, one attention block at 1/8
     "gen-rt": GenConfig(stem=16, widths=(32, 64, 128), depth=1, num_heads=2, mlp_ratio=2.0, image_size=96,
                         block="dsconv", stem_stride=2),
-    # half gen-rt's widths (0.05 M): 0.26 against 0.36 ms at 64 px (batch 1, 1 thread, untrained)
+    # half gen-rt's widths (0.05 M)
     "gen-tiny": GenConfig(stem=16, widths=(16, 32, 64), depth=1, num_heads=2, mlp_ratio=2.0, image_size=64,
                           block="dsconv", stem_stride=2),
-    # the same without the attention block (0.02 M): 0.18 ms (batch 1, 1 thread, untrained)
+    # the same without the attention block (0.02 M; shipped in ppnet-cC-tiny: 0.20 against gen-rt's 0.41 ms
+    # at 64 px, batch 1, 1 thread, benchmarks/bench_runtimes.py, docs/speed_runs/2026-12-17c/rt_*.json)
     "gen-tiny0": GenConfig(stem=16, widths=(16, 32, 64), depth=0, num_heads=2, mlp_ratio=2.0, image_size=64,
                            block="dsconv", stem_stride=2),
     "gen-micro": GenConfig(stem=8, widths=(16, 16, 24), depth=1, image_size=64),  # tests

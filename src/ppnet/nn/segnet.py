@@ -107,8 +107,9 @@ _CONV_MICRO = replace(_NAT_MICRO, kind="conv")
 _DS_RT = EncoderConfig("dsconv", depths=(1, 2, 2, 2, 2), widths=(16, 48, 96, 192, 256), drop_path=0.0)
 _DS_RT_S = EncoderConfig("dsconv", depths=(1, 1, 2, 2, 1), widths=(16, 32, 64, 128, 160), drop_path=0.0)
 _DS_XS = EncoderConfig("dsconv", depths=(1, 1, 2, 2, 1), widths=(16, 32, 64, 96, 128), drop_path=0.0)
-# the same stages with a 32-wide decoder: the decoder's transposed convs, not the encoder's width,
-# were most of ds-rt's time at 64 px (ds-rt 0.50 ms, this 0.26 ms, batch 1, 1 thread, untrained)
+# the same stages with a 32-wide decoder (one onnxruntime profile of ds-rt at 64 px put over a quarter of
+# its kernel time in the decoder's four transposed convs); shipped in ppnet-cC-tiny: 0.27 against ds-rt's
+# 0.61 ms at 64 px (batch 1, 1 thread, benchmarks/bench_runtimes.py, docs/speed_runs/2026-12-17c/rt_*.json)
 _DS_TINY = EncoderConfig("dsconv", depths=(1, 1, 2, 2, 2), widths=(16, 32, 64, 128, 192), drop_path=0.0)
 
 _PAPER = SegConfig(_NAT_B, "uper", 64, aux_channels=256)
