@@ -254,6 +254,32 @@ def test_centre_bound_is_a_lower_bound_of_the_obstacle_distance():
         assert (b <= true + 1e-9).all() and (b >= true - chk.px).all()
 
 
+def _densify_reference(P, step):
+    """densify's numpy form, as it was before compiling."""
+    P = np.asarray(P, dtype=np.float64).reshape(-1, 2)
+    d = np.hypot(*np.diff(P, axis=0).T)
+    k = np.maximum(np.ceil(d / step).astype(np.int64), 1)
+    seg = np.repeat(np.arange(len(d)), k)
+    t = (np.arange(k.sum()) - np.repeat(np.cumsum(k) - k, k)) / np.repeat(k, k)
+    out = P[:-1][seg] + t[:, None] * (P[1:] - P[:-1])[seg]
+    return np.vstack([out, P[-1:]])
+
+
+def test_compiled_densify_matches_the_numpy_form():
+    from ppnet.render import densify
+
+    rng = np.random.default_rng(3)
+    for _ in range(50):
+        P = rng.uniform(0, 50, size=(int(rng.integers(2, 30)), 2))
+        P[rng.integers(0, len(P))] = P[0]  # a repeated vertex: a zero-length segment
+        step = float(rng.uniform(0.1, 5.0))
+        got = densify(P, step)
+        assert np.array_equal(got, _densify_reference(P, step))  # bit for bit
+        assert np.all(np.hypot(*np.diff(got, axis=0).T) <= step + 1e-12)
+    one = np.array([[1.0, 2.0]])
+    assert np.array_equal(densify(one, 1.0), one)
+
+
 def _repair_reference(path, checker, step, margin=0.05, iters=20):
     """The numpy loop of repair (all offending vertices at once), as it was before compiling."""
     from ppnet.render import densify

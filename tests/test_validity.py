@@ -127,3 +127,24 @@ def test_feature_transform_is_exact():
         r, c = np.indices(g.shape)
         assert g[feat[0], feat[1]].all()
         assert np.array_equal((feat[0] - r) ** 2 + (feat[1] - c) ** 2, d2)
+
+
+def test_circle_check_path_in_one_pass_matches_the_segment_clearances():
+    """CircleChecker.check_path's compiled pass gives segment_clearance's minimum, bit for bit,
+    and names the first segment that has it."""
+    rng = np.random.default_rng(11)
+    for _ in range(200):
+        circles = np.column_stack([rng.uniform(0, 20, (6, 2)), rng.uniform(0.2, 2.0, 6)])
+        chk = CircleChecker(circles, 20.0, float(rng.uniform(0.1, 1.0)))
+        P = rng.uniform(0, 20, size=(int(rng.integers(2, 8)), 2))
+        d = chk.segment_clearance(P[:-1], P[1:])
+        got = chk.check_path(P)
+        assert got.valid == bool(d.min() >= chk.clearance - 1e-9)
+        if got.valid:
+            assert got.min_clearance == d.min()
+        else:
+            assert got.min_clearance == d.min() and got.reason.startswith(f"segment {int(np.argmin(d))} ")
+    ro = np.array([[5.0, 5.0, 1.0]])
+    ro.flags.writeable = False  # a frozen problem's circles
+    assert CircleChecker(ro, 10.0, 0.5).check_path(np.array([[1.0, 1.0], [9.0, 1.0]])).valid
+    assert CircleChecker(np.zeros((0, 3)), 10.0, 0.5).check_path(np.array([[1.0, 1.0], [9.0, 9.0]])).min_clearance == float("inf")

@@ -104,16 +104,33 @@ def tube_mask(path: np.ndarray, clearance: float, world_size: float, n: int) -> 
 
 
 def densify(P: np.ndarray, step: float) -> np.ndarray:
-    """Insert vertices so that no segment is longer than ``step`` (keeps the originals)."""
+    """Insert vertices so that no segment is longer than ``step`` (keeps the originals): segment
+    i of length d gets k = max(ceil(d / step), 1) pieces, vertices P[i] + (j / k) (P[i+1] - P[i]).
+    Compiled (a repair densifies a short path a few times per problem: numpy's per-call overhead
+    was most of it); ``tests/test_render.py`` holds it to the numpy form."""
     P = np.asarray(P, dtype=np.float64).reshape(-1, 2)
     if len(P) < 2:
         return P
-    d = np.hypot(*np.diff(P, axis=0).T)
-    k = np.maximum(np.ceil(d / step).astype(np.int64), 1)
-    seg = np.repeat(np.arange(len(d)), k)
-    t = (np.arange(k.sum()) - np.repeat(np.cumsum(k) - k, k)) / np.repeat(k, k)
-    out = P[:-1][seg] + t[:, None] * (P[1:] - P[:-1])[seg]
-    return np.vstack([out, P[-1:]])
+    return _densify(np.ascontiguousarray(P), float(step))
+
+
+@numba.njit(cache=True)
+def _densify(P, step):  # pragma: no cover - compiled
+    m = P.shape[0] - 1
+    k = np.empty(m, np.int64)
+    for i in range(m):
+        k[i] = max(int(math.ceil(math.hypot(P[i + 1, 0] - P[i, 0], P[i + 1, 1] - P[i, 1]) / step)), 1)
+    out = np.empty((k.sum() + 1, 2))
+    q = 0
+    for i in range(m):
+        dx, dy = P[i + 1, 0] - P[i, 0], P[i + 1, 1] - P[i, 1]
+        for j in range(k[i]):
+            t = j / k[i]
+            out[q, 0] = P[i, 0] + t * dx
+            out[q, 1] = P[i, 1] + t * dy
+            q += 1
+    out[q] = P[m]
+    return out
 
 
 def xy_to_rc(xy: np.ndarray, world_size: float, n: int) -> np.ndarray:

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ppnet.geometry.distance import circle_points_clearance, circle_segments_clearance
+from ppnet.geometry.distance import circle_points_clearance, circle_segments_clearance, segment_point_sq
 
 EPS = 1e-9  # numerical slack on distances (world units)
 ENDPOINT_TOL = 1e-6  # a path must start/end within this of start/goal
@@ -102,13 +102,16 @@ class _Checker:
             return PathCheck(False, "path does not end at goal", cost, float("nan"))
         if not inside:
             return PathCheck(False, "path leaves the world", cost, float("nan"))
-        d = self.segment_clearance(P[:-1], P[1:])
-        dmin = float(d.min()) if len(d) else float("inf")
+        dmin, i = self._path_clearance(P)
         if dmin < self.clearance - EPS:
-            i = int(np.argmin(d))
             return PathCheck(False, f"segment {i} is {dmin:.4f} from an obstacle "
                              f"(clearance {self.clearance})", cost, dmin)
         return PathCheck(True, "", cost, dmin)
+
+    def _path_clearance(self, P: np.ndarray) -> tuple[float, int]:
+        """(the smallest clearance of the segments of the polyline ``P``, the first segment that has it)."""
+        d = self.segment_clearance(P[:-1], P[1:])
+        return (float(d.min()), int(np.argmin(d))) if len(d) else (float("inf"), 0)
 
 
 class CircleChecker(_Checker):
@@ -128,6 +131,31 @@ class CircleChecker(_Checker):
         if len(self.circles) == 0:
             return np.full(len(a), np.inf)
         return circle_segments_clearance(a, b, self.circles)
+
+    def _path_clearance(self, P: np.ndarray) -> tuple[float, int]:
+        if len(self.circles) == 0:
+            return float("inf"), 0
+        C = self.__dict__.get("_kernel_circles")
+        if C is None:  # C-contiguous and writable: a read-only array would make numba compile another signature
+            C = self._kernel_circles = np.array(self.circles, dtype=np.float64, order="C")
+        return _circle_path_clearance(P, C)
+
+
+@numba.njit(cache=True)
+def _circle_path_clearance(P, circles):  # pragma: no cover - compiled
+    """:meth:`_Checker._path_clearance` for circles in one pass: each segment's clearance as
+    ``circle_segments_clearance`` gives it (the same arithmetic), their minimum and its first
+    segment (the extraction checks a handful of short paths per problem)."""
+    dmin, imin = np.inf, 0
+    for i in range(P.shape[0] - 1):
+        best = np.inf
+        for k in range(circles.shape[0]):
+            d = math.sqrt(segment_point_sq(P[i, 0], P[i, 1], P[i + 1, 0], P[i + 1, 1], circles[k, 0], circles[k, 1]))
+            best = min(best, d - circles[k, 2])
+        best = max(best, 0.0)
+        if best < dmin:
+            dmin, imin = best, i
+    return dmin, imin
 
 
 _FEATURES: dict = {}  # recent maps' feature transforms, by content: queries on one map share one

@@ -13,6 +13,7 @@ search; safe cells and line of sight come from :mod:`ppnet.geometry.fields`.
 
 from __future__ import annotations
 
+import functools
 from dataclasses import dataclass
 
 import numba
@@ -71,10 +72,17 @@ def blur(img: np.ndarray, sigma: float) -> np.ndarray:
     """``scipy.ndimage.gaussian_filter(img, sigma, mode="nearest")`` in float64 (the same kernel:
     radius int(4 sigma + 0.5), rows then columns), compiled: one call per problem without scipy's
     per-call overhead."""
+    return _blur(np.ascontiguousarray(img, dtype=np.float64), _gauss_kernel(float(sigma)))
+
+
+@functools.lru_cache(maxsize=8)
+def _gauss_kernel(sigma: float) -> np.ndarray:
+    """The normalised 1-D Gaussian of :func:`blur` (radius int(4 sigma + 0.5)), made once per sigma
+    (read only by the kernel)."""
     r = int(4.0 * sigma + 0.5)
     x = np.arange(-r, r + 1, dtype=np.float64)
     w = np.exp(-0.5 * x * x / (sigma * sigma))
-    return _blur(np.ascontiguousarray(img, dtype=np.float64), w / w.sum())
+    return w / w.sum()
 
 
 @numba.njit(cache=True)
