@@ -38,10 +38,11 @@ def cli_costs(path: str) -> None:
     list(pf)
     t0 = time.perf_counter()
     probs = list(pf)
-    t1 = time.perf_counter()
-    planner = make_planner_local("astar")
+    t_parsed = time.perf_counter()
+    planner = make_planner_local("astar")  # made and warmed up before the clock: start-up, not a problem's cost
     warm_up(planner, probs[0])
     res, own = [], 0.0
+    t1 = time.perf_counter()
     for p in probs:
         r = plan_chunk(planner, [p], 1)
         res += r
@@ -54,7 +55,7 @@ def cli_costs(path: str) -> None:
     write_rows("out/cli_overhead_rows.jsonl", rows, ratios=False)
     t5 = time.perf_counter()
     n = len(probs)
-    parts = {"parse (ProblemFile)": t1 - t0, "call beyond A*'s timer": (t2 - t1) - own / 1e3,
+    parts = {"parse (ProblemFile)": t_parsed - t0, "call beyond A*'s timer": (t2 - t1) - own / 1e3,
              "pickle": t3 - t2, "unpickle + rows": t4 - t3, "write": t5 - t4}
     total = sum(parts.values())
     print(", ".join(f"{k} {1e3 * v / n:.4f}" for k, v in parts.items()) +

@@ -166,3 +166,26 @@ def test_records_orjson_refuses_keep_the_standard_librarys_reading(tmp_path):
     assert type(p.id) is int and p.to_dict()["seed"] == -2 ** 64
     f.write_text(json.dumps(GOOD) + "\n")
     assert read_problems(f)[0].to_dict() == problem_from_dict(json.loads(json.dumps(GOOD))).to_dict()
+
+
+def test_start_and_goal_clearance_checked_alike_for_every_circle_array():
+    """validate_problem reads the clearance of start and goal by the checker's kernel directly
+    for a plain float64 circle array, and through the checker otherwise (read-only, int,
+    no circles): the same verdicts and messages."""
+    from ppnet.problem import Problem, ProblemError, validate_problem
+
+    def verdict(circles, start):
+        try:
+            validate_problem(Problem("q", 10.0, start, (9.0, 9.0), 1.0, circles=circles))
+            return "ok"
+        except ProblemError as e:
+            return str(e)
+
+    base = np.array([[5.0, 5.0, 1.0], [2.0, 8.0, 0.5]])
+    ro = base.copy()
+    ro.flags.writeable = False
+    for start in [(1.0, 1.0), (5.0, 6.5), (5.0, 7.0 - 1e-12), (2.0, 6.4), (0.0, 1.0)]:
+        got = {verdict(c, start) for c in (base, ro, np.asfortranarray(base), base.astype(np.float32))}
+        assert len(got) == 1, (start, got)
+    assert verdict(base, (5.0, 6.5)).endswith("closer than the clearance 1.0")
+    assert verdict(np.zeros((0, 3)), (5.0, 5.0)) == "ok"

@@ -267,9 +267,16 @@ def _inline_grid(pid, d: dict) -> np.ndarray:
 
 def validate_problem(p: Problem) -> None:
     """Raise ProblemError unless start and goal are inside the world and clear by c."""
-    from ppnet.geometry.validity import make_checker
+    ends = np.array([p.start, p.goal], dtype=np.float64)
+    C = p.circles
+    if C is not None and len(C) and C.dtype == np.float64 and C.ndim == 2 and C.flags.c_contiguous and C.flags.writeable:
+        from ppnet.geometry.distance import _circle_points  # the checker's own kernel, without building a checker
 
-    d = make_checker(p).point_clearance(np.array([p.start, p.goal], dtype=np.float64))  # both in one call
+        d = _circle_points(ends, C)
+    else:
+        from ppnet.geometry.validity import make_checker
+
+        d = make_checker(p).point_clearance(ends)  # both in one call
     for k, (name, pt) in enumerate((("start", p.start), ("goal", p.goal))):
         x, y = pt
         inside = 0.0 <= x <= p.world_size and 0.0 <= y <= p.world_size
@@ -311,6 +318,7 @@ class ProblemFile:
 
     def __init__(self, path: str | os.PathLike, check: bool = True):
         self.path, self.check = Path(path), check
+        self._base = self.path.parent  # map paths are relative to the file's folder
         try:
             text = self.path.read_text()
         except OSError as e:
@@ -326,7 +334,7 @@ class ProblemFile:
             d = _loads(line)
         except json.JSONDecodeError as e:
             raise ProblemError(None, "<json>", f"{self.path}:{lineno}: malformed JSON ({e.msg})") from None
-        return problem_from_dict(d, base_dir=self.path.parent, check=self.check,
+        return problem_from_dict(d, base_dir=self._base, check=self.check,
                                  _no_bools="true" not in line and "false" not in line)
 
     def __iter__(self):
