@@ -7,9 +7,13 @@ replaced, on the same inputs in one process (the best of 5 passes; one thread):
 * ``blur``: the Gaussian kernel made once per sigma against made on every call;
 
 and how often PPNet calls each per problem (the shipped cascade's ``plan`` on the same
-problems), so that the saving per problem is the two times' difference times that count.
+problems), so that the saving per problem is the two times' difference times that count. A
+second table times the shortcut and the pull-taut on the paths PPNet gave them (their sight test
+ends at the first circle in the way since 17 December); for their times before a change, run this
+script with ``PYTHONPATH`` pointing at the older tree's ``src``.
 
     .venv/bin/python benchmarks/bench_kernels.py [--problems data/test_c1/problems.jsonl] [--count 300]
+    PYTHONPATH=/path/to/older/checkout/src .venv/bin/python benchmarks/bench_kernels.py
 """
 
 from __future__ import annotations
@@ -55,7 +59,7 @@ def main() -> None:
     planner = make_planner_local("ppnet", threads=1)
     planner.plan(problems[0])
     calls: Counter = Counter()
-    seen: dict = {"paths": [], "repair": [], "blur": []}
+    seen: dict = {"paths": [], "repair": [], "blur": [], "shortcut": [], "pull_taut": []}
 
     def counted(mod, name, key):
         f = getattr(mod, name)
@@ -77,7 +81,9 @@ def main() -> None:
 
     validity._Checker.check_path = check_counted
     restore = [(paths_mod, "repair", counted(paths_mod, "repair", "repair")),
-               (extract, "blur", counted(extract, "blur", "blur"))]
+               (extract, "blur", counted(extract, "blur", "blur")),
+               (paths_mod, "shortcut", counted(paths_mod, "shortcut", "shortcut")),
+               (paths_mod, "pull_taut", counted(paths_mod, "pull_taut", "pull_taut"))]
     for p in problems:
         planner.plan(p)
     validity._Checker.check_path = check
@@ -117,6 +123,13 @@ def main() -> None:
         total += saved
         print(f"| {name} | {old:.4f} | {new:.4f} | {per:.2f} | {saved:.4f} |")
     print(f"\nsaved in all: {total:.3f} ms a problem")
+    print(f"\n| simplification ({paths_mod.__file__}) | ms a call | calls a problem | ms a problem |")
+    print("|---|---|---|---|")
+    for key in ("shortcut", "pull_taut"):
+        args_ = [tuple(a) for a in seen[key]]
+        f = getattr(paths_mod, key)
+        ms = best_ms(lambda a: f(*a), args_, passes=7)
+        print(f"| {key} | {ms:.4f} | {len(args_) / n:.2f} | {ms * len(args_) / n:.4f} |")
 
 
 if __name__ == "__main__":

@@ -238,6 +238,31 @@ def test_compiled_shortcut_matches_the_checker_rule():
     assert done >= 5
 
 
+def test_compiled_sight_test_is_the_checkers_for_every_segment():
+    """_segment_ok on a circle world (first violating circle ends it, far circles skipped by their
+    bounding box) answers as CircleChecker.segments_valid (the minimum over every circle), also for
+    segments that pass a circle at the clearance itself, leave the world or have zero length."""
+    from ppnet.geometry.paths import _segment_ok, circle_obstacles
+
+    rng = np.random.default_rng(8)
+    for trial in range(40):
+        circles = np.column_stack([rng.uniform(0, 50, (12, 2)), rng.uniform(0.3, 5, 12)])
+        c = float(rng.uniform(0.2, 3.0))
+        chk = CircleChecker(circles, 50.0, c)
+        obs = circle_obstacles(circles, c, 50.0)
+        a = rng.uniform(-2, 52, (300, 2))
+        b = a + rng.normal(0, 8, (300, 2))
+        b[:10] = a[:10]  # zero length
+        k = rng.integers(0, len(circles), 50)  # segments ending exactly at the clearance of a circle
+        ang = rng.uniform(0, 2 * np.pi, 50)
+        b[10:60] = circles[k, :2] + (circles[k, 2] + c)[:, None] * np.column_stack([np.cos(ang), np.sin(ang)])
+        want = chk.segments_valid(a, b)
+        got = np.array([_segment_ok(a[i, 0], a[i, 1], b[i, 0], b[i, 1], obs) for i in range(len(a))])
+        np.testing.assert_array_equal(got, want)
+    empty = circle_obstacles(np.zeros((0, 3)), 1.0, 50.0)
+    assert _segment_ok(1.0, 1.0, 40.0, 30.0, empty) and not _segment_ok(1.0, 1.0, 60.0, 30.0, empty)
+
+
 def test_centre_bound_is_a_lower_bound_of_the_obstacle_distance():
     rng = np.random.default_rng(6)
     for _ in range(5):

@@ -280,10 +280,20 @@ def _segment_ok(ax, ay, bx, by, obs):  # pragma: no cover
     if not (ax >= 0.0 and ay >= 0.0 and bx >= 0.0 and by >= 0.0 and ax <= world and ay <= world and bx <= world
             and by <= world):
         return False
-    best = np.inf
+    # the segment is out of sight when one circle is nearer than the clearance: the first such circle
+    # ends the test, and a circle whose centre is more than r + clearance from the segment's bounding
+    # box cannot be one (its distance exceeds that by far more than EPS covers of rounding), so the
+    # answer is the same as the minimum over every circle's distance (tests/test_geometry.py)
+    lox, hix, loy, hiy = min(ax, bx), max(ax, bx), min(ay, by), max(ay, by)
+    need = clearance - EPS
     for k in range(circles.shape[0]):
-        best = min(best, math.sqrt(segment_point_sq(ax, ay, bx, by, circles[k, 0], circles[k, 1])) - circles[k, 2])
-    return max(best, 0.0) >= clearance - EPS
+        cx, cy, r = circles[k, 0], circles[k, 1], circles[k, 2]
+        R = r + clearance
+        if cx + R < lox or cx - R > hix or cy + R < loy or cy - R > hiy:
+            continue
+        if max(math.sqrt(segment_point_sq(ax, ay, bx, by, cx, cy)) - r, 0.0) < need:
+            return False
+    return True
 
 
 @numba.njit(cache=True)
