@@ -11,7 +11,8 @@ Stages:
               when missing), one process, one problem at a time; cost ratio to the exact optimum.
   levers      the speed levers interleaved problem by problem with grid A* (the same
               problems, the same moments of load): the shipped cascade; the networks in a second
-              thread (``overlap=True``); both decoders on the safe cells (``walk_first=False``); the
+              thread (``overlap=True``); the safe-cell stages first on circle worlds
+              (``safe_circles=True``), and both decoders there (with ``walk_first=False``); the
               first model at a 32 px view; the two networks as one
               fused onnxruntime graph (the networks alone, against two sessions); with
               ``--base-src`` the cascade of another checkout (e.g. main before this work) beside A*.
@@ -166,7 +167,9 @@ def lever_worker(problems_file: str, count: int, base_only: bool) -> None:  # ru
     if not base_only:
         first = variants["shipped cascade"].model_name(probs[0].clearance, probs[0].world_size)
         variants["networks in a second thread (overlap=True)"] = AutoPPNetPlanner(overlap=True)
-        variants["both decoders on the safe cells (walk_first=false)"] = AutoPPNetPlanner(walk_first=False)
+        variants["the safe-cell stages first (safe_circles=true)"] = AutoPPNetPlanner(safe_circles=True)
+        variants["both decoders on the safe cells (safe_circles=true, walk_first=false)"] = AutoPPNetPlanner(
+            safe_circles=True, walk_first=False)
         variants[f"first model alone ({first}) at a 32 px view"] = PPNetPlanner(model=first, view=32)
         variants["astar_cpp (C++ search)"] = make_planner_local("astar_cpp")
     for p in probs[:5]:

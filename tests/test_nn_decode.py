@@ -150,16 +150,45 @@ def test_hybrid_walk_first_runs_the_corridor_search_only_where_the_walk_failed(m
     monkeypatch.setattr(ex, "_extract_one", lambda *a, **k: calls.append(a[2]) or real(*a, **k))
     s = generate_sample(5, 0, EdageConfig(image_size=128))
     prob, sp = graded_target(s.waypoints, 1.28), s.space.astype(np.float64)
-    path, figs = ex.extract_path(s.problem, s.space, prob, ExtractConfig(), space_prob=sp)
+    on = ExtractConfig(safe_circles=True)  # a circle world: the safe-cell stages only with safe_circles
+    path, figs = ex.extract_path(s.problem, s.space, prob, on, space_prob=sp)
     assert calls == ["greedy"] and figs["decoder_used"] == "greedy" and check_path(s.problem, path).valid
     calls.clear()
-    both, figs2 = ex.extract_path(s.problem, s.space, prob, ExtractConfig(walk_first=False), space_prob=sp)
+    both, figs2 = ex.extract_path(s.problem, s.space, prob, ExtractConfig(walk_first=False, safe_circles=True),
+                                  space_prob=sp)
     assert calls == ["astar", "greedy"] and check_path(s.problem, both).valid
     assert check_path(s.problem, both).cost <= check_path(s.problem, path).cost + 1e-9  # the shorter of the two
     calls.clear()  # a walk that does not reach the goal: the corridor search runs after it
     monkeypatch.setattr(ex, "greedy_walk", lambda *a, **k: None)
-    path, figs = ex.extract_path(s.problem, s.space, prob, ExtractConfig(), space_prob=sp)
+    path, figs = ex.extract_path(s.problem, s.space, prob, on, space_prob=sp)
     assert calls[:2] == ["greedy", "astar"] and figs["decoder_used"] == "astar" and check_path(s.problem, path).valid
+
+
+def test_circle_worlds_skip_the_safe_cell_stages_unless_asked(monkeypatch):
+    """safe_circles false (the default): on a circle world the decoders start unrestricted (no safe
+    cells are made, the figures say safe False); true: the safe cells first, as on maps."""
+    import ppnet.planners.ppnet.extract as ex
+    from ppnet.data.edage import EdageConfig
+    from ppnet.data.registry import generate_sample
+    from ppnet.geometry.validity import check_path
+    from ppnet.nn.data import graded_target
+    from ppnet.planners.ppnet.config import ExtractConfig
+    from ppnet.problem import Problem
+
+    made = []
+    real = ex.safe_cells
+    monkeypatch.setattr(ex, "safe_cells", lambda *a, **k: made.append(a[1]) or real(*a, **k))
+    s = generate_sample(5, 0, EdageConfig(image_size=128))
+    prob, sp = graded_target(s.waypoints, 1.28), s.space.astype(np.float64)
+    path, figs = ex.extract_path(s.problem, s.space, prob, ExtractConfig(), space_prob=sp)
+    assert made == [] and figs["safe"] is False and check_path(s.problem, path).valid
+    path, figs = ex.extract_path(s.problem, s.space, prob, ExtractConfig(safe_circles=True), space_prob=sp)
+    assert made == [128] and figs["safe"] is True and check_path(s.problem, path).valid
+    cfg = ExtractConfig()
+    grid = np.zeros((64, 64), dtype=bool)
+    on_map = Problem("m", 50.0, (1.0, 1.0), (49.0, 49.0), 1.0, grid=grid)
+    assert cfg.safe_for(on_map) and not cfg.safe_for(s.problem)
+    assert not ExtractConfig(safe=False, safe_circles=True).safe_for(s.problem)
 
 
 def test_safe_cells_make_raw_paths_valid_and_pull_taut_shortens():

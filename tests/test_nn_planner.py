@@ -64,7 +64,9 @@ def _check_contract(probs, results):
 # untrained waypoint map has no ridge to walk; the A* stage plans on the path space). Minimums with margin:
 MIN_SUCCESSES = {"greedy": 0, "astar": 6, "hybrid": 6, "paper": 0}
 # ... and with stub networks drawing a ridge along the straight start-goal segment (_stub_segment_ridge),
-# measured: greedy 7, astar 8, hybrid 8 (5 by the greedy walk, 3 by A*), paper 3 (5 refused as "path invalid")
+# measured: greedy 7, astar 8, hybrid 8 (4 by the greedy walk, 4 by the bridge: on circle worlds its walk starts
+# unrestricted, along the ridge through the circles; with safe_circles=true 7 by the walk, 1 by A*), paper 3 (5
+# refused as "path invalid")
 MIN_SUCCESSES_RIDGE = {"greedy": 5, "astar": 6, "hybrid": 6, "paper": 2}
 
 
@@ -104,7 +106,16 @@ def test_every_decoder_walks_a_ridge_to_a_minimum_count(model_dir, decoder):
     _check_contract(probs, results)
     assert sum(r.success for r in results) >= MIN_SUCCESSES_RIDGE[decoder], [r.reason for r in results]
     stages = {r.extras["solved_by"] for r in results if r.success}
-    assert stages <= ({"greedy", "astar"} if decoder == "hybrid" else {decoder}), stages
+    assert stages <= ({"greedy", "astar", "bridge"} if decoder == "hybrid" else {decoder}), stages
+    if decoder == "hybrid":  # the safe-cell stages first on circle worlds too: the walk and A* answer
+        pl = PPNetPlanner(model=model_dir, decoder=decoder, threads=1, backend="torch", straight=False,
+                          safe_circles=True)
+        results = []
+        for p in probs:
+            _stub_segment_ridge(pl, p)
+            results.append(pl.plan(p))
+        assert sum(r.success for r in results) >= MIN_SUCCESSES_RIDGE[decoder]
+        assert {r.extras["solved_by"] for r in results if r.success} <= {"greedy", "astar"}
 
 
 def test_any_square_grid_size_is_resampled(model_dir):

@@ -30,7 +30,8 @@ OLD = {"model": None, "seg": None, "gen": None, "device": "cpu", "backend": "aut
        "centre_weight": 4.0, "safe": True, "smooth_px": 1.0, "bridge": True, "fine": 2048,
        "fine_corridors": ((0.1, 2), (0.02, 6), (0.005, 12), (0.001, 24)), "fine_seed_radius": 2.5, "fine_band": 3,
        "bridge_weight": 10.0, "bridge_min_inside": 0.5, "repair_step": 0.5,
-       "walk_first": True}  # new (issue 23): the old behaviour is walk_first=False
+       "walk_first": True,  # new (issue 23): the old behaviour is walk_first=False
+       "safe_circles": False}  # new (issue 23): the old behaviour is safe_circles=True
 
 # a valid value other than the default, for every knob, as --option would give it (JSON-parsed)
 OTHER = {"model": "ppnet-c1", "seg": "a/seg.pt", "gen": "a/gen.pt", "device": "cuda", "backend": "torch",
@@ -41,7 +42,7 @@ OTHER = {"model": "ppnet-c1", "seg": "a/seg.pt", "gen": "a/gen.pt", "device": "c
          "repair": False, "shortcut": False, "taut": False, "goal_radius": 2.0, "walk_steps": 8, "paper_trail": True, "centre_weight": 2.0,
          "safe": False, "smooth_px": 0.0, "bridge": False, "fine": 0, "fine_corridors": [[0.2, 3]],
          "fine_seed_radius": 3.5, "fine_band": 0, "bridge_weight": 5.0, "bridge_min_inside": 0.25, "repair_step": 0.25,
-         "walk_first": False}
+         "walk_first": False, "safe_circles": True}
 
 
 def test_the_defaults_are_the_old_values():

@@ -48,6 +48,10 @@ class ExtractConfig:
                              False)
     centre_weight: float = _doc("corridor search: extra cost of a step at the corridor's edge", 4.0)
     safe: bool = _doc("decoders step only on safe cells first (beyond the paper; see safe_cells)", True)
+    safe_circles: bool = _doc("hybrid on circle worlds: the safe-cell stages first there too (false: the walk and the "
+                              "corridor search start unrestricted and repair where needed, the bridge keeps to the safe "
+                              "cells; on the 2,000 held-out problems faster and no longer, docs/speed.md; maps keep them)",
+                              False)
     smooth_px: float = _doc("the walk runs on M blurred by a Gaussian of this sigma, px (0 = off; beyond the paper)",
                             1.0)
     walk_first: bool = _doc("hybrid, on the safe cells: the corridor search only where the walk on M gave no valid "
@@ -90,6 +94,12 @@ class ExtractConfig:
 
     def to_dict(self) -> dict:
         return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    def safe_for(self, problem) -> bool:
+        """Whether the decoders step on the safe cells first for ``problem``: ``safe``, and for the
+        hybrid decoder on a circle world only with ``safe_circles`` (its bridge, the last stage, still
+        keeps to the safe cells when ``safe``)."""
+        return self.safe and (self.decoder != "hybrid" or problem.circles is None or self.safe_circles)
 
 
 @dataclass(frozen=True)

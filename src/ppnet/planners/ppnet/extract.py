@@ -193,7 +193,8 @@ def extract_path(problem, space: np.ndarray | None, prob,
     ``safe``, a decoder that finds no path on the safe cells runs again unrestricted. "hybrid"
     runs the walk on the safe cells, and the corridor search there when the walk gave no valid
     path (``walk_first``; without it both, and the shorter valid path is kept);
-    failing that, on maps finer than the model, the corridor search at the map's resolution
+    on circle worlds those two safe-cell stages run only with ``safe_circles`` (the bridge keeps
+    to the safe cells either way); failing that, on maps finer than the model, the corridor search at the map's resolution
     (:func:`fine_search`, ``cfg.fine``); then each unrestricted (with repair), then the bridge (``cfg.bridge`` and
     ``space_prob`` = P(space) given); the first valid path ends it. ``space_prob`` also keeps
     the corridor search central; ``view_free``: the map's clearance view when the caller has it
@@ -221,11 +222,12 @@ def extract_path(problem, space: np.ndarray | None, prob,
         return paper_path(problem, prob() if callable(prob) else prob, cfg.goal_radius, cfg.walk_steps,
                           cfg.paper_trail)
     chk = checker or make_checker(problem)
-    if cfg.safe and free is None:
+    safe_first = cfg.safe_for(problem)  # hybrid on a circle world: only with safe_circles
+    if not cfg.safe:
+        free = None
+    elif safe_first and free is None:
         m = space if space is not None else ready()
         free = safe_cells(problem, m.shape[0], chk)
-    elif not cfg.safe:
-        free = None
     if cfg.decoder != "hybrid":
         return _extract_safe(problem, (space, ready(), space_prob), cfg.decoder, cfg, chk, free)[:2]
     # hybrid: the walk on the safe cells, and the corridor search there where the walk gave no
@@ -234,7 +236,7 @@ def extract_path(problem, space: np.ndarray | None, prob,
     # predicted space); then each unrestricted with repair; then the bridge over the safe cells.
     # The first stage that gives a valid path ends it.
     first = None
-    if free is not None:
+    if free is not None and safe_first:
         if cfg.walk_first:  # the walk; the corridor search only when the walk gave no valid path
             tried = {"greedy": _extract_one(problem, (space, ready(), space_prob), "greedy", cfg, chk, free)}
             if not tried["greedy"][2]:
@@ -260,6 +262,9 @@ def extract_path(problem, space: np.ndarray | None, prob,
             return path, figs
     stages = [("greedy", None), ("astar", None)] + ([("bridge", free)] if cfg.bridge and space_prob is not None else [])
     for decoder, cells in stages:
+        if decoder == "bridge" and cells is None and cfg.safe:  # the safe cells, made only now when not first
+            n = (space if space is not None else ready()).shape[0]
+            cells = free = safe_cells(problem, n, chk)
         path, figs, valid = _extract_one(problem, maps, decoder, cfg, chk, cells)
         figs = {**figs, "safe": cells is not None}
         if valid:

@@ -12,8 +12,8 @@ Pipeline, in the order it runs (each stage timed in ``extras``):
    ``extract_ms``; ``decoder_used`` and ``safe`` say which stage produced the path). Decoder
    "hybrid" (the default, beyond the paper): the greedy walk on M (blurred by 1 px) on the safe
    cells, and the corridor search in the corridor mask there where the walk gave no valid path
-   (``walk_first``; without it both, the shorter valid path wins);
-   then the fine corridor search on maps finer than the view; then both unrestricted, with
+   (``walk_first``; without it both, the shorter valid path wins; on circle worlds these two
+   safe-cell stages run only with ``safe_circles``); then the fine corridor search on maps finer than the view; then both unrestricted, with
    repair; then the bridge over the safe cells; shortcut and pull-taut after each. Decoder
    "paper": the paper's rule exactly (``ppnet.planners.ppnet.extract.paper_path``: the arg-max walk on M,
    nothing else; no shortcut, no repair);
@@ -344,7 +344,7 @@ class PPNetPlanner:
         problem_tensor(view, problem.start, problem.goal, problem.world_size, out=x[0])
         seg = self._thread.submit(_timed, self.seg, x)
         chk = make_checker(problem) if chk is None else chk  # meanwhile: the exact checker and the safe cells
-        free = safe_cells(problem, n, chk) if self.extract.safe else None
+        free = safe_cells(problem, n, chk) if self.extract.safe_for(problem) else None
         logits, seg_ms = seg.result()  # (1, 2, N, N)
         diff = logits[0, 1] - logits[0, 0]  # (N, N): logit of P(space)
         space = diff > 0
