@@ -267,16 +267,15 @@ def _inline_grid(pid, d: dict) -> np.ndarray:
 
 def validate_problem(p: Problem) -> None:
     """Raise ProblemError unless start and goal are inside the world and clear by c."""
-    ends = np.array([p.start, p.goal], dtype=np.float64)
-    C = p.circles
-    if C is not None and len(C) and C.dtype == np.float64 and C.ndim == 2 and C.flags.c_contiguous and C.flags.writeable:
-        from ppnet.geometry.distance import _circle_points  # the checker's own kernel, without building a checker
+    ends = np.array([p.start, p.goal], dtype=np.float64)  # both in one call
+    if p.circles is not None:  # what the circle checker's point_clearance calls, without building a checker
+        from ppnet.geometry.distance import circle_points_clearance
 
-        d = _circle_points(ends, C)
+        d = circle_points_clearance(ends, p.circles)
     else:
         from ppnet.geometry.validity import make_checker
 
-        d = make_checker(p).point_clearance(ends)  # both in one call
+        d = make_checker(p).point_clearance(ends)
     for k, (name, pt) in enumerate((("start", p.start), ("goal", p.goal))):
         x, y = pt
         inside = 0.0 <= x <= p.world_size and 0.0 <= y <= p.world_size

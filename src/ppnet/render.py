@@ -107,7 +107,7 @@ def densify(P: np.ndarray, step: float) -> np.ndarray:
     """Insert vertices so that no segment is longer than ``step`` (keeps the originals): segment
     i of length d gets k = max(ceil(d / step), 1) pieces, vertices P[i] + (j / k) (P[i+1] - P[i]).
     Compiled (a repair densifies a short path a few times per problem: numpy's per-call overhead
-    was most of it); ``tests/test_render.py`` holds it to the numpy form."""
+    was most of it); ``tests/test_geometry.py`` holds it to the numpy form."""
     P = np.asarray(P, dtype=np.float64).reshape(-1, 2)
     if len(P) < 2:
         return P

@@ -96,15 +96,33 @@ def circle_points_clearance(pts: np.ndarray, circles: np.ndarray) -> np.ndarray:
 
 
 @numba.njit(cache=True)
+def segment_circles_clearance(ax, ay, bx, by, circles):  # pragma: no cover - compiled
+    """min over circles of (segment-centre distance - radius), >= 0, for one segment a -> b."""
+    best = np.inf
+    for k in range(circles.shape[0]):
+        best = min(best, math.sqrt(segment_point_sq(ax, ay, bx, by, circles[k, 0], circles[k, 1])) - circles[k, 2])
+    return max(best, 0.0)
+
+
+@numba.njit(cache=True)
 def _circle_segments(a, b, circles):  # pragma: no cover - compiled
     out = np.empty(a.shape[0])
     for i in range(a.shape[0]):
-        best = np.inf
-        for k in range(circles.shape[0]):
-            d = math.sqrt(segment_point_sq(a[i, 0], a[i, 1], b[i, 0], b[i, 1], circles[k, 0], circles[k, 1]))
-            best = min(best, d - circles[k, 2])
-        out[i] = max(best, 0.0)
+        out[i] = segment_circles_clearance(a[i, 0], a[i, 1], b[i, 0], b[i, 1], circles)
     return out
+
+
+@numba.njit(cache=True)
+def circle_path_clearance(P, circles):  # pragma: no cover - compiled
+    """(the smallest clearance of the segments of the polyline ``P``, the first segment that has it)
+    in one pass, each as :func:`circle_segments_clearance` gives it (the exact check of a path
+    calls this a handful of times per problem: numpy's per-call overhead was most of its cost)."""
+    dmin, imin = np.inf, 0
+    for i in range(P.shape[0] - 1):
+        d = segment_circles_clearance(P[i, 0], P[i, 1], P[i + 1, 0], P[i + 1, 1], circles)
+        if d < dmin:
+            dmin, imin = d, i
+    return dmin, imin
 
 
 def circle_segments_clearance(a: np.ndarray, b: np.ndarray, circles: np.ndarray) -> np.ndarray:

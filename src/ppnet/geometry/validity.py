@@ -23,7 +23,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-from ppnet.geometry.distance import circle_points_clearance, circle_segments_clearance, segment_point_sq
+from ppnet.geometry.distance import circle_path_clearance, circle_points_clearance, circle_segments_clearance
 
 EPS = 1e-9  # numerical slack on distances (world units)
 ENDPOINT_TOL = 1e-6  # a path must start/end within this of start/goal
@@ -118,7 +118,9 @@ class CircleChecker(_Checker):
     """Exact checker for circle worlds."""
 
     def __init__(self, circles: np.ndarray, world_size: float, clearance: float):
-        self.circles = np.asarray(circles, dtype=np.float64).reshape(-1, 3)
+        # a C-contiguous, writable copy: what the compiled kernels take as it is (a read-only array
+        # would make numba compile another signature of them)
+        self.circles = np.array(circles, dtype=np.float64, order="C").reshape(-1, 3)
         self.world_size = float(world_size)
         self.clearance = float(clearance)
 
@@ -135,27 +137,7 @@ class CircleChecker(_Checker):
     def _path_clearance(self, P: np.ndarray) -> tuple[float, int]:
         if len(self.circles) == 0:
             return float("inf"), 0
-        C = self.__dict__.get("_kernel_circles")
-        if C is None:  # C-contiguous and writable: a read-only array would make numba compile another signature
-            C = self._kernel_circles = np.array(self.circles, dtype=np.float64, order="C")
-        return _circle_path_clearance(P, C)
-
-
-@numba.njit(cache=True)
-def _circle_path_clearance(P, circles):  # pragma: no cover - compiled
-    """:meth:`_Checker._path_clearance` for circles in one pass: each segment's clearance as
-    ``circle_segments_clearance`` gives it (the same arithmetic), their minimum and its first
-    segment (the extraction checks a handful of short paths per problem)."""
-    dmin, imin = np.inf, 0
-    for i in range(P.shape[0] - 1):
-        best = np.inf
-        for k in range(circles.shape[0]):
-            d = math.sqrt(segment_point_sq(P[i, 0], P[i, 1], P[i + 1, 0], P[i + 1, 1], circles[k, 0], circles[k, 1]))
-            best = min(best, d - circles[k, 2])
-        best = max(best, 0.0)
-        if best < dmin:
-            dmin, imin = best, i
-    return dmin, imin
+        return circle_path_clearance(P, self.circles)
 
 
 _FEATURES: dict = {}  # recent maps' feature transforms, by content: queries on one map share one

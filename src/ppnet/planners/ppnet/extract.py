@@ -264,7 +264,7 @@ def extract_path(problem, space: np.ndarray | None, prob,
     for decoder, cells in stages:
         if decoder == "bridge" and cells is None and cfg.safe:  # the safe cells, made only now when not first
             n = (space if space is not None else ready()).shape[0]
-            cells = free = safe_cells(problem, n, chk)
+            cells = safe_cells(problem, n, chk)
         path, figs, valid = _extract_one(problem, maps, decoder, cfg, chk, cells)
         figs = {**figs, "safe": cells is not None}
         if valid:
